@@ -1,0 +1,28 @@
+"""devcomp: developmental compression against catastrophic forgetting (Beaulieu, Kriegman, Bongard, GECCO 2018)."""
+from importlib.metadata import PackageNotFoundError, version as _version
+
+from .sim import (
+    ENVIRONMENTS,
+    BatchResult,
+    Environment,
+    Evaluation,
+    SimConfig,
+    evaluate,
+    evaluate_batch,
+)
+
+try:
+    __version__ = _version("devcomp")
+except PackageNotFoundError:  # running from a source tree that was never installed
+    __version__ = "0+unknown"
+
+__all__ = [
+    "ENVIRONMENTS",
+    "BatchResult",
+    "Environment",
+    "Evaluation",
+    "SimConfig",
+    "evaluate",
+    "evaluate_batch",
+    "__version__",
+]
