@@ -1,0 +1,56 @@
+// The published quadruped in one ODE world: torso, eight capsules, eight hinges,
+// and the light box of one environment. It knows physics only: no network.
+#pragma once
+
+#include <ode/ode.h>
+
+#include <array>
+#include <vector>
+
+#include "devcomp/config.hpp"
+
+namespace devcomp {
+
+class Robot {
+ public:
+  Robot(int environment, const SimConfig& config);
+  ~Robot();
+  Robot(const Robot&) = delete;
+  Robot& operator=(const Robot&) = delete;
+
+  // Broad phase + contacts for this step; sets touched() for this step.
+  void collide();
+  // Velocity servos toward motor values m in (-1, 1), scaled to the joint range.
+  void actuate(const double* motors);
+  // dWorldStep, then drop this step's contact joints.
+  void step();
+
+  // Touch sensor k (0..3) is on lower leg body 7, 8, 5, 6.
+  const std::array<bool, kTouchSensors>& touched() const { return touched_; }
+  // Unclipped 1/d^2 between the torso and light box centres.
+  double light() const;
+  const dReal* torso_position() const { return dBodyGetPosition(bodies_[0]); }
+  double joint_angle(int joint) const { return dJointGetHingeAngle(joints_[joint]); }
+  dBodyID body(int index) const { return bodies_[index]; }
+  // True while every body is finite and within max_extent of the origin.
+  bool state_is_sound() const;
+
+ private:
+  static void near_callback(void* data, dGeomID o1, dGeomID o2);
+  void add_box(int index, const double* centre, const double* size);
+  void add_capsule(int index, const double* centre, const double* axis);
+
+  const SimConfig& config_;
+  dWorldID world_ = nullptr;
+  dSpaceID space_ = nullptr;
+  dJointGroupID contact_group_ = nullptr;
+  dThreadingImplementationID threading_ = nullptr;
+  std::array<dBodyID, kBodies> bodies_{};
+  std::array<dJointID, kMotors> joints_{};
+  // Geom data: a body's index; the ground keeps NULL data (that is how pairs are told apart).
+  std::array<int, kBodies> body_tags_{};
+  std::array<bool, kTouchSensors> touched_{};
+  std::vector<dContact> contacts_;
+};
+
+}  // namespace devcomp

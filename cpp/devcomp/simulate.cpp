@@ -1,0 +1,169 @@
+#include "devcomp/simulate.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <exception>
+#include <mutex>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+
+#include "devcomp/network.hpp"
+#include "devcomp/ode_runtime.hpp"
+#include "devcomp/robot.hpp"
+
+namespace devcomp {
+
+void check_weights(const double* weights, const std::string& name) {
+  for (int k = 0; k < kWeights; ++k) {
+    const double w = weights[k];
+    if (w >= -1.0 && w <= 1.0) continue;  // false for NaN too
+    std::ostringstream message;
+    message.precision(17);
+    message << name << "[" << k / kMotors << ", " << k % kMotors << "] = " << w
+            << (std::isnan(w) ? " is NaN" : " is outside [-1, 1]");
+    throw std::invalid_argument(message.str());
+  }
+}
+
+void check_environment(int environment, const std::string& name) {
+  if (environment >= 0 && environment < kEnvironments) return;
+  std::ostringstream message;
+  message << name << " = " << environment << " is not an environment (0 front, 1 back, 2 right, 3 left)";
+  throw std::invalid_argument(message.str());
+}
+
+namespace {
+
+void start_recording(Recording& r, int steps) {
+  const auto t = static_cast<size_t>(steps);
+  r.light.assign(t, 0.0);
+  r.touch.assign(t * kTouchSensors, 0.0);
+  r.position.assign(t * 3, 0.0);
+  r.joint_angles.assign(t * kMotors, 0.0);
+  r.motors.assign(t * kMotors, 0.0);
+  r.body_positions.assign(t * kBodies * 3, 0.0);
+  r.body_quaternions.assign(t * kBodies * 4, 0.0);
+}
+
+void record_step(Recording& r, int t, const Robot& robot, const double* sensors, double light,
+                 const std::array<double, kMotors>& motors) {
+  const auto s = static_cast<size_t>(t);
+  r.light[s] = light;
+  std::copy(sensors, sensors + kTouchSensors, &r.touch[s * kTouchSensors]);
+  const dReal* torso = robot.torso_position();
+  std::copy(torso, torso + 3, &r.position[s * 3]);
+  for (int j = 0; j < kMotors; ++j) r.joint_angles[s * kMotors + j] = robot.joint_angle(j);
+  std::copy(motors.begin(), motors.end(), &r.motors[s * kMotors]);
+  for (int b = 0; b < kBodies; ++b) {
+    const dReal* p = dBodyGetPosition(robot.body(b));
+    const dReal* q = dBodyGetQuaternion(robot.body(b));
+    std::copy(p, p + 3, &r.body_positions[(s * kBodies + b) * 3]);
+    std::copy(q, q + 4, &r.body_quaternions[(s * kBodies + b) * 4]);
+  }
+}
+
+void finish_recording(Recording& r, int steps_run) {
+  const auto t = static_cast<size_t>(steps_run);
+  r.light.resize(t);
+  r.touch.resize(t * kTouchSensors);
+  r.position.resize(t * 3);
+  r.joint_angles.resize(t * kMotors);
+  r.motors.resize(t * kMotors);
+  r.body_positions.resize(t * kBodies * 3);
+  r.body_quaternions.resize(t * kBodies * 4);
+}
+
+Outcome run(const double* w0, const double* we, int environment, const SimConfig& config,
+            Recording* recording) {
+  Robot robot(environment, config);
+  Network network(w0, we, config);
+  const double touch_off = config.signed_touch ? -1.0 : 0.0;
+  if (recording) start_recording(*recording, config.steps);
+
+  double sensors[kSensors];
+  double light_sum = 0.0;
+  for (int t = 0; t < config.steps; ++t) {
+    robot.collide();
+    for (int k = 0; k < kTouchSensors; ++k) sensors[k] = robot.touched()[k] ? 1.0 : touch_off;
+    const double light = std::min(robot.light(), config.light_clip);
+    sensors[kSensors - 1] = light;
+    light_sum += light;
+    network.update(t, sensors);
+    robot.actuate(network.motors().data());
+    if (recording) record_step(*recording, t, robot, sensors, light, network.motors());
+    robot.step();
+    if (!robot.state_is_sound()) {
+      if (recording) finish_recording(*recording, t + 1);
+      std::ostringstream fault;
+      fault << "physics blew up in step " << t << " (non-finite state or a body beyond "
+            << config.max_extent << " m)";
+      return {config.fault_fitness, fault.str()};
+    }
+  }
+  return {light_sum / config.steps, {}};
+}
+
+// run() for inputs already validated, with ODE's fatal errors turned into a fault.
+Outcome run_guarded(const double* w0, const double* we, int environment, const SimConfig& config,
+                    Recording* recording) {
+  try {
+    return run(w0, we, environment, config, recording);
+  } catch (const OdeError& error) {
+    if (recording) finish_recording(*recording, 0);
+    return {config.fault_fitness, error.what()};
+  }
+}
+
+}  // namespace
+
+Outcome simulate(const double* w0, const double* we, int environment, const SimConfig& config,
+                 Recording* recording) {
+  config.validate();
+  check_weights(w0, "base");
+  check_weights(we, "target");
+  check_environment(environment, "env");
+  return run_guarded(w0, we, environment, config, recording);
+}
+
+void simulate_batch(std::size_t n, const double* bases, const double* targets, const int* environments,
+                    const SimConfig& config, int threads, double* fitness, bool* faults) {
+  config.validate();
+  if (threads < 1) throw std::invalid_argument("threads = " + std::to_string(threads) + " must be at least 1");
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::string index = "[" + std::to_string(k) + "]";
+    check_weights(bases + k * kWeights, "bases" + index);
+    check_weights(targets + k * kWeights, "targets" + index);
+    check_environment(environments[k], "envs" + index);
+  }
+
+  // Workers pull the next simulation index; each result lands in its own slot,
+  // so the assignment of simulations to threads cannot change any result.
+  std::atomic<std::size_t> next{0};
+  std::exception_ptr failure;
+  std::mutex failure_lock;
+  auto work = [&] {
+    try {
+      for (std::size_t k = next++; k < n; k = next++) {
+        const Outcome outcome =
+            run_guarded(bases + k * kWeights, targets + k * kWeights, environments[k], config, nullptr);
+        fitness[k] = outcome.fitness;
+        faults[k] = !outcome.fault.empty();
+      }
+    } catch (...) {
+      std::lock_guard<std::mutex> hold(failure_lock);
+      if (!failure) failure = std::current_exception();
+      next = n;
+    }
+  };
+  const auto helpers = static_cast<std::size_t>(std::min<std::size_t>(threads, std::max<std::size_t>(n, 1)) - 1);
+  std::vector<std::thread> pool;
+  pool.reserve(helpers);
+  for (std::size_t h = 0; h < helpers; ++h) pool.emplace_back(work);
+  work();  // the calling thread is a worker too
+  for (std::thread& thread : pool) thread.join();
+  if (failure) std::rethrow_exception(failure);
+}
+
+}  // namespace devcomp

@@ -1,0 +1,47 @@
+// One whole evaluation in one call, and a batch of them on a thread pool.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "devcomp/config.hpp"
+
+namespace devcomp {
+
+// Per-step traces, filled only when asked for. Row-major, T rows.
+struct Recording {
+  std::vector<double> light;             // T
+  std::vector<double> touch;             // T x 4, the sensor values
+  std::vector<double> position;          // T x 3, torso centre at sensing time
+  std::vector<double> joint_angles;      // T x 8, at actuation time
+  std::vector<double> motors;            // T x 8, m(t)
+  std::vector<double> body_positions;    // T x 10 x 3, bodies 0..8 and the light box
+  std::vector<double> body_quaternions;  // T x 10 x 4, (w, x, y, z)
+};
+
+struct Outcome {
+  double fitness = 0.0;
+  std::string fault;  // empty: no fault
+};
+
+// Checks a 5x8 weight matrix: every value finite and in [-1, 1]. `name` names
+// it in the message (e.g. "bases[3]").
+void check_weights(const double* weights, const std::string& name);
+void check_environment(int environment, const std::string& name);
+
+// Simulates config.steps steps with weights developing from w0 to we (row-major
+// 5x8; pass the same matrix twice for static weights) in one environment.
+// fitness = mean light; a simulation whose state goes non-finite or beyond
+// max_extent stops there, scores config.fault_fitness and names the fault.
+Outcome simulate(const double* w0, const double* we, int environment, const SimConfig& config,
+                 Recording* recording = nullptr);
+
+// n simulations; bases/targets are n consecutive 5x8 matrices. Runs on `threads`
+// threads (each simulation owns its world), so results are bit-identical to n
+// calls of simulate() whatever the thread count. Validates everything first.
+void simulate_batch(std::size_t n, const double* bases, const double* targets, const int* environments,
+                    const SimConfig& config, int threads, double* fitness, bool* faults);
+
+}  // namespace devcomp

@@ -1,0 +1,117 @@
+// devcomp._core: the thin pybind11 layer over cpp/devcomp. Python (devcomp.sim)
+// shapes inputs and sets defaults; the core checks sizes and values itself.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <string>
+#include <vector>
+
+#include "devcomp/config.hpp"
+#include "devcomp/simulate.hpp"
+
+namespace py = pybind11;
+using namespace devcomp;
+
+namespace {
+
+using DoubleArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
+using IntArray = py::array_t<int, py::array::c_style | py::array::forcecast>;
+
+void require_shape(const py::array& array, const char* name, std::vector<py::ssize_t> shape) {
+  bool ok = array.ndim() == static_cast<py::ssize_t>(shape.size());
+  for (size_t d = 0; ok && d < shape.size(); ++d) ok = shape[d] < 0 || array.shape(d) == shape[d];
+  if (!ok) throw std::invalid_argument(std::string(name) + " has the wrong shape");
+}
+
+// Moves a finished trace into a numpy array of the given shape without copying.
+py::array to_numpy(std::vector<double>&& values, std::vector<py::ssize_t> shape) {
+  auto* owned = new std::vector<double>(std::move(values));
+  py::capsule free_when_done(owned, [](void* p) { delete static_cast<std::vector<double>*>(p); });
+  return py::array_t<double>(shape, owned->data(), free_when_done);
+}
+
+py::dict recording_to_dict(Recording&& r) {
+  const auto t = static_cast<py::ssize_t>(r.light.size());
+  py::dict arrays;
+  arrays["light"] = to_numpy(std::move(r.light), {t});
+  arrays["touch"] = to_numpy(std::move(r.touch), {t, kTouchSensors});
+  arrays["position"] = to_numpy(std::move(r.position), {t, 3});
+  arrays["joint_angles"] = to_numpy(std::move(r.joint_angles), {t, kMotors});
+  arrays["motors"] = to_numpy(std::move(r.motors), {t, kMotors});
+  arrays["body_positions"] = to_numpy(std::move(r.body_positions), {t, kBodies, 3});
+  arrays["body_quaternions"] = to_numpy(std::move(r.body_quaternions), {t, kBodies, 4});
+  return arrays;
+}
+
+py::tuple evaluate(const DoubleArray& base, const DoubleArray& target, int env, const SimConfig& config,
+                   bool record) {
+  require_shape(base, "base", {kSensors, kMotors});
+  require_shape(target, "target", {kSensors, kMotors});
+  Recording recording;
+  Outcome outcome;
+  {
+    // The arrays stay alive and unchanged in this frame; no Python object is touched.
+    py::gil_scoped_release release;
+    outcome = simulate(base.data(), target.data(), env, config, record ? &recording : nullptr);
+  }
+  py::object fault = outcome.fault.empty() ? py::object(py::none()) : py::object(py::str(outcome.fault));
+  py::object arrays = record ? py::object(recording_to_dict(std::move(recording))) : py::object(py::none());
+  return py::make_tuple(outcome.fitness, fault, arrays);
+}
+
+py::tuple evaluate_batch(const DoubleArray& bases, const DoubleArray& targets, const IntArray& envs,
+                         const SimConfig& config, int threads) {
+  require_shape(bases, "bases", {-1, kSensors, kMotors});
+  const py::ssize_t n = bases.shape(0);
+  require_shape(targets, "targets", {n, kSensors, kMotors});
+  require_shape(envs, "envs", {n});
+  py::array_t<double> fitness(n);
+  py::array_t<bool> faults(n);
+  double* fitness_out = fitness.mutable_data();
+  bool* faults_out = faults.mutable_data();
+  {
+    // Inputs are validated inside simulate_batch before any thread starts; its
+    // exceptions become ValueError once the GIL is back.
+    py::gil_scoped_release release;
+    simulate_batch(static_cast<std::size_t>(n), bases.data(), targets.data(), envs.data(), config, threads,
+                   fitness_out, faults_out);
+  }
+  return py::make_tuple(fitness, faults);
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_core, m) {
+  m.doc() = "Native core of devcomp: the published quadruped over ODE, its network and the batch runner.";
+  m.attr("N_SENSORS") = kSensors;
+  m.attr("N_MOTORS") = kMotors;
+  m.attr("N_BODIES") = kBodies;
+
+  py::list environments;
+  for (const Environment& e : kEnvironmentTable)
+    environments.append(py::make_tuple(e.name, e.light_centre, e.light_size));
+  m.attr("ENVIRONMENTS") = environments;
+
+  py::class_<SimConfig>(m, "SimConfig")
+      .def(py::init<>())
+      .def_readwrite("dt", &SimConfig::dt)
+      .def_readwrite("gravity", &SimConfig::gravity)
+      .def_readwrite("steps", &SimConfig::steps)
+      .def_readwrite("tau", &SimConfig::tau)
+      .def_readwrite("joint_range", &SimConfig::joint_range)
+      .def_readwrite("motor_speed", &SimConfig::motor_speed)
+      .def_readwrite("motor_force", &SimConfig::motor_force)
+      .def_readwrite("signed_touch", &SimConfig::signed_touch)
+      .def_readwrite("light_clip", &SimConfig::light_clip)
+      .def_readwrite("slip", &SimConfig::slip)
+      .def_readwrite("max_contacts", &SimConfig::max_contacts)
+      .def_readwrite("max_extent", &SimConfig::max_extent)
+      .def_readwrite("fault_fitness", &SimConfig::fault_fitness)
+      .def("validate", &SimConfig::validate);
+
+  m.def("evaluate", &evaluate, py::arg("base"), py::arg("target"), py::arg("env"), py::arg("config"),
+        py::arg("record"));
+  m.def("evaluate_batch", &evaluate_batch, py::arg("bases"), py::arg("targets"), py::arg("envs"),
+        py::arg("config"), py::arg("threads"));
+}
