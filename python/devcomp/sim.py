@@ -117,17 +117,24 @@ def _native_config(config: Optional[SimConfig]) -> "_core.SimConfig":
     return config._native()
 
 
-def _weights(name: str, value, batch: Optional[int]) -> np.ndarray:
-    """Shape-check and convert to C-contiguous float64; the core checks the values."""
-    array = np.ascontiguousarray(value, dtype=np.float64)
-    expected = WEIGHT_SHAPE if batch is None else (batch,) + WEIGHT_SHAPE
-    if batch == -1:
-        expected = ("N",) + WEIGHT_SHAPE
-        ok = array.ndim == 3 and array.shape[1:] == WEIGHT_SHAPE
-    else:
-        ok = array.shape == expected
-    if not ok:
-        raise ValueError(f"{name} must have shape {expected}, got {array.shape}")
+def _as_float64(value) -> np.ndarray:
+    """C-contiguous float64, as the core takes it; the core checks the values."""
+    return np.ascontiguousarray(value, dtype=np.float64)
+
+
+def _matrix(name: str, value) -> np.ndarray:
+    array = _as_float64(value)
+    if array.shape != WEIGHT_SHAPE:
+        raise ValueError(f"{name} must have shape {WEIGHT_SHAPE}, got {array.shape}")
+    return array
+
+
+def _stack(name: str, value, n: Optional[int] = None) -> np.ndarray:
+    """A stack of weight matrices, (N, 5, 8); `n` fixes N when given."""
+    array = _as_float64(value)
+    if array.ndim != 3 or array.shape[1:] != WEIGHT_SHAPE or (n is not None and array.shape[0] != n):
+        expected = "N" if n is None else str(n)
+        raise ValueError(f"{name} must have shape ({expected}, {WEIGHT_SHAPE[0]}, {WEIGHT_SHAPE[1]}), got {array.shape}")
     return array
 
 
@@ -153,8 +160,8 @@ def evaluate(base, target=None, env: int = 0, config: Optional[SimConfig] = None
     the motor of joint o; the weights develop linearly from base at t = 0 to
     target at t = T-1. `target=None` means static weights.
     """
-    base = _weights("base", base, None)
-    target = base if target is None else _weights("target", target, None)
+    base = _matrix("base", base)
+    target = base if target is None else _matrix("target", target)
     fitness, fault, arrays = _core.evaluate(base, target, _env_index(env), _native_config(config), bool(record))
     return Evaluation(fitness, fault, **(arrays or {}))
 
@@ -166,9 +173,9 @@ def evaluate_batch(bases, targets=None, envs=0, config: Optional[SimConfig] = No
     `bases`, `targets`: (N, 5, 8); `envs`: an int or (N,) ints. Results are
     bit-identical to N calls of `evaluate`, whatever the thread count.
     """
-    bases = _weights("bases", bases, -1)
+    bases = _stack("bases", bases)
     n = bases.shape[0]
-    targets = bases if targets is None else _weights("targets", targets, n)
+    targets = bases if targets is None else _stack("targets", targets, n)
     if np.ndim(envs) == 0:
         envs = np.full(n, _env_index(envs, "envs"), dtype=np.int32)
     else:
