@@ -1,9 +1,10 @@
 // devcomp_bench: what our code costs on top of ODE's own step.
 //
-// Times, interleaved in one run: the full simulation (network, sensors, fault
+// Times, interleaved in one run, the full simulation (network, sensors, fault
 // checks) against a bare world with the same bodies, joints and contacts,
-// stepped with the motor commands recorded from that full simulation, so both
-// follow the same trajectory. Prints microseconds per simulation and the ratio.
+// stepped with the motor commands recorded from that full simulation and no
+// network or sensors. Both follow the same trajectory (checked bit for bit), so
+// the ratio is the price of everything of ours on top of the physics.
 //
 //   devcomp_bench [genomes=8] [repeats=5]
 #include <algorithm>
@@ -21,20 +22,26 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 
-double bare_world(int env, const SimConfig& config, const std::vector<double>& motors, double* final_x) {
+// The floor: collide, actuate from recorded motors, step. Returns the torso's x
+// at each sensing time so the caller can check the trajectory.
+void bare_world(int env, const SimConfig& config, const std::vector<double>& motors, std::vector<double>* torso_x) {
   Robot robot(env, config);
   for (int t = 0; t < config.steps; ++t) {
     robot.collide();
+    if (torso_x) (*torso_x)[t] = robot.torso_position()[0];
     robot.actuate(&motors[static_cast<size_t>(t) * kMotors]);
     robot.step();
   }
-  *final_x = robot.torso_position()[0];
-  return 0.0;
 }
 
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+double microseconds(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::micro>(b - a).count();
 }
 
 }  // namespace
@@ -42,43 +49,54 @@ double median(std::vector<double> v) {
 int main(int argc, char** argv) {
   const int genomes = argc > 1 ? std::atoi(argv[1]) : 8;
   const int repeats = argc > 2 ? std::atoi(argv[2]) : 5;
+  if (genomes < 1 || repeats < 1) {
+    std::fprintf(stderr, "usage: devcomp_bench [genomes>=1] [repeats>=1]\n");
+    return 2;
+  }
   const SimConfig config;
   std::mt19937_64 engine(2018);
   std::normal_distribution<double> normal(0.0, 1.0);
 
-  std::vector<double> full_us, bare_us;
-  int diverged = 0;
+  std::vector<double> full_us, bare_us, ratios;
+  bool same_trajectory = true;
   for (int g = 0; g < genomes; ++g) {
     std::vector<double> w(kWeights);
     for (double& x : w) x = std::clamp(normal(engine), -1.0, 1.0);
-    const int env = g % 2;
+    const int env = g % kEnvironments;
     Recording recording;
-    simulate(w.data(), w.data(), env, config, &recording);
-    if (recording.motors.size() != static_cast<size_t>(config.steps) * kMotors) continue;  // faulted
+    if (!simulate(w.data(), w.data(), env, config, &recording).fault.empty()) continue;
+
+    std::vector<double> torso_x(config.steps);
+    bare_world(env, config, recording.motors, &torso_x);
+    for (int t = 0; t < config.steps; ++t) same_trajectory &= torso_x[t] == recording.position[t * 3];
+
     for (int r = 0; r < repeats; ++r) {
-      auto start = Clock::now();
-      const Outcome outcome = simulate(w.data(), w.data(), env, config);
-      auto middle = Clock::now();
-      double final_x = 0;
-      bare_world(env, config, recording.motors, &final_x);
-      auto end = Clock::now();
-      full_us.push_back(std::chrono::duration<double, std::micro>(middle - start).count());
-      bare_us.push_back(std::chrono::duration<double, std::micro>(end - middle).count());
-      // The torso after the last step of the bare world is one step past the last
-      // recorded sensing position, so compare trajectories through the fitness only.
-      (void)outcome;
-      (void)final_x;
+      // Alternate which runs first so neither always gets the warmer cache.
+      double full = 0, bare = 0;
+      for (int order = 0; order < 2; ++order) {
+        const auto start = Clock::now();
+        if ((order + r) % 2 == 0) {
+          simulate(w.data(), w.data(), env, config);
+          full = microseconds(start, Clock::now());
+        } else {
+          bare_world(env, config, recording.motors, nullptr);
+          bare = microseconds(start, Clock::now());
+        }
+      }
+      full_us.push_back(full);
+      bare_us.push_back(bare);
+      ratios.push_back(full / bare);
     }
   }
   if (full_us.empty()) {
     std::printf("no genome ran without a fault\n");
     return 1;
   }
-  const double full = median(full_us), bare = median(bare_us);
-  std::printf("devcomp_bench: %d genomes x %d repeats, %d steps each, medians\n", genomes, repeats, config.steps);
-  std::printf("full simulation      %10.1f us/simulation\n", full);
-  std::printf("bare ODE world       %10.1f us/simulation\n", bare);
-  std::printf("ratio full / bare    %10.4f  (goal <= 1.05)\n", full / bare);
-  (void)diverged;
-  return 0;
+  std::printf("devcomp_bench: %d genomes x %d repeats, %d steps per simulation, medians\n", genomes, repeats,
+              config.steps);
+  std::printf("full simulation        %10.1f us/simulation\n", median(full_us));
+  std::printf("bare ODE world         %10.1f us/simulation\n", median(bare_us));
+  std::printf("ratio full / bare      %10.4f  (median of paired ratios; goal <= 1.05)\n", median(ratios));
+  std::printf("same trajectory        %10s\n", same_trajectory ? "yes" : "NO");
+  return same_trajectory ? 0 : 1;
 }

@@ -173,13 +173,13 @@ TEST(Validation, RejectsBadWeightsEnvironmentsAndConfigs) {
 }
 
 TEST(Faults, ABlownUpSimulationIsFlaggedAndScoredWithTheFaultFitness) {
-  // An absurd motor force with no joint limits to speak of drives the LCP to blow up;
-  // a tiny max_extent catches it at the latest when the robot moves at all.
+  // A max_extent smaller than the world (the light box is 3 m out) trips the
+  // state check after the first step, exactly as a blown-up body would.
   SimConfig config;
   config.max_extent = 0.01;
   config.fault_fitness = -7.0;
   const std::vector<double> w = random_weights(9);
   const Outcome outcome = simulate(w.data(), w.data(), 0, config);
-  EXPECT_FALSE(outcome.fault.empty());
+  EXPECT_NE(outcome.fault.find("step 0"), std::string::npos) << outcome.fault;
   EXPECT_EQ(outcome.fitness, -7.0);
 }
