@@ -73,7 +73,8 @@ def read_npz(path: Path, required: Iterable[str]) -> Dict[str, np.ndarray]:
     if not path.is_file():
         raise RunDirError(f"{path}: no such file")
     try:
-        with np.load(path, allow_pickle=False) as archive:
+        # our own handle, so a failing np.load cannot leak it
+        with open(path, "rb") as f, np.load(f, allow_pickle=False) as archive:
             # reading every member checks its zip CRC, so flipped bytes are caught here
             arrays = {name: archive[name] for name in archive.files}
     except Exception as exc:  # zipfile, numpy and OS errors all mean the same thing here
@@ -125,8 +126,13 @@ def read_csv(path: Path) -> np.ndarray:
     integer = {"generation", "evaluations", "simulations", "faults"}
     dtype = np.dtype([(n, np.int64 if n in integer else np.float64) for n in names])
     try:
-        parsed = [tuple(int(c) if n in integer else (float(c) if c else float("nan"))
-                        for n, c in zip(names, row.split(",", len(names) - 1))) for row in rows]
+        parsed = []
+        for line, row in enumerate(rows, start=2):
+            cells = row.split(",")
+            if len(cells) != len(names):
+                raise ValueError(f"line {line} has {len(cells)} cells, the header {len(names)}")
+            parsed.append(tuple(int(c) if n in integer else (float(c) if c else float("nan"))
+                                for n, c in zip(names, cells)))
         return np.array(parsed, dtype=dtype)
     except ValueError as exc:
         raise RunDirError(f"{path}: corrupt ({exc})") from None
