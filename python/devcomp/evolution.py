@@ -41,7 +41,7 @@ class Preset(NamedTuple):
 
 
 #: `paper` is the published budget; `quick` is sized for about two minutes of DC at E = 3 on 2 cores.
-PRESETS = {"quick": Preset(population=30, generations=100), "paper": Preset(population=200, generations=1500)}
+PRESETS = {"quick": Preset(population=30, generations=130), "paper": Preset(population=200, generations=1500)}
 
 Evaluator = Callable[..., tuple]
 

@@ -274,6 +274,8 @@ def test_table_describes_the_generational_champion():
     assert last["compression"] == pytest.approx(np.mean([np.linalg.norm(g[0] - g[1 + e]) for e in range(3)]))
     assert last["median_score"] == np.median(result.scores)
     assert np.all(np.diff(result.table["score"]) >= 0)  # elitist
+    # on equal score the older individual stays, so the champion was born when the score was reached
+    assert c.generation == int(np.argmax(result.table["score"] == c.score)) > 0
     assert result.table["evaluations"].tolist() == [48 * (g + 1) for g in range(8)]
 
     r = fast(treatment="reverse-dc", envs=2, seed=1, population=6, generations=8).champion
