@@ -1,0 +1,147 @@
+"""devcomp.replay: a run's champion replays to the recorded fitness exactly, tampering is caught."""
+import json
+import shutil
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from devcomp import SimConfig, evolution, replay, runio
+
+SHORT = SimConfig(steps=60)
+
+
+def tiny_run(root, treatment, envs=2):
+    out = root / f"{treatment}-E{envs}"
+    evolution.run(treatment, envs, seed=3, population=4, generations=6, config=SHORT, threads=1, out=out)
+    return out
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    root = tmp_path_factory.mktemp("runs")
+    return {t: tiny_run(root, t) for t in ("control", "dc", "reverse-dc")}
+
+
+@pytest.fixture
+def dc_copy(runs, tmp_path):
+    """A copy of the DC run, free to tamper with."""
+    return shutil.copytree(runs["dc"], tmp_path / "dc")
+
+
+def rewrite_champion(run_dir, change):
+    path = run_dir / runio.CHAMPION
+    arrays = runio.read_npz(path, [])
+    change(arrays)
+    runio.atomic_write(path, runio.npz_bytes(arrays))
+
+
+@pytest.mark.parametrize("treatment, labels", [
+    ("control", ["static W", "static W"]),
+    ("dc", ["static W0", "developing W0 -> W_front", "static W0", "developing W0 -> W_back"]),
+    ("reverse-dc", ["static T", "developing B_front -> T", "static T", "developing B_back -> T"]),
+])
+def test_replay_reproduces_the_recorded_fitness_exactly(runs, treatment, labels):
+    champion = replay.run_champion(runs[treatment])
+    replayed = replay.replay_champion(champion)
+    assert [r.label for r in replayed] == labels
+    assert [r.env for r in replayed] == sorted(r.env for r in replayed)
+    saved = evolution.load_champion(runs[treatment])
+    t = champion.treatment
+    for r in replayed:
+        j = (t.developing_simulation if r.developmental else t.static_simulation)[r.env]
+        assert r.evaluation.fitness == saved.fitness[j]  # to the last bit
+        assert len(r.evaluation.light) == SHORT.steps
+
+
+def test_a_tampered_genome_is_caught(dc_copy, capsys):
+    def nudge_front_target(a):
+        a["genome"][1, 4, 2] = -0.5 if a["genome"][1, 4, 2] > 0 else 0.5  # sheet 1 = W_front
+
+    rewrite_champion(dc_copy, nudge_front_target)
+    with pytest.raises(replay.ReplayMismatch) as caught:
+        replay.replay_champion(replay.run_champion(dc_copy))
+    message = str(caught.value)
+    # only the one simulation that reads W_front differs, and the message says which
+    assert "front, developing W0 -> W_front: replayed fitness" in message
+    assert "static" not in message and "back" not in message
+    assert str(dc_copy / runio.CHAMPION) in message
+    # the command fails, says so, and draws nothing
+    assert replay.main([str(dc_copy), "--out", str(dc_copy / "pictures")]) == 1
+    assert "does not reproduce" in capsys.readouterr().err
+    assert not (dc_copy / "pictures").exists()
+
+
+def test_a_tampered_recorded_fitness_is_caught(dc_copy):
+    rewrite_champion(dc_copy, lambda a: a["fitness"].__setitem__(0, np.nextafter(a["fitness"][0], 1)))
+    with pytest.raises(replay.ReplayMismatch, match="front, developing W0 -> W_front"):
+        replay.replay_champion(replay.run_champion(dc_copy))
+
+
+def test_a_changed_simulator_configuration_is_caught(dc_copy):
+    path = dc_copy / runio.CONFIG
+    config = json.loads(path.read_text())
+    config["sim"]["steps"] = 61
+    path.write_text(json.dumps(config))
+    with pytest.raises(replay.ReplayMismatch):
+        replay.replay_champion(replay.run_champion(dc_copy))
+
+
+def test_the_command_writes_plots_series_and_an_animation(runs, tmp_path, capsys):
+    out = tmp_path / "pictures"
+    assert replay.main([str(runs["dc"]), "--out", str(out), "--every", "20", "--animate", "1"]) == 0
+    names = {p.name for p in out.iterdir()}
+    series = {f"timeseries-{e}-{k}.png" for e in ("front", "back") for k in ("static", "developing")}
+    assert {"trajectories.png", "walk-back.gif", replay.SUMMARY} | series <= names
+    for name in series | {"trajectories.png"}:
+        with Image.open(out / name) as image:
+            rgb = np.asarray(image.convert("RGB"))
+        assert (rgb.min(axis=-1) < 200).mean() > 0.01, name  # drawn on, not a white page
+    with Image.open(out / "walk-back.gif") as gif:
+        assert gif.n_frames == 3  # steps 0, 20, 40 of 60
+    summary = json.loads((out / replay.SUMMARY).read_text())
+    assert [s["fitness"] == s["recorded"] for s in summary["simulations"]] == [True] * 4
+    assert "walk-back.gif" in summary["files"]
+    assert "front  static W0" in capsys.readouterr().out
+
+
+def test_env_selection_and_default_out(runs, tmp_path):
+    run_dir = shutil.copytree(runs["control"], tmp_path / "control")
+    assert replay.main([str(run_dir), "--env", "1", "--no-animation"]) == 0
+    names = {p.name for p in (run_dir / "replay").iterdir()}
+    assert names == {"trajectories.png", "timeseries-back-static.png", replay.SUMMARY}
+
+
+def test_a_generation_champion_is_re_evolved_and_checked(runs, tmp_path):
+    table = evolution.load_table(runs["dc"])
+    champion = replay.run_champion(runs["dc"], generation=1)
+    replayed = replay.replay_champion(champion)
+    row = table[1]
+    assert [r.evaluation.fitness for r in replayed] == [row["fitness_front"], row["dev_fitness_front"],
+                                                         row["fitness_back"], row["dev_fitness_back"]]
+    # the last generation's champion is the run champion
+    last = replay.run_champion(runs["dc"], generation=len(table) - 1)
+    np.testing.assert_array_equal(last.genome, evolution.load_champion(runs["dc"]).genome)
+
+
+def test_a_generation_row_that_does_not_reproduce_is_caught(dc_copy):
+    path = dc_copy / runio.TABLE
+    table = evolution.load_table(dc_copy)
+    table["fitness_back"][1] += 1e-3
+    path.write_bytes(runio.csv_bytes(table))
+    with pytest.raises(replay.ReplayMismatch, match="does not reproduce"):
+        replay.run_champion(dc_copy, generation=1)
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--env", "2"], "environment 2 is not in this run"),
+    (["--generation", "99"], "generation 99 is not recorded"),
+])
+def test_bad_arguments_are_errors_that_say_why(runs, argv, message, capsys):
+    assert replay.main([str(runs["dc"]), *argv]) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_a_missing_run_is_an_error(tmp_path, capsys):
+    assert replay.main([str(tmp_path / "nothing")]) == 2
+    assert "no such file" in capsys.readouterr().err
