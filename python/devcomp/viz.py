@@ -18,6 +18,7 @@ from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 from matplotlib import animation
+from matplotlib.colors import to_rgba
 from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
@@ -264,7 +265,6 @@ _SUN = np.array([0.35, -0.55, 1.0]) / np.linalg.norm([0.35, -0.55, 1.0])
 
 def _shaded(colour, faces: np.ndarray) -> np.ndarray:
     """One RGBA per face, darker the further the face turns from the sun (two-sided)."""
-    from matplotlib.colors import to_rgba
     normal = np.cross(faces[:, 2] - faces[:, 0], faces[:, 3] - faces[:, 1])
     length = np.linalg.norm(normal, axis=1)
     cosine = np.abs(normal @ _SUN) / np.where(length > 0, length, 1)
