@@ -1,0 +1,180 @@
+"""Studies on the real core (short simulations, tiny budgets): local pool, Dask, interruption."""
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+import devcomp
+from devcomp import evolution, runio, study
+from devcomp.study import Cell, Study, run_status, run_study
+
+SHORT = devcomp.SimConfig(steps=20)
+TINY = Study(treatments=("dc", "control"), envs=(2,), seeds=(0, 1, 2), population=4, generations=6, sim=SHORT)
+
+
+def tree(root):
+    """{relative path: bytes} of every file below root."""
+    return {str(p.relative_to(root)): p.read_bytes() for p in sorted(root.rglob("*")) if p.is_file()}
+
+
+def stamps(root):
+    return {str(p.relative_to(root)): p.stat().st_mtime_ns for p in sorted(root.rglob("*")) if p.is_file()}
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    """The tiny study run once with the local pool: what every other way must reproduce."""
+    out = tmp_path_factory.mktemp("reference")
+    summary = run_study(TINY, out, workers=2)
+    assert not summary.failed and not summary.interrupted
+    return out
+
+
+def test_local_pool_runs_every_cell_in_the_experiments_format(reference, tmp_path):
+    runs = sorted(p.name for p in (reference / "runs").iterdir())
+    assert runs == sorted(c.name for c in TINY.cells()) and len(runs) == 6
+    for c in TINY.cells():
+        assert run_status(TINY, reference, c).state == "finished"
+    # a study's run directory is exactly what the experiment writes for that cell
+    alone = tmp_path / "alone"
+    evolution.run("dc", 2, 1, 4, 6, config=SHORT, out=alone)
+    assert tree(alone) == tree(reference / "runs" / "dc-E2-seed1")
+    assert json.loads((reference / "study.json").read_text())["seeds"] == [0, 1, 2]
+    log = study.read_log(reference)
+    assert sorted(r["run"] for r in log) == runs and {r["action"] for r in log} == {"started"}
+
+
+def test_dask_local_cluster_gives_byte_identical_run_directories(reference, tmp_path):
+    summary = run_study(TINY, tmp_path, workers=2, dask="local")
+    assert not summary.failed and len(summary.done) == 6
+    assert tree(tmp_path / "runs") == tree(reference / "runs")
+
+
+def test_rerun_skips_finished_runs_and_resumes_interrupted_ones(reference, tmp_path):
+    work = tmp_path / "study"
+    shutil.copytree(reference, work)
+    (work / "log.jsonl").unlink()
+    # dc seed 1: stopped after 2 of its 3 generations; control seed 2: never started;
+    # control seed 0: killed between writing its table and its champion (stale champion.npz)
+    shutil.rmtree(work / "runs" / "dc-E2-seed1")
+    evolution.run("dc", 2, 1, 4, 6, config=SHORT, out=work / "runs" / "dc-E2-seed1", stop_after=2)
+    shutil.rmtree(work / "runs" / "control-E2-seed2")
+    stale = tmp_path / "stale"
+    evolution.run("control", 2, 0, 4, 6, config=SHORT, out=stale, stop_after=1)
+    shutil.copy(stale / "champion.npz", work / "runs" / "control-E2-seed0" / "champion.npz")
+    assert run_status(TINY, work, Cell("control", 2, 0)).state == "partial"
+
+    untouched = ["dc-E2-seed0", "dc-E2-seed2", "control-E2-seed1"]
+    before = {name: stamps(work / "runs" / name) for name in untouched}
+    time.sleep(0.01)  # so that a rewrite would show in the nanosecond mtimes
+    summary = run_study(TINY, work, workers=2)
+    actions = {r["run"]: r["action"] for r in summary.done}
+    assert actions == {"dc-E2-seed0": "skipped", "dc-E2-seed2": "skipped", "control-E2-seed1": "skipped",
+                       "dc-E2-seed1": "resumed", "control-E2-seed2": "started", "control-E2-seed0": "resumed"}
+    log = {r["run"]: r for r in study.read_log(work)}
+    assert sorted(log) == ["control-E2-seed0", "control-E2-seed2", "dc-E2-seed1"]
+    assert log["dc-E2-seed1"]["from_generation"] == 2
+    for name in untouched:
+        assert stamps(work / "runs" / name) == before[name], name
+    assert tree(work / "runs") == tree(reference / "runs")
+
+
+def cli_study(out, *extra):
+    return [sys.executable, "-m", "devcomp.study", "run", "--preset", "tiny", "--population", "4",
+            "--generations", "16", "--steps", "150", "--checkpoint-every", "2", "--quiet",
+            "--out", str(out), *extra]
+
+
+@pytest.mark.parametrize("how", ["SIGKILL", "SIGTERM"])
+def test_a_killed_study_finishes_on_rerun_without_redoing_finished_runs(tmp_path, how):
+    """SIGKILL of the whole process group (the machine dies) or SIGTERM of the study process."""
+    out = tmp_path / "killed"
+    proc = subprocess.Popen(cli_study(out), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            start_new_session=True)
+    deadline = time.monotonic() + 60
+    while not study.read_log(out) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    first = study.read_log(out)
+    assert first, "no run finished within a minute"
+    if how == "SIGKILL":
+        os.killpg(proc.pid, signal.SIGKILL)
+    else:
+        proc.send_signal(signal.SIGTERM)
+    output = proc.communicate(timeout=60)[0].decode()
+    if how == "SIGTERM":
+        assert proc.returncode == 130 and "interrupted" in output, output
+    finished = {r["run"] for r in study.read_log(out)}
+    before = {name: stamps(out / "runs" / name) for name in finished}
+    assert len(finished) < 6, "the study ended before it was killed"
+
+    done = subprocess.run(cli_study(out), capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert f"{len(finished)} already finished" in done.stdout
+    for name in finished:
+        assert stamps(out / "runs" / name) == before[name], name
+    again = {r["run"] for r in study.read_log(out)} - finished
+    assert len(finished) + len(again) == 6
+
+    clean = tmp_path / "clean"
+    assert subprocess.run(cli_study(clean), capture_output=True, timeout=120).returncode == 0
+    assert tree(out / "runs") == tree(clean / "runs")
+
+
+def test_other_settings_are_refused(reference, tmp_path):
+    work = tmp_path / "s"
+    shutil.copytree(reference, work)
+    bigger = Study(**{**TINY.__dict__, "population": 5})
+    with pytest.raises(runio.RunDirError, match="other settings.*population 4 there, 5 here"):
+        run_study(bigger, work)
+    # a run directory left by other settings is named, not overwritten
+    (work / "study.json").unlink()
+    with pytest.raises(runio.RunDirError, match="dc-E2-seed0: a run of other settings"):
+        run_study(bigger, work)
+
+
+def test_the_grid_may_grow(reference, tmp_path):
+    work = tmp_path / "s"
+    shutil.copytree(reference, work)
+    more = Study(**{**TINY.__dict__, "seeds": (0, 1, 2, 3)})
+    summary = run_study(more, work, workers=1)
+    assert sorted(r["run"] for r in summary.done if r["action"] == "started") == \
+        ["control-E2-seed3", "dc-E2-seed3"]
+
+
+def test_one_study_process_at_a_time(tmp_path):
+    study.prepare(TINY, tmp_path)
+    lock = study._Lock(tmp_path)
+    try:
+        with pytest.raises(runio.RunDirError, match="another `study run` is working on it"):
+            run_study(TINY, tmp_path)
+    finally:
+        lock.release()
+
+
+@pytest.mark.parametrize("args,named", [
+    (["run", "--treatments", "dc", "nope", "--out", "x"], "argument --treatments: invalid choice: 'nope'"),
+    (["run", "--envs", "5", "--out", "x"], "envs must be an integer from 1 to 4, got 5"),
+    (["run", "--envs", "2", "2", "--out", "x"], "envs repeat a value: [2, 2]"),
+    (["run", "--seeds", "0", "--out", "x"], "argument --seeds: must be an integer at least 1, got 0"),
+    (["run", "--treatments", "dc", "--generations", "1", "--out", "x"], "generations must be at least 2 for dc"),
+    (["run", "--preset", "huge", "--out", "x"], "argument --preset: invalid choice"),
+])
+def test_bad_arguments_give_one_error_line(capsys, args, named):
+    with pytest.raises(SystemExit) as exit_:
+        study.main(args)
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and named in err.strip().splitlines()[-1]
+
+
+def test_presets():
+    paper = study.PRESETS["paper"]
+    assert (paper.population, paper.generations, paper.seeds) == (200, 1500, 100)
+    assert set(paper.treatments) == {"dc", "control", "random", "reverse-dc"} and paper.envs == (2, 3, 4)
+    # longest expected runs first: control and random simulate about twice what DC does at E = 2
+    assert study.cell_cost(TINY, Cell("control", 2, 0)) > study.cell_cost(TINY, Cell("dc", 2, 0))
