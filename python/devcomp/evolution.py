@@ -425,6 +425,15 @@ def _positive(name: str, value) -> int:
     return int(value)
 
 
+def _check_driving(checkpoint_every, progress, stop_after) -> None:
+    """Checked before anything is written, so a bad argument leaves no trace."""
+    _positive("checkpoint_every", checkpoint_every)
+    if stop_after is not None:
+        _positive("stop_after", stop_after)
+    if progress not in (None, "bar", "log"):
+        raise ValueError(f"progress must be None, 'bar' or 'log', got {progress!r}")
+
+
 def _target(treatment: Treatment, budget) -> int:
     budget = _positive("generations", budget)
     target = treatment.generations(budget)
@@ -447,6 +456,7 @@ def run(treatment: str = "dc", envs: int = 2, seed: int = 0, population: Optiona
     `out` (a run directory) is given. `progress`: None, "bar" (tqdm) or "log".
     `stop_after`: stop once that many generations are complete (resume later).
     """
+    _check_driving(checkpoint_every, progress, stop_after)
     t = make_treatment(treatment, envs)
     population = PRESETS["quick"].population if population is None else population
     budget = PRESETS["quick"].generations if generations is None else generations
@@ -475,6 +485,7 @@ def resume(run_dir, *, generations: Optional[int] = None, threads: Optional[int]
     `generations` (control-equivalent) may extend the run; default: its config.json.
     Everything is checked before any file is touched.
     """
+    _check_driving(checkpoint_every, progress, stop_after)
     run_dir = Path(run_dir)
     config_path = run_dir / runio.CONFIG
     saved = runio.read_json(config_path)
@@ -503,10 +514,7 @@ def resume(run_dir, *, generations: Optional[int] = None, threads: Optional[int]
 
 def _drive(evo: Evolution, target: int, run_config: dict, run_dir: Optional[Path],
            checkpoint_every: int, progress: Optional[str], stop_after: Optional[int]) -> RunResult:
-    checkpoint_every = _positive("checkpoint_every", checkpoint_every)
-    stop = target if stop_after is None else min(target, _positive("stop_after", stop_after))
-    if progress not in (None, "bar", "log"):
-        raise ValueError(f"progress must be None, 'bar' or 'log', got {progress!r}")
+    stop = target if stop_after is None else min(target, stop_after)
     report = _Progress(progress, evo, target)
     saved = None  # the generation last written to run_dir in this call
     try:

@@ -349,6 +349,19 @@ def test_written_files_load_back(tmp_path):
     assert not [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]
 
 
+@pytest.mark.parametrize("bad,message", [
+    (dict(checkpoint_every=0), "checkpoint_every must be a positive integer, got 0"),
+    (dict(stop_after=-1), "stop_after must be a positive integer, got -1"),
+    (dict(progress="loud"), "progress must be None, 'bar' or 'log', got 'loud'"),
+    (dict(generations=1), "generations must be at least 2 for dc"),
+])
+def test_bad_arguments_write_nothing(tmp_path, bad, message):
+    kwargs = {**dict(treatment="dc", envs=2, population=4, generations=4, out=tmp_path / "run"), **bad}
+    with pytest.raises(ValueError, match=message):
+        fast(**kwargs)
+    assert not (tmp_path / "run").exists()
+
+
 def test_a_fresh_run_refuses_a_directory_with_results(tmp_path):
     fast(treatment="dc", envs=2, population=4, generations=4, out=tmp_path)
     before = files(tmp_path)
