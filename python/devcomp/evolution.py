@@ -205,37 +205,33 @@ class Evolution:
         t, p = self.treatment, self.population
         n = len(t.simulations)
         previous = self.state
-        if previous is None:
-            genomes = initial_genomes(self.rng, p, t.sheets)
-            fitness, faults = np.empty((p, n)), np.empty((p, n), dtype=bool)
-            rerun = np.ones((p, n), dtype=bool)
-        elif t.heredity:
+        if previous is not None and t.heredity:
             m = mutate(previous.genomes, self.rng, p)
             genomes = m.children
             fitness, faults = previous.fitness[m.parent], previous.faults[m.parent]
             # a simulation depends only on the sheets it reads: re-run those of the mutated sheet
             rerun = m.changed[:, None] & t.uses[m.sheet] if self.reuse else np.ones((p, n), dtype=bool)
         else:
+            # generation 0, and every generation of random search: fresh draws
             genomes = initial_genomes(self.rng, p, t.sheets)
             fitness, faults = np.empty((p, n)), np.empty((p, n), dtype=bool)
             rerun = np.ones((p, n), dtype=bool)
         ran = self._simulate(genomes, rerun, fitness, faults)
+        generation_faults = int(faults.sum())
         scores = fitness.mean(axis=1)
-
         generation = 0 if previous is None else previous.generation + 1
         birth = np.full(p, generation, dtype=np.int64)
-        if previous is not None:
-            keep = select(previous.scores, scores, p)
-            genomes = np.concatenate([previous.genomes, genomes])[keep]
-            fitness = np.concatenate([previous.fitness, fitness])[keep]
-            generation_faults = int(faults.sum())
-            faults = np.concatenate([previous.faults, faults])[keep]
-            scores = np.concatenate([previous.scores, scores])[keep]
-            birth = np.concatenate([previous.birth, birth])[keep]
+
+        if previous is None:
+            keep = select(scores[:0], scores, p)
         else:
-            generation_faults = int(faults.sum())
-            keep = select(scores, scores[:0], p)
-            genomes, fitness, faults, scores = genomes[keep], fitness[keep], faults[keep], scores[keep]
+            # old parents first, so that on a tie the parent stays
+            keep = select(previous.scores, scores, p)
+            genomes, fitness, faults, scores, birth = (
+                np.concatenate([old, new]) for old, new in
+                ((previous.genomes, genomes), (previous.fitness, fitness), (previous.faults, faults),
+                 (previous.scores, scores), (previous.birth, birth)))
+        genomes, fitness, faults, scores, birth = genomes[keep], fitness[keep], faults[keep], scores[keep], birth[keep]
 
         evaluations = (0 if previous is None else previous.evaluations) + p * n
         simulations = (0 if previous is None else previous.simulations) + ran
