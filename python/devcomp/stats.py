@@ -1,0 +1,161 @@
+"""The statistics of a study: medians with bootstrap intervals, Mann-Whitney U, robust axis limits.
+
+Fitness is heavy tailed (1/d^2 is unbounded), so everything here is built on
+medians and ranks; means appear only where the paper used them (compression).
+Every bootstrap takes an explicit numpy Generator, so a report is deterministic.
+"""
+from __future__ import annotations
+
+import itertools
+import warnings
+from typing import Dict, List, NamedTuple, Sequence
+
+import numpy as np
+from scipy import stats as _scipy
+
+CONFIDENCE = 0.95
+
+
+class Estimate(NamedTuple):
+    value: float
+    low: float    # 95% bootstrap percentile interval; NaN with fewer than 2 values
+    high: float
+    n: int
+
+
+def _bootstrap(data: np.ndarray, statistic, rng: np.random.Generator, resamples: int):
+    """Percentile bootstrap along axis 0 of `data` (runs first), vectorised over the other axes.
+
+    Percentile rather than BCa: BCa's jackknife is undefined for the many tied
+    values a median of few runs has, and the percentile interval is what we can
+    state plainly.
+    """
+    with warnings.catch_warnings():
+        # a constant sample gives a degenerate (zero-width) interval; that is the right answer
+        warnings.simplefilter("ignore", getattr(_scipy, "DegenerateDataWarning", RuntimeWarning))
+        result = _scipy.bootstrap((data,), statistic, n_resamples=resamples, axis=0, vectorized=True,
+                                  confidence_level=CONFIDENCE, method="percentile", rng=rng,
+                                  batch=max(1, min(resamples, 2_000_000 // max(1, data.size))))
+    return result.confidence_interval.low, result.confidence_interval.high
+
+
+def _median(x, axis):
+    return np.median(x, axis=axis)
+
+
+def _mean(x, axis):
+    return np.mean(x, axis=axis)
+
+
+def median_ci(values: Sequence[float], rng: np.random.Generator, resamples: int = 10000) -> Estimate:
+    """Median of `values` with a 95% percentile-bootstrap interval."""
+    x = np.asarray(values, dtype=float)
+    if len(x) == 0:
+        return Estimate(float("nan"), float("nan"), float("nan"), 0)
+    median = float(np.median(x))
+    if len(x) < 2:
+        return Estimate(median, float("nan"), float("nan"), 1)
+    if np.all(x == x[0]):
+        return Estimate(median, median, median, len(x))
+    low, high = _bootstrap(x, _median, rng, resamples)
+    return Estimate(median, float(low), float(high), len(x))
+
+
+class Band(NamedTuple):
+    centre: np.ndarray   # (points,)
+    low: np.ndarray
+    high: np.ndarray
+
+
+def band(curves: np.ndarray, rng: np.random.Generator, statistic: str = "median",
+         resamples: int = 2000) -> Band:
+    """Per point, the median (or mean) over runs of `curves` (runs, points) with a 95% bootstrap band."""
+    curves = np.asarray(curves, dtype=float)
+    fn = {"median": _median, "mean": _mean}[statistic]
+    centre = fn(curves, axis=0)
+    if curves.shape[0] < 2:
+        nan = np.full(curves.shape[1], np.nan)
+        return Band(centre, nan, nan.copy())
+    low, high = _bootstrap(curves, fn, rng, resamples)
+    # a constant column has a zero-width band (scipy may return NaN for it)
+    constant = np.all(curves == curves[:1], axis=0)
+    low = np.where(constant, centre, low)
+    high = np.where(constant, centre, high)
+    return Band(centre, low, high)
+
+
+class Comparison(NamedTuple):
+    """A two-sided Mann-Whitney U test of sample a against sample b."""
+
+    a: str
+    b: str
+    n_a: int
+    n_b: int
+    median_a: float
+    median_b: float
+    u: float               # U of a: pairs (x in a, y in b) with x > y, ties counting 1/2
+    p: float               # two-sided, uncorrected
+    p_bonferroni: float    # p times the number of comparisons in its family, at most 1
+    common_language: float  # U / (n_a n_b): the chance a value of a beats one of b (ties 1/2)
+    rank_biserial: float   # 2 CL - 1, in [-1, 1]; positive when a tends to be larger
+
+
+def mann_whitney(a: Sequence[float], b: Sequence[float]) -> tuple:
+    """(U of a, two-sided p) from scipy.stats.mannwhitneyu (exact for small samples without ties)."""
+    result = _scipy.mannwhitneyu(np.asarray(a, float), np.asarray(b, float), alternative="two-sided")
+    return float(result.statistic), float(result.pvalue)
+
+
+def pairwise(samples: Dict[str, Sequence[float]], order: Sequence[str]) -> List[Comparison]:
+    """Every pair of the samples (in `order`), Bonferroni-corrected over the pairs compared.
+
+    Samples with fewer than 2 values are left out of the family (no test is possible).
+    """
+    names = [n for n in order if n in samples and len(samples[n]) >= 2]
+    pairs = list(itertools.combinations(names, 2))
+    family = len(pairs)
+    out = []
+    for a, b in pairs:
+        x, y = np.asarray(samples[a], float), np.asarray(samples[b], float)
+        u, p = mann_whitney(x, y)
+        cl = u / (len(x) * len(y))
+        out.append(Comparison(a, b, len(x), len(y), float(np.median(x)), float(np.median(y)), u, p,
+                              min(1.0, p * family), cl, 2 * cl - 1))
+    return out
+
+
+class Limits(NamedTuple):
+    low: float
+    high: float
+    below: int   # values under `low` (including non-positive values on a log axis)
+    above: int   # values over `high`
+    largest: float
+
+
+def robust_limits(values, log: bool = True, fence: float = 3.0) -> Limits:
+    """Axis limits that one blown-up value cannot stretch, and a count of what falls outside.
+
+    Limits are the extreme values unless they lie beyond `fence` interquartile
+    ranges outside the quartiles (in log10 space on a log axis); then the fence
+    is the limit and the values past it are counted, to be said on the plot.
+    """
+    v = np.asarray(values, dtype=float).ravel()
+    v = v[np.isfinite(v)]
+    if log:
+        nonpositive = int(np.sum(v <= 0))
+        v = v[v > 0]
+    else:
+        nonpositive = 0
+    if len(v) == 0:
+        return Limits(np.nan, np.nan, nonpositive, 0, np.nan)
+    t = np.log10(v) if log else v
+    q1, q3 = np.percentile(t, [25, 75])
+    spread = max(q3 - q1, 0.02 if log else 1e-12)
+    low, high = max(t.min(), q1 - fence * spread), min(t.max(), q3 + fence * spread)
+    pad = 0.05 * max(high - low, 0.02 if log else 1e-12)
+    below = nonpositive + int(np.sum(t < low))
+    above = int(np.sum(t > high))
+    low, high = low - pad, high + pad
+    if log:
+        low, high = 10 ** low, 10 ** high
+    return Limits(float(low), float(high), below, above, float(v.max()))

@@ -1,0 +1,97 @@
+"""The study statistics against values worked out by hand."""
+import math
+
+import numpy as np
+import pytest
+
+from devcomp import stats
+
+
+def rng(seed=0):
+    return np.random.default_rng(seed)
+
+
+def test_median_and_its_interval_for_two_values():
+    # resampling two values gives medians a, (a+b)/2, b with chances 1/4, 1/2, 1/4,
+    # so the 2.5% and 97.5% percentiles of the bootstrap distribution are a and b
+    e = stats.median_ci([0.1, 0.3], rng(), resamples=4000)
+    assert e.value == pytest.approx(0.2) and e.n == 2
+    assert (e.low, e.high) == (0.1, 0.3)
+
+
+def test_median_of_odd_and_even_samples_and_degenerate_cases():
+    assert stats.median_ci([0.5, 0.1, 0.3], rng()).value == 0.3
+    assert stats.median_ci([4.0, 1.0, 3.0, 2.0], rng()).value == 2.5
+    one = stats.median_ci([0.2], rng())
+    assert one.value == 0.2 and math.isnan(one.low) and math.isnan(one.high)
+    assert math.isnan(stats.median_ci([], rng()).value)
+    assert stats.median_ci([0.1] * 5, rng())[:3] == (0.1, 0.1, 0.1)
+
+
+def test_interval_is_seeded_and_inside_the_sample():
+    x = np.random.default_rng(5).lognormal(-2, 1, size=15)
+    a = stats.median_ci(x, rng(1), 2000)
+    assert a == stats.median_ci(x, rng(1), 2000)
+    assert a != stats.median_ci(x, rng(2), 2000)
+    assert x.min() <= a.low <= a.value <= a.high <= x.max()
+    # a heavy tail does not move the median or its interval: replace the largest value by 1e6
+    y = x.copy()
+    y[np.argmax(y)] = 1e6
+    b = stats.median_ci(y, rng(1), 2000)
+    assert b.value == a.value and b.high < 1
+
+
+def test_mann_whitney_separated_samples_exact_p_and_bonferroni():
+    samples = {"dc": [6, 7, 8, 9, 10], "control": [1, 2, 3, 4, 5], "random": [1.5, 2.5, 3.5]}
+    tests = {(c.a, c.b): c for c in stats.pairwise(samples, ["dc", "control", "random"])}
+    assert set(tests) == {("dc", "control"), ("dc", "random"), ("control", "random")}
+    c = tests[("dc", "control")]
+    # every dc value beats every control value: U = 25; exact two-sided p = 2 / C(10, 5) = 2/252
+    assert c.u == 25 and c.p == pytest.approx(2 / 252)
+    assert c.p_bonferroni == pytest.approx(3 * 2 / 252)
+    assert (c.common_language, c.rank_biserial) == (1.0, 1.0)
+    assert (c.median_a, c.median_b, c.n_a, c.n_b) == (8, 3, 5, 5)
+    # control 1..5 against random 1.5, 2.5, 3.5: 1 beats none, 2 one, 3 two, 4 and 5 three: U = 9
+    d = tests[("control", "random")]
+    by_hand = sum((x > y) + 0.5 * (x == y) for x in samples["control"] for y in samples["random"])
+    assert by_hand == 9 and d.u == 9 and d.common_language == pytest.approx(9 / 15)
+    assert d.p_bonferroni == 1.0  # 3 x p clipped at 1
+
+
+def test_mann_whitney_exact_small_case_and_ties():
+    u, p = stats.mann_whitney([1, 2, 3], [4, 5, 6])
+    assert (u, p) == (0.0, pytest.approx(2 / 20))  # the two extreme rankings of C(6, 3) = 20
+    c, = stats.pairwise({"a": [1, 2, 2], "b": [2, 3]}, ["a", "b"])
+    # pairs: 1<2, 1<3, 2=2 (1/2), 2<3, 2=2 (1/2), 2<3 -> U = 1; one pair, so no correction
+    assert c.u == 1.0 and c.common_language == pytest.approx(1 / 6)
+    assert c.rank_biserial == pytest.approx(2 / 6 - 1) and c.p_bonferroni == c.p
+
+
+def test_samples_too_small_are_left_out_of_the_family():
+    tests = stats.pairwise({"a": [1, 2, 3], "b": [4, 5, 6], "c": [1.0]}, ["a", "b", "c"])
+    assert [(t.a, t.b) for t in tests] == [("a", "b")] and tests[0].p_bonferroni == tests[0].p
+
+
+def test_band_is_the_median_per_point_with_zero_width_where_constant():
+    curves = np.array([[0.1, 0.2, 0.5], [0.1, 0.4, 0.7], [0.1, 0.3, 0.6], [0.1, 0.9, 0.8]])
+    b = stats.band(curves, rng(), "median", 1000)
+    np.testing.assert_array_equal(b.centre, np.median(curves, axis=0))
+    assert b.low[0] == b.high[0] == 0.1
+    assert np.all(b.low <= b.centre) and np.all(b.centre <= b.high)
+    m = stats.band(curves, rng(), "mean", 1000)
+    np.testing.assert_allclose(m.centre, curves.mean(axis=0))
+    single = stats.band(curves[:1], rng())
+    assert np.all(np.isnan(single.low))
+
+
+def test_robust_limits_clip_one_blow_up_and_say_so():
+    values = [0.10, 0.105, 0.11, 0.095, 0.12, 0.09, 1e5]
+    lim = stats.robust_limits(values)
+    assert lim.above == 1 and lim.below == 0 and lim.largest == 1e5
+    assert 0.12 < lim.high < 1 and lim.low < 0.09
+    tame = stats.robust_limits([0.1, 0.11, 0.12, 0.13])
+    assert (tame.above, tame.below) == (0, 0) and tame.low < 0.1 and tame.high > 0.13
+    faulted = stats.robust_limits([0.1, 0.11, 0.0])  # a faulted run scores 0: not on a log axis
+    assert faulted.below == 1
+    linear = stats.robust_limits([1.0, 1.1, 0.9, 1.05, -50.0], log=False)
+    assert linear.below == 1 and linear.low > -50

@@ -1,0 +1,200 @@
+"""`study analyze`: the paper's table, tests, faults and figures, on a synthetic study with known
+answers and end to end on a real tiny study."""
+import csv
+import io
+import math
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import devcomp
+from devcomp import report, study
+from devcomp.report import Group, Results
+from devcomp.study import Study, run_study
+
+SHORT = devcomp.SimConfig(steps=20)
+
+
+def synthetic_table(generations, per_generation, fitness_min, fitness_max, faults=0, developmental=False):
+    dtype = [("generation", "i8"), ("evaluations", "i8"), ("simulations", "i8"), ("fitness_min", "f8"),
+             ("fitness_max", "f8"), ("compression", "f8"), ("faults", "i8")]
+    g = np.arange(generations)
+    t = np.zeros(generations, dtype=dtype)
+    t["generation"], t["evaluations"] = g, (g + 1) * per_generation
+    t["simulations"] = t["evaluations"] // (2 if developmental else 1)
+    t["fitness_min"] = np.linspace(fitness_min / 2, fitness_min, generations)
+    t["fitness_max"] = np.linspace(fitness_max / 2, fitness_max, generations)
+    t["compression"] = np.linspace(3, 1, generations) if developmental else np.nan
+    t["faults"][-1] = faults
+    return t
+
+
+def synthetic(tmp_path, blow_up=False) -> Results:
+    """Three treatments at E = 2 with run champions chosen so every statistic is known:
+    DC's worst-environment fitness is above every control and random run (Mann-Whitney U = 25)."""
+    s = Study(("dc", "control", "random"), (2,), (0, 1, 2, 3, 4), population=4, generations=20, sim=SHORT)
+    worst = {"dc": [0.11, 0.12, 0.13, 0.14, 0.15], "control": [0.05, 0.06, 0.07, 0.08, 0.09],
+             "random": [0.055, 0.065, 0.075, 0.085, 0.095]}
+    groups = {}
+    for t, values in worst.items():
+        g = Group(t, 2, ("front", "back"))
+        developmental = t == "dc"
+        for seed, w in enumerate(values):
+            best = 0.2 + seed / 100
+            if blow_up and t == "control" and seed == 4:
+                best = 1e4  # one flung robot
+            g.seeds.append(seed)
+            g.champion_fitness.append(np.array([best, w]))
+            g.champion_faulted.append(t == "random" and seed == 0)
+            g.tables.append(synthetic_table(10 if developmental else 20, 16 if developmental else 8, w, best,
+                                            faults=3 if t == "random" else 0, developmental=developmental))
+        groups[(t, 2)] = g
+    log = [{"run": f"{t}-E2-seed{k}", "seconds": 2.0, "threads": 1, "simulations": 40, "action": "started"}
+           for t in worst for k in range(5)]
+    return Results(s, tmp_path / "synthetic", groups, {"finished": 15, "partial": 1, "new": 2}, log)
+
+
+def rows(path):
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+def test_table_has_the_known_medians_and_the_papers_numbers(tmp_path):
+    out = report.write_report(synthetic(tmp_path), tmp_path / "report", resamples=2000)
+    table = {r["treatment"]: r for r in rows(out / "table.csv")}
+    assert list(table) == ["dc", "control", "random"]  # the report's treatment order
+    assert float(table["dc"]["median_min"]) == 0.13
+    assert float(table["control"]["median_min"]) == 0.07
+    assert float(table["random"]["median_min"]) == 0.075
+    assert float(table["dc"]["median_max"]) == 0.22
+    assert float(table["dc"]["std_min"]) == pytest.approx(np.std([0.11, 0.12, 0.13, 0.14, 0.15], ddof=1))
+    for r in table.values():
+        assert float(r["min_ci_low"]) <= float(r["median_min"]) <= float(r["min_ci_high"])
+        assert r["runs"] == "5"
+    assert (table["dc"]["paper_median_min"], table["control"]["paper_median_min"]) == ("0.1103", "0.0781")
+    assert table["dc"]["paper_median_max"] == "0.19" and table["random"]["paper_median_max"] == ""
+    md = (out / "table.md").read_text()
+    assert md.startswith("| E | treatment | runs | median_min |") and md.count("\n") == 5
+
+
+def test_mann_whitney_table_known_outcome_with_bonferroni(tmp_path):
+    out = report.write_report(synthetic(tmp_path), tmp_path / "report", resamples=1000)
+    tests = {(r["a"], r["b"]): r for r in rows(out / "tests.csv")}
+    assert list(tests) == [("dc", "control"), ("dc", "random"), ("control", "random")]
+    dc_control = tests[("dc", "control")]
+    assert float(dc_control["U"]) == 25 and float(dc_control["p"]) == pytest.approx(2 / 252)
+    assert float(dc_control["p_bonferroni"]) == pytest.approx(3 * 2 / 252)
+    assert dc_control["pairs"] == "3" and float(dc_control["rank_biserial"]) == 1.0
+    # control 0.05..0.09 against random 0.055..0.095: control wins 10 of the 25 pairs
+    assert float(tests[("control", "random")]["U"]) == 10
+    assert float(tests[("control", "random")]["common_language"]) == pytest.approx(0.4)
+    assert float(tests[("control", "random")]["p_bonferroni"]) == 1.0
+
+
+def test_faults_and_cost(tmp_path):
+    out = report.write_report(synthetic(tmp_path), tmp_path / "report", resamples=1000)
+    faults = {r["treatment"]: r for r in rows(out / "faults.csv")}
+    assert faults["random"]["faulted_evaluations"] == "15" and faults["random"]["runs_with_faults"] == "5"
+    assert faults["random"]["champions_with_faults"] == "1" and faults["dc"]["faulted_evaluations"] == "0"
+    assert faults["control"]["evaluations"] == str(5 * 20 * 8)
+    cost = rows(out / "cost.csv")
+    ours = {r["treatment"]: r for r in cost if r["grid"] == "this study"}
+    # 2 s for 40 simulations of 20 steps: 50 ms each
+    assert float(ours["dc"]["core_ms_per_simulation"]) == pytest.approx(50.0)
+    assert float(ours["dc"]["simulated_share"]) == 0.5 and float(ours["control"]["simulated_share"]) == 1.0
+    paper = [r for r in cost if r["grid"] == "paper preset (estimate)"]
+    assert len(paper) == 12  # 4 treatments x E = 2, 3, 4
+    control_e2 = next(r for r in paper if r["treatment"] == "control" and r["E"] == "2")
+    # 100 runs x 1500 x 200 x 2 simulations x share 1 x 50 ms x (1000 / 20 steps) / 3600 s
+    assert float(control_e2["core_hours"]) == pytest.approx(100 * 1500 * 200 * 2 * 0.05 * 50 / 3600)
+
+
+def test_report_says_how_many_runs_and_compares_with_the_paper(tmp_path):
+    out = report.write_report(synthetic(tmp_path), tmp_path / "report", resamples=1000)
+    text = (out / "report.md").read_text()
+    assert "**15 of 18 finished** (1 partial, 2 not started)" in text
+    assert "| 2 | DC | 5 | 0.1300 [" in text and "0.1103 +/- 0.0240" in text
+    assert "| 2 | DC vs control | 5, 5 | 0.1300, 0.0700 | 25 | 0.0079 | 0.0238 | 1.00 | +1.00 |" in text
+    for figure in ("fitness", "compression", "champions"):
+        assert f"![{figure}]({figure}.png)" in text
+    assert "No DC against reverse DC figure" in text
+    assert "No axis was clipped" in text
+    assert "core-hours" in text
+
+
+def test_one_blown_up_run_is_clipped_and_named(tmp_path):
+    out = report.write_report(synthetic(tmp_path, blow_up=True), tmp_path / "report", resamples=1000)
+    text = (out / "report.md").read_text()
+    assert "champion boxplots, E=2: clipped: 1 value(s) above the axis (largest 1e+04)" in text
+    svg = (out / "champions.svg").read_text()
+    assert "clipped: 1 value(s) above the axis" in svg
+    # the median is robust: the table does not move
+    table = {r["treatment"]: r for r in rows(out / "table.csv")}
+    assert float(table["control"]["median_max"]) == 0.22
+
+
+def svg_text(path):
+    return Path(path).read_text()
+
+
+def test_figures_have_their_panels_and_labels(tmp_path):
+    out = report.write_report(synthetic(tmp_path), tmp_path / "report", resamples=1000)
+    for name in ("fitness", "compression", "champions"):
+        assert (out / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    fitness = svg_text(out / "fitness.svg")
+    for label in ("E = 2: best environment", "E = 2: worst environment", "evaluations (nominal simulations)",
+                  "DC (n=5)", "control (n=5)", "random (n=5)", "standing still",
+                  "min fitness (static), median, 95% CI", "max fitness (static), median, 95% CI"):
+        assert label in fitness, label
+    compression = svg_text(out / "compression.svg")
+    assert "DC (n=5)" in compression and "control (n=5)" not in compression
+    champions = svg_text(out / "champions.svg")
+    assert "E = 2: run champions per environment" in champions and "front" in champions
+
+
+@pytest.fixture(scope="module")
+def real_study(tmp_path_factory):
+    """All four treatments at E = 2, 3 seeds, on the real core with 20-step simulations."""
+    out = tmp_path_factory.mktemp("study")
+    s = Study(("dc", "control", "random", "reverse-dc"), (2,), (0, 1, 2), population=4, generations=6, sim=SHORT)
+    assert not run_study(s, out, workers=2).failed
+    return out
+
+
+def test_analyze_a_real_study_end_to_end_and_deterministically(real_study, tmp_path, capsys):
+    assert study.main(["analyze", str(real_study), "--resamples", "500"]) == 0
+    assert "report in" in capsys.readouterr().out
+    out = real_study / "report"
+    names = sorted(p.name for p in out.iterdir())
+    expected = [f"{n}.{x}" for n in ("champions", "compression", "dc-vs-reverse-dc", "fitness") for x in ("png", "svg")]
+    expected += [f"{n}.{x}" for n in ("cost", "faults", "table", "tests") for x in ("csv", "md")] + ["report.md"]
+    assert names == sorted(expected)
+    table = rows(out / "table.csv")
+    assert [(r["E"], r["treatment"], r["runs"]) for r in table] == \
+        [("2", "dc", "3"), ("2", "reverse-dc", "3"), ("2", "control", "3"), ("2", "random", "3")]
+    assert len(rows(out / "tests.csv")) == 6  # C(4, 2) pairs, Bonferroni over 6
+    assert {r["pairs"] for r in rows(out / "tests.csv")} == {"6"}
+    text = (out / "report.md").read_text()
+    assert "**12 of 12 finished**" in text and "![dc-vs-reverse-dc](dc-vs-reverse-dc.png)" in text
+    dvr = svg_text(out / "dc-vs-reverse-dc.svg")
+    assert "DC against reverse DC, E = 2: worst environment" in dvr and "reverse DC (n=3)" in dvr
+    # the same study and seed give the same bytes, figures included
+    again = tmp_path / "again"
+    study.main(["analyze", str(real_study), "--resamples", "500", "--out", str(again)])
+    for name in names:
+        assert (again / name).read_bytes() == (out / name).read_bytes(), name
+
+
+def test_analysis_of_an_unfinished_study_says_so(real_study, tmp_path):
+    partial = tmp_path / "partial"
+    shutil.copytree(real_study, partial)
+    shutil.rmtree(partial / "report", ignore_errors=True)
+    (partial / "runs" / "dc-E2-seed0" / "champion.npz").unlink()   # looks killed mid-write
+    shutil.rmtree(partial / "runs" / "random-E2-seed2")             # never started
+    out = report.analyze(partial, resamples=500)
+    text = (out / "report.md").read_text()
+    assert "**10 of 12 finished** (1 partial, 1 not started)" in text
+    assert {r["treatment"]: r["runs"] for r in rows(out / "table.csv")} == \
+        {"dc": "2", "reverse-dc": "3", "control": "3", "random": "2"}
