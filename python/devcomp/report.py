@@ -78,6 +78,7 @@ class Results:
     groups: Dict[Tuple[str, int], Group]
     states: Dict[str, int]            # finished / partial / new: counts over the grid
     log: List[dict]
+    problems: List[str] = field(default_factory=list)  # runs that could not be read, and why
 
     @property
     def treatments(self) -> List[str]:
@@ -88,23 +89,30 @@ def collect(study_dir) -> Results:
     """Read a study: its definition, every finished run's champion and table, the run log."""
     study_dir = Path(study_dir)
     s = study_mod.load_study(study_dir)
-    groups, states = {}, {"finished": 0, "partial": 0, "new": 0}
+    groups, states, problems = {}, {"finished": 0, "partial": 0, "new": 0}, []
     for t in s.treatments:
         for e in s.envs:
             groups[(t, e)] = Group(t, e, make_treatment(t, e).env_names)
     for cell in s.cells():
-        status = study_mod.run_status(s, study_dir, cell)
+        d = study_mod.run_dir(study_dir, cell)
+        try:
+            status = study_mod.run_status(s, study_dir, cell)
+            if status.state == "finished":
+                champion, table = evolution.load_champion(d), evolution.load_table(d)
+        except RunDirError as exc:
+            # one damaged run must not hide the others; the report names it
+            states["partial"] += 1
+            problems.append(str(exc))
+            continue
         states[status.state] += 1
         if status.state != "finished":
             continue
-        d = study_mod.run_dir(study_dir, cell)
-        champion = evolution.load_champion(d)
         g = groups[(cell.treatment, cell.envs)]
         g.seeds.append(cell.seed)
         g.champion_fitness.append(np.asarray(champion.env_fitness, float))
         g.champion_faulted.append(bool(np.any(champion.faults)))
-        g.tables.append(evolution.load_table(d))
-    return Results(s, study_dir, groups, states, study_mod.read_log(study_dir))
+        g.tables.append(table)
+    return Results(s, study_dir, groups, states, study_mod.read_log(study_dir), problems)
 
 
 # ---------------------------------------------------------------- tables
@@ -440,13 +448,15 @@ class Figures:
 
 
 def _plain_log_ticks(ax) -> None:
-    # fitness spans less than a decade: 0.105, not 1.05 x 10^-1
-    from matplotlib.ticker import FuncFormatter
+    """Fitness often spans less than a decade, where a log axis gets one tick or none:
+    put evenly spaced plain ticks (0.105, not 1.05 x 10^-1) on such a narrow log axis."""
+    from matplotlib.ticker import FuncFormatter, MaxNLocator, NullLocator
     plain = FuncFormatter(lambda v, _: f"{v:.3g}")
-    ax.yaxis.set_major_formatter(plain)
     low, high = ax.get_ylim()
     if high / low < 20:
-        ax.yaxis.set_minor_formatter(plain)
+        ax.yaxis.set_major_locator(MaxNLocator(7))
+        ax.yaxis.set_minor_locator(NullLocator())
+    ax.yaxis.set_major_formatter(plain)
 
 
 def stand_still_fitness(config: SimConfig, envs: int) -> float:
@@ -501,6 +511,9 @@ def report_markdown(results: Results, tables: Dict[str, Table], cost: dict, figu
               f" of the paper's.",
               f"- Runs: **{results.states['finished']} of {total} finished** ({results.states['partial']} partial, "
               f"{results.states['new']} not started). Only finished runs are analysed.", ""]
+    if results.problems:
+        lines += ["Runs that could not be read (counted as partial):", ""]
+        lines += [f"- {p}" for p in results.problems] + [""]
     lines += ["## The paper's table: run champions' minimum (and maximum) fitness", "",
               "Median over runs of the run champion's non-developmental fitness in its worst environment, with a "
               f"95% percentile-bootstrap interval ({resamples} resamples, seed {seed}); `std` is the standard "

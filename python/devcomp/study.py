@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import fcntl
 import json
+import multiprocessing
 import os
 import signal
 import socket
@@ -27,9 +28,7 @@ import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Dict, List, NamedTuple, Optional, Sequence
-
-import multiprocessing
+from typing import Dict, List, NamedTuple, Optional
 
 import numpy as np
 
@@ -342,7 +341,7 @@ def run_study(study: Study, study_dir, *, workers: Optional[int] = None, threads
     prepare(study, study_dir)
     lock = _Lock(study_dir)
     try:
-        statuses = {c: run_status(study, study_dir, c) for c in study.cells()}
+        statuses = {c: _status_or_retry(study, study_dir, c) for c in study.cells()}
         todo = sorted((c for c in study.cells() if statuses[c].state != "finished"),
                       key=lambda c: -cell_cost(study, c))
         finished = [c for c in study.cells() if statuses[c].state == "finished"]
@@ -394,6 +393,16 @@ def run_study(study: Study, study_dir, *, workers: Optional[int] = None, threads
         lock.release()
 
 
+def _status_or_retry(study: Study, study_dir: Path, cell: Cell) -> RunStatus:
+    """A run whose files cannot be read is still handed to a worker: it meets the same
+    error there and is reported as failed by name, while the other runs go on."""
+    try:
+        return run_status(study, study_dir, cell)
+    except RunDirError:
+        target = make_treatment(cell.treatment, cell.envs).generations(study.generations)
+        return RunStatus("partial", 0, target)
+
+
 class _PoolRunner:
     """A local pool of spawned processes (a fresh interpreter: no forked threads or ODE state)."""
 
@@ -435,6 +444,9 @@ class _DaskRunner:
             self.cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                                         dashboard_address=None)
             self.client = Client(self.cluster)
+        elif address.endswith(".json"):
+            # `dask scheduler --scheduler-file FILE` on a cluster writes its address there
+            self.client = Client(scheduler_file=address)
         else:
             self.client = Client(address)
 
@@ -612,7 +624,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--threads", type=_integer(1), metavar="N",
                    help="simulator threads per run (default: cores / workers locally, 1 on Dask)")
     r.add_argument("--dask", metavar="ADDRESS",
-                   help="run on a Dask scheduler (tcp://host:8786), or 'local' for a LocalCluster")
+                   help="run on a Dask scheduler: its address (tcp://host:8786), a scheduler file "
+                        "(written by `dask scheduler --scheduler-file FILE.json`), or 'local' for a "
+                        "LocalCluster of --workers processes")
     r.add_argument("--checkpoint-every", type=_integer(1), default=10, metavar="K")
     r.add_argument("--quiet", action="store_true", help="plain log lines instead of a progress bar "
                    "(also the default when stderr is not a terminal)")

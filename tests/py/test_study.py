@@ -131,10 +131,25 @@ def test_other_settings_are_refused(reference, tmp_path):
     bigger = Study(**{**TINY.__dict__, "population": 5})
     with pytest.raises(runio.RunDirError, match="other settings.*population 4 there, 5 here"):
         run_study(bigger, work)
-    # a run directory left by other settings is named, not overwritten
+    # a run directory left by other settings is named as failed, not overwritten
     (work / "study.json").unlink()
-    with pytest.raises(runio.RunDirError, match="dc-E2-seed0: a run of other settings"):
-        run_study(bigger, work)
+    before = tree(work / "runs")
+    summary = run_study(bigger, work, workers=2)
+    assert sorted(summary.failed) == sorted(c.name for c in TINY.cells())
+    assert "dc-E2-seed0: a run of other settings (population 4, the study's 5)" in summary.failed["dc-E2-seed0"]
+    assert tree(work / "runs") == before
+
+
+def test_a_damaged_run_is_reported_by_name_and_the_others_go_on(reference, tmp_path):
+    work = tmp_path / "s"
+    shutil.copytree(reference, work)
+    shutil.rmtree(work / "runs" / "dc-E2-seed2")
+    (work / "runs" / "control-E2-seed1" / "champion.npz").write_bytes(b"garbage")
+    summary = run_study(TINY, work, workers=2)
+    assert list(summary.failed) == ["control-E2-seed1"]
+    assert "champion.npz: corrupt or truncated" in summary.failed["control-E2-seed1"]
+    assert [r["run"] for r in summary.done if r["action"] == "started"] == ["dc-E2-seed2"]
+    assert study.main(["run", "--out", str(work), "--quiet"]) == 1
 
 
 def test_the_grid_may_grow(reference, tmp_path):

@@ -1,8 +1,6 @@
 """`study analyze`: the paper's table, tests, faults and figures, on a synthetic study with known
 answers and end to end on a real tiny study."""
 import csv
-import io
-import math
 import shutil
 from pathlib import Path
 
@@ -193,8 +191,10 @@ def test_analysis_of_an_unfinished_study_says_so(real_study, tmp_path):
     shutil.rmtree(partial / "report", ignore_errors=True)
     (partial / "runs" / "dc-E2-seed0" / "champion.npz").unlink()   # looks killed mid-write
     shutil.rmtree(partial / "runs" / "random-E2-seed2")             # never started
+    (partial / "runs" / "control-E2-seed1" / "generations.csv").write_text("generation\nx\n")  # damaged
     out = report.analyze(partial, resamples=500)
     text = (out / "report.md").read_text()
-    assert "**10 of 12 finished** (1 partial, 1 not started)" in text
+    assert "**9 of 12 finished** (2 partial, 1 not started)" in text
+    assert "control-E2-seed1/generations.csv: corrupt" in text
     assert {r["treatment"]: r["runs"] for r in rows(out / "table.csv")} == \
-        {"dc": "2", "reverse-dc": "3", "control": "3", "random": "2"}
+        {"dc": "2", "reverse-dc": "3", "control": "2", "random": "2"}
