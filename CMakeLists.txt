@@ -33,7 +33,7 @@ target_compile_options(devcomp_core PRIVATE -Wall -Wextra -ffp-contract=off)
 set_target_properties(devcomp_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 if(DEVCOMP_BUILD_PYTHON)
-  find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
+  find_package(Python 3.10 REQUIRED COMPONENTS Interpreter Development.Module)
   find_package(pybind11 CONFIG REQUIRED)
   pybind11_add_module(_core MODULE python/src/_core.cpp)
   target_link_libraries(_core PRIVATE devcomp_core)
