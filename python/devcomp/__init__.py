@@ -1,39 +1,35 @@
-"""devcomp: developmental compression against catastrophic forgetting (Beaulieu, Kriegman, Bongard, GECCO 2018)."""
-from importlib.metadata import PackageNotFoundError, version as _version
+"""devcomp: developmental compression against catastrophic forgetting (Beaulieu, Kriegman, Bongard, GECCO 2018).
 
-from . import evolution
-from .evolution import PRESETS, RunDirError, load_champion, load_table
-from .sim import (
-    ENVIRONMENTS,
-    BatchResult,
-    Environment,
-    Evaluation,
-    SimConfig,
-    evaluate,
-    evaluate_batch,
-)
+`devcomp.sim` simulates (the native core), `devcomp.evolution` evolves,
+`devcomp.study` runs and analyses many runs, `devcomp.viz` draws (imported on
+its own, so that `import devcomp` needs no matplotlib).
+"""
+from importlib.metadata import PackageNotFoundError, version as _version
 
 try:
     __version__ = _version("devcomp")
 except PackageNotFoundError:  # running from a source tree that was never installed
     __version__ = "0+unknown"
 
+from . import evolution
+from .evolution import PRESETS, RunDirError, load_champion, load_table
+from .sim import ENVIRONMENTS, BatchResult, Environment, Evaluation, SimConfig, evaluate, evaluate_batch
 from .treatments import TREATMENTS, make_treatment
 
 __all__ = [
+    "BatchResult",
     "ENVIRONMENTS",
+    "Environment",
+    "Evaluation",
     "PRESETS",
     "RunDirError",
+    "SimConfig",
     "TREATMENTS",
+    "evaluate",
+    "evaluate_batch",
     "evolution",
     "load_champion",
     "load_table",
     "make_treatment",
-    "BatchResult",
-    "Environment",
-    "Evaluation",
-    "SimConfig",
-    "evaluate",
-    "evaluate_batch",
     "__version__",
 ]
