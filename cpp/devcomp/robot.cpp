@@ -8,14 +8,11 @@ namespace devcomp {
 
 namespace {
 
-constexpr double kL = 0.1;    // leg segment length, torso side
-constexpr double kR = 0.02;   // capsule radius, L / 5
-constexpr double kMass = 1.0; // every body, the light box included
+constexpr double kMass = 1.0;  // every body, the light box included
 
 // Body centres and axes exactly as the spec's tables write them (torso at
 // z = L + R = 0.12, lower legs at 0.07 so the feet start touching z = 0).
 constexpr double kTorsoCentre[3] = {0, 0, 0.12};
-constexpr double kTorsoSize[3] = {0.1, 0.1, 0.04};
 
 // Capsule bodies 1..8: centre and long axis.
 struct CapsuleSpec {
@@ -33,25 +30,14 @@ constexpr CapsuleSpec kCapsules[8] = {
     {{0, -0.15, 0.07}, {0, 0, 1}},   // 8 lower leg -y
 };
 
-// Hinges 0..7: the bodies they join, anchor and axis.
-struct HingeSpec {
-  int body1, body2;
-  double anchor[3];
-  double axis[3];
-};
-constexpr HingeSpec kHinges[kMotors] = {
-    {0, 3, {0, 0.05, 0.12}, {-1, 0, 0}},
-    {3, 7, {0, 0.15, 0.12}, {-1, 0, 0}},
-    {0, 4, {0, -0.05, 0.12}, {-1, 0, 0}},
-    {4, 8, {0, -0.15, 0.12}, {-1, 0, 0}},
-    {0, 1, {0.05, 0, 0.12}, {0, -1, 0}},
-    {1, 5, {0.15, 0, 0.12}, {0, -1, 0}},
-    {0, 2, {-0.05, 0, 0.12}, {0, -1, 0}},
-    {2, 6, {-0.15, 0, 0.12}, {0, -1, 0}},
-};
-
-// Touch sensor of each lower-leg body 5..8 (sensor neurons 0..3 sit on bodies 7, 8, 5, 6).
-constexpr int kTouchSensorOfBody[kBodies] = {-1, -1, -1, -1, -1, 2, 3, 0, 1, -1};
+// The inverse of kTouchBodies: the touch sensor of each body, -1 for none.
+constexpr std::array<int, kBodies> touch_sensor_of_body() {
+  std::array<int, kBodies> sensor{};
+  for (int& s : sensor) s = -1;
+  for (int k = 0; k < kTouchSensors; ++k) sensor[kTouchBodies[k]] = k;
+  return sensor;
+}
+constexpr std::array<int, kBodies> kTouchSensorOfBody = touch_sensor_of_body();
 
 constexpr int kLightBox = kRobotBodies;
 
@@ -76,11 +62,11 @@ Robot::Robot(int environment, const SimConfig& config)
   dWorldSetGravity(world_, 0, 0, config_.gravity);
   dCreatePlane(space_, 0, 0, 1, 0);
 
-  add_box(0, kTorsoCentre, kTorsoSize);
+  add_box(0, kTorsoCentre, kTorsoSize.data());
   for (int i = 0; i < 8; ++i) add_capsule(i + 1, kCapsules[i].centre, kCapsules[i].axis);
 
   for (int j = 0; j < kMotors; ++j) {
-    const HingeSpec& h = kHinges[j];
+    const Hinge& h = kHinges[j];
     dJointID joint = dJointCreateHinge(world_, nullptr);
     dJointAttach(joint, bodies_[h.body1], bodies_[h.body2]);
     dJointSetHingeAnchor(joint, h.anchor[0], h.anchor[1], h.anchor[2]);
@@ -125,10 +111,10 @@ void Robot::add_capsule(int index, const double* centre, const double* axis) {
   dBodySetRotation(body, rotation);
   dMass mass;
   // Direction 1 (body x) while the geom lies along body z: the published inertia quirk, kept.
-  dMassSetCapsule(&mass, 1, 1, kR, kL);
+  dMassSetCapsule(&mass, 1, 1, kCapsuleRadius, kCapsuleLength);
   dMassAdjust(&mass, kMass);
   dBodySetMass(body, &mass);
-  dGeomID geom = dCreateCapsule(space_, kR, kL);
+  dGeomID geom = dCreateCapsule(space_, kCapsuleRadius, kCapsuleLength);
   dGeomSetBody(geom, body);
   dGeomSetData(geom, &body_tags_[index]);
   bodies_[index] = body;

@@ -11,6 +11,31 @@
 
 namespace devcomp {
 
+// The robot's shape (spec section 2), public so that drawings use the same numbers.
+inline constexpr std::array<double, 3> kTorsoSize = {0.1, 0.1, 0.04};
+inline constexpr double kCapsuleRadius = 0.02;  // L / 5
+inline constexpr double kCapsuleLength = 0.1;   // L, between the cap centres, along body z
+
+// Hinge j joins body1 to body2 (spec section 3); its motor is motor neuron j.
+struct Hinge {
+  int body1, body2;
+  double anchor[3];
+  double axis[3];
+};
+inline constexpr Hinge kHinges[kMotors] = {
+    {0, 3, {0, 0.05, 0.12}, {-1, 0, 0}},  // hip +y
+    {3, 7, {0, 0.15, 0.12}, {-1, 0, 0}},  // knee +y
+    {0, 4, {0, -0.05, 0.12}, {-1, 0, 0}}, // hip -y
+    {4, 8, {0, -0.15, 0.12}, {-1, 0, 0}}, // knee -y
+    {0, 1, {0.05, 0, 0.12}, {0, -1, 0}},  // hip +x
+    {1, 5, {0.15, 0, 0.12}, {0, -1, 0}},  // knee +x
+    {0, 2, {-0.05, 0, 0.12}, {0, -1, 0}}, // hip -x
+    {2, 6, {-0.15, 0, 0.12}, {0, -1, 0}}, // knee -x
+};
+
+// Touch sensor k sits on lower-leg body kTouchBodies[k].
+inline constexpr std::array<int, kTouchSensors> kTouchBodies = {7, 8, 5, 6};
+
 class Robot {
  public:
   Robot(int environment, const SimConfig& config);

@@ -21,6 +21,15 @@ N_MOTORS = _core.N_MOTORS
 N_BODIES = _core.N_BODIES
 WEIGHT_SHAPE = (N_SENSORS, N_MOTORS)
 
+# The robot's shape, from the core: torso box size; capsule radius and length
+# between cap centres (along body z); the lower-leg body of each touch sensor;
+# the (body1, body2) of each hinge, in motor order.
+TORSO_SIZE = _core.TORSO_SIZE
+CAPSULE_RADIUS = _core.CAPSULE_RADIUS
+CAPSULE_LENGTH = _core.CAPSULE_LENGTH
+TOUCH_BODIES = _core.TOUCH_BODIES
+HINGE_BODIES = _core.HINGE_BODIES
+
 _NATIVE_DEFAULTS = _core.SimConfig()
 _TOUCH_ENCODINGS = ("binary", "signed")
 

@@ -23,20 +23,19 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-from .sim import ENVIRONMENTS, Environment, Evaluation, SimConfig, evaluate
+from .sim import (CAPSULE_LENGTH, CAPSULE_RADIUS, ENVIRONMENTS, HINGE_BODIES, TORSO_SIZE, TOUCH_BODIES,
+                  Environment, Evaluation, SimConfig, evaluate)
 
 __all__ = ["TORSO_SIZE", "CAPSULE_RADIUS", "CAPSULE_LENGTH", "LEGS", "JOINT_NAMES", "TOUCH_NAMES",
            "rotation_matrices", "capsule_ends", "environment_of", "record", "trajectory_plot",
            "timeseries_plot", "pose_plot", "animate", "animation_frames", "can_write_mp4"]
 
-# The robot's shapes (shared spec, section 2); the core does not export them.
-TORSO_SIZE = (0.1, 0.1, 0.04)
-CAPSULE_RADIUS = 0.02
-CAPSULE_LENGTH = 0.1  # between the centres of the two caps, along the body z axis
-
 #: The four legs in sensor order: (name, upper-leg body, lower-leg body). Leg k
-#: carries touch sensor k and the hinges 2k (hip) and 2k+1 (knee).
-LEGS = (("+y", 3, 7), ("-y", 4, 8), ("+x", 1, 5), ("-x", 2, 6))
+#: carries touch sensor k and the hinges 2k (hip) and 2k+1 (knee); the bodies
+#: come from the core's hinge table.
+LEGS = tuple((name, HINGE_BODIES[2 * k][1], HINGE_BODIES[2 * k + 1][1])
+             for k, name in enumerate(("+y", "-y", "+x", "-x")))
+assert tuple(lower for _, _, lower in LEGS) == TOUCH_BODIES, "leg order must be the touch sensor order"
 TOUCH_NAMES = tuple(f"foot {name}" for name, _, _ in LEGS)
 JOINT_NAMES = tuple(f"{part} {name}" for name, _, _ in LEGS for part in ("hip", "knee"))
 

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "devcomp/config.hpp"
+#include "devcomp/robot.hpp"
 #include "devcomp/simulate.hpp"
 
 namespace py = pybind11;
@@ -87,6 +88,14 @@ PYBIND11_MODULE(_core, m) {
   m.attr("N_SENSORS") = kSensors;
   m.attr("N_MOTORS") = kMotors;
   m.attr("N_BODIES") = kBodies;
+
+  m.attr("TORSO_SIZE") = py::make_tuple(kTorsoSize[0], kTorsoSize[1], kTorsoSize[2]);
+  m.attr("CAPSULE_RADIUS") = kCapsuleRadius;
+  m.attr("CAPSULE_LENGTH") = kCapsuleLength;
+  m.attr("TOUCH_BODIES") = py::make_tuple(kTouchBodies[0], kTouchBodies[1], kTouchBodies[2], kTouchBodies[3]);
+  py::list hinges;
+  for (const Hinge& h : kHinges) hinges.append(py::make_tuple(h.body1, h.body2));
+  m.attr("HINGE_BODIES") = py::tuple(hinges);
 
   py::list environments;
   for (const Environment& e : kEnvironmentTable)
