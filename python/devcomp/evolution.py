@@ -28,7 +28,7 @@ from .sim import WEIGHT_SHAPE, SimConfig, evaluate_batch
 from .treatments import SIMULATION_DTYPE, TREATMENTS, Treatment, make_treatment
 
 __all__ = ["TREATMENTS", "PRESETS", "Champion", "Evolution", "RunDirError", "RunResult",
-           "initial_genomes", "load_champion", "load_table", "make_rng", "mutate", "resume",
+           "initial_genomes", "load_champion", "load_champion_genomes", "load_table", "make_rng", "mutate", "resume",
            "run", "select", "table_dtype"]
 
 CHECKPOINT_FORMAT = "devcomp-checkpoint-1"
@@ -174,6 +174,7 @@ class State:
     simulations: int
     rng_state: dict
     rows: tuple
+    champions: tuple          # each generation's champion genome, (S, 5, 8)
 
 
 class Evolution:
@@ -241,8 +242,10 @@ class Evolution:
                *champion.dev_fitness.tolist(), champion.compression, float(np.median(scores)),
                generation_faults)
         rows = () if previous is None else previous.rows
+        champions = () if previous is None else previous.champions
         self.state = State(generation, genomes, fitness, faults, scores, birth, evaluations,
-                           simulations, self.rng.bit_generator.state, rows + (row,))
+                           simulations, self.rng.bit_generator.state, rows + (row,),
+                           champions + (genomes[0],))
 
     def _simulate(self, genomes, rerun, fitness, faults) -> int:
         """Run the marked simulations in one evaluator call; write results in place."""
@@ -266,6 +269,10 @@ class Evolution:
 
     def table(self) -> np.ndarray:
         return np.array(list(self.state.rows) if self.state else [], dtype=self.dtype)
+
+    def champion_genomes(self) -> np.ndarray:
+        """(generations, S, 5, 8): the champion genome of every completed generation."""
+        return np.array(self.state.champions).reshape((-1,) + self.treatment.genome_shape)
 
     def champion(self) -> Champion:
         s = self.state
@@ -316,13 +323,15 @@ def _checkpoint_arrays(evo: Evolution) -> dict:
         "evaluations": np.int64(s.evaluations), "simulations": np.int64(s.simulations),
         "rng_state": np.array(json.dumps(s.rng_state, sort_keys=True)),
         "table": evo.table(),
+        "champions": evo.champion_genomes(),
     }
 
 
 def _load_state(path: Path, evo: Evolution) -> State:
     """The checkpoint's state, after checking it belongs to `evo`'s run and is whole."""
     a = runio.read_npz(path, ["format", "identity", "generation", "genomes", "fitness", "faults",
-                              "scores", "birth", "evaluations", "simulations", "rng_state", "table"])
+                              "scores", "birth", "evaluations", "simulations", "rng_state", "table",
+                              "champions"])
 
     def bad(problem: str) -> RunDirError:
         return RunDirError(f"{path}: {problem}")
@@ -353,6 +362,8 @@ def _load_state(path: Path, evo: Evolution) -> State:
     table = a["table"]
     if generation < 0 or table.dtype != evo.dtype or table.shape != (generation + 1,):
         raise bad(f"table does not match generation {generation}")
+    if a["champions"].shape != (generation + 1,) + t.genome_shape or a["champions"].dtype != np.float64:
+        raise bad(f"champions has shape {a['champions'].shape}, expected one genome per generation")
     if int(a["evaluations"]) != (generation + 1) * p * n:
         raise bad(f"evaluations {int(a['evaluations'])} do not match generation {generation}")
     if not (np.all(np.abs(a["genomes"]) <= 1.0) and np.array_equal(a["scores"], a["fitness"].mean(axis=1))):
@@ -363,13 +374,15 @@ def _load_state(path: Path, evo: Evolution) -> State:
         raise bad(f"bad random generator state ({exc})") from None
     return State(generation, a["genomes"], a["fitness"], a["faults"], a["scores"], a["birth"],
                  int(a["evaluations"]), int(a["simulations"]), rng_state,
-                 tuple(table.tolist()))
+                 tuple(table.tolist()), tuple(a["champions"]))
 
 
 def _save(run_dir: Path, evo: Evolution) -> None:
     # the checkpoint first: it is the truth the other files are derived from
     runio.atomic_write(run_dir / runio.CHECKPOINT, runio.npz_bytes(_checkpoint_arrays(evo)))
     runio.atomic_write(run_dir / runio.TABLE, runio.csv_bytes(evo.table()))
+    runio.atomic_write(run_dir / runio.CHAMPIONS, runio.npz_bytes({"genomes": evo.champion_genomes()}))
+    # the run champion last: a champion.npz that matches the table's last row marks a finished save
     runio.atomic_write(run_dir / runio.CHAMPION, runio.npz_bytes(_champion_arrays(evo.champion())))
 
 
@@ -394,6 +407,11 @@ def load_champion(run_dir) -> Champion:
                     simulations=a["simulations"], fitness=a["fitness"], faults=a["faults"],
                     score=float(a["score"]), env_fitness=a["env_fitness"], dev_fitness=a["dev_fitness"],
                     compression=float(a["compression"]), generation=int(a["generation"]))
+
+
+def load_champion_genomes(run_dir) -> np.ndarray:
+    """(generations, S, 5, 8): every generation's champion genome (champions.npz)."""
+    return runio.read_npz(Path(run_dir) / runio.CHAMPIONS, ["genomes"])["genomes"]
 
 
 def load_table(run_dir) -> np.ndarray:

@@ -38,7 +38,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog=PROG,
         description="Evolve the GECCO 2018 quadruped under one treatment (control, developmental "
                     "compression, random search or reverse DC) and write a run directory: "
-                    "config.json, generations.csv, champion.npz, checkpoint.npz.",
+                    "config.json, generations.csv, champion.npz, champions.npz, checkpoint.npz.",
         epilog="Budgets: --generations is the control-equivalent budget G. Control and random run G "
                "generations; dc and reverse-dc simulate twice per environment and run G/2, so every "
                "treatment spends G*P*E nominal simulations.")
@@ -169,7 +169,7 @@ def _summarise(result, seconds: float) -> None:
     print(f"run champion (born in generation {c.generation}): score {c.score:.4f}, "
           f"worst environment {c.min_fitness:.4f} ({envs})")
     d = result.run_dir
-    print(f"results in {d}/: {runio.CONFIG}, {runio.TABLE}, {runio.CHAMPION}, {runio.CHECKPOINT}")
+    print(f"results in {d}/: {', '.join(runio.RESULT_FILES)}")
     print(f"load them with devcomp.evolution.load_table({str(d)!r}) and "
           f"devcomp.evolution.load_champion({str(d)!r})")
 

@@ -80,14 +80,9 @@ def load_run(run_dir) -> tuple:
         raise RunDirError(f"{path}: not a usable devcomp run configuration ({exc!r})") from None
 
 
-def run_champion(run_dir, generation: Optional[int] = None, threads: Optional[int] = None,
-                 progress: Optional[str] = None) -> RunChampion:
-    """The run champion (champion.npz), or the champion of `generation`.
-
-    A run directory keeps no per-generation genomes, so a generation's champion
-    is found by evolving the run again from its seed up to that generation (the
-    run is deterministic); its numbers must then equal that row of
-    generations.csv exactly.
+def run_champion(run_dir, generation: Optional[int] = None) -> RunChampion:
+    """The run champion (champion.npz), or the champion of `generation`
+    (champions.npz, with the fitness recorded in that row of generations.csv).
     """
     run_dir = Path(run_dir)
     saved, treatment, config = load_run(run_dir)
@@ -104,28 +99,20 @@ def run_champion(run_dir, generation: Optional[int] = None, threads: Optional[in
                            None, source)
 
     table = evolution.load_table(run_dir)
+    genomes = evolution.load_champion_genomes(run_dir)
+    if len(genomes) != len(table) or genomes.shape[1:] != treatment.genome_shape:
+        raise RunDirError(f"{run_dir / runio.CHAMPIONS}: {genomes.shape[0]} genomes of shape "
+                          f"{genomes.shape[1:]}, but {run_dir / runio.TABLE} has {len(table)} generations "
+                          f"of {treatment.name} E={treatment.envs}")
     if not 0 <= generation < len(table):
         raise RunDirError(f"{run_dir / runio.TABLE}: generation {generation} is not recorded "
                           f"(the run has generations 0 to {len(table) - 1})")
     row = table[generation]
-    if progress is not None:
-        print(f"evolving the run again up to generation {generation} (a run directory keeps "
-              f"no per-generation genomes)", flush=True)
-    result = evolution.run(treatment.name, treatment.envs, saved["seed"], saved["population"],
-                           saved["budget_generations"], config=config, reuse=saved["reuse"],
-                           threads=threads, progress=progress, stop_after=generation + 1)
-    champion = result.champion
     names = treatment.env_names
     recorded = np.array([row[("dev_fitness_" if s["developmental"] else "fitness_") + names[s["env"]]]
                          for s in treatment.simulations])
-    source = f"{run_dir / runio.TABLE}, generation {generation}"
-    # the re-evolved champion is the right genome only if the run reproduced
-    if not np.array_equal(champion.fitness, recorded) or champion.score != row["score"]:
-        raise ReplayMismatch(f"{source}: evolving the run again from seed {saved['seed']} gives a "
-                             f"champion with fitness {champion.fitness.tolist()}, the run recorded "
-                             f"{recorded.tolist()}: the run does not reproduce (simulator build, "
-                             f"evolution code or configuration changed)")
-    return RunChampion(treatment, config, champion.genome, recorded, None, generation, source)
+    source = f"{run_dir / runio.CHAMPIONS} and {run_dir / runio.TABLE}, generation {generation}"
+    return RunChampion(treatment, config, genomes[generation], recorded, None, generation, source)
 
 
 def _label(treatment: Treatment, sim) -> str:
@@ -229,8 +216,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--env", type=int, action="append", metavar="E",
                    help="replay environment E only (repeatable; default: every environment of the run)")
     p.add_argument("--generation", type=int, metavar="G",
-                   help="replay generation G's champion instead of the run champion; found by evolving "
-                        "the run again up to G, which takes as long as those generations did")
+                   help="replay generation G's champion (from champions.npz) instead of the run champion")
     p.add_argument("--out", type=Path, metavar="DIR",
                    help="where to write (default: RUN_DIR/replay, or RUN_DIR/replay-generation-G)")
     p.add_argument("--animate", type=int, metavar="E",
@@ -239,8 +225,6 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--every", type=int, default=10, metavar="N",
                    help="animate every N-th step (default: 10, so 100 frames for 1000 steps)")
     p.add_argument("--fps", type=int, default=10, help="animation frames per second (default: 10)")
-    p.add_argument("--threads", type=int, metavar="N",
-                   help="simulator threads for re-evolving with --generation (default: all cores)")
     return p
 
 
@@ -250,9 +234,8 @@ def main(argv=None) -> int:
     out = args.out or args.run_dir / ("replay" if args.generation is None else f"replay-generation-{args.generation}")
     try:
         _, treatment, _ = load_run(args.run_dir)
-        check_envs(treatment, args.env)  # before any re-evolution
-        champion = run_champion(args.run_dir, args.generation, threads=args.threads,
-                                progress=None if args.generation is None else "log")
+        check_envs(treatment, args.env)
+        champion = run_champion(args.run_dir, args.generation)
         replayed = replay_champion(champion, args.env)
         for r in replayed:
             print(f"{r.env_name:>6}  {r.label:<28} fitness {r.evaluation.fitness:.6f}  "

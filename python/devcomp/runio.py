@@ -20,7 +20,8 @@ CONFIG = "config.json"
 TABLE = "generations.csv"
 CHAMPION = "champion.npz"
 CHECKPOINT = "checkpoint.npz"
-RESULT_FILES = (CONFIG, TABLE, CHAMPION, CHECKPOINT)
+CHAMPIONS = "champions.npz"  # every generation's champion genome
+RESULT_FILES = (CONFIG, TABLE, CHAMPION, CHECKPOINT, CHAMPIONS)
 
 # zip's earliest representable time: a constant, so archives do not depend on the clock
 _ZIP_EPOCH = (1980, 1, 1, 0, 0, 0)

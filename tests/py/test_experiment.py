@@ -34,7 +34,7 @@ def test_cli_runs_each_treatment(tmp_path, capsys, treatment):
     printed = capsys.readouterr().out
     assert f"results in {out}" in printed and "scaled down from the paper" in printed
     assert "--steps 20" in printed
-    assert sorted(p.name for p in out.iterdir()) == ["champion.npz", "checkpoint.npz", "config.json",
+    assert sorted(p.name for p in out.iterdir()) == ["champion.npz", "champions.npz", "checkpoint.npz", "config.json",
                                                      "generations.csv"]
     with open(out / "generations.csv") as f:
         rows = list(csv.DictReader(f))

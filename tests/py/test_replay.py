@@ -112,9 +112,12 @@ def test_env_selection_and_default_out(runs, tmp_path):
     assert names == {"trajectories.png", "timeseries-back-static.png", replay.SUMMARY}
 
 
-def test_a_generation_champion_is_re_evolved_and_checked(runs, tmp_path):
+def test_a_generation_champion_comes_from_the_run_directory_and_is_checked(runs, monkeypatch):
+    # nothing may be evolved again: the genome is read, the replay checks it against the table
+    monkeypatch.setattr(evolution, "run", lambda *a, **k: pytest.fail("re-evolved the run"))
     table = evolution.load_table(runs["dc"])
     champion = replay.run_champion(runs["dc"], generation=1)
+    np.testing.assert_array_equal(champion.genome, evolution.load_champion_genomes(runs["dc"])[1])
     replayed = replay.replay_champion(champion)
     row = table[1]
     assert [r.evaluation.fitness for r in replayed] == [row["fitness_front"], row["dev_fitness_front"],
@@ -129,8 +132,16 @@ def test_a_generation_row_that_does_not_reproduce_is_caught(dc_copy):
     table = evolution.load_table(dc_copy)
     table["fitness_back"][1] += 1e-3
     path.write_bytes(runio.csv_bytes(table))
+    champion = replay.run_champion(dc_copy, generation=1)
     with pytest.raises(replay.ReplayMismatch, match="does not reproduce"):
-        replay.run_champion(dc_copy, generation=1)
+        replay.replay_champion(champion)
+
+
+def test_a_champions_file_that_does_not_match_the_table_is_an_error(dc_copy):
+    genomes = evolution.load_champion_genomes(dc_copy)
+    (dc_copy / runio.CHAMPIONS).write_bytes(runio.npz_bytes({"genomes": genomes[:-1]}))
+    with pytest.raises(runio.RunDirError, match="champions.npz"):
+        replay.run_champion(dc_copy, generation=0)
 
 
 @pytest.mark.parametrize("argv, message", [
