@@ -18,7 +18,7 @@ from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from . import evolution, stats, study as study_mod
+from . import evolution, replay, stats, study as study_mod, viz
 from .runio import RunDirError, atomic_write
 from .sim import SimConfig, evaluate
 from .study import TREATMENT_ORDER, Cell, Study
@@ -405,6 +405,29 @@ class Figures:
         self.save(fig, "dc-vs-reverse-dc")
         return "dc-vs-reverse-dc"
 
+    def best_runs(self) -> List[Tuple[str, str, int, int]]:
+        """Each treatment's best run at each E (highest worst-environment fitness of its champion),
+        replayed from its run directory (checked against what the run recorded) and drawn top down.
+        Returns (figure name, treatment, E, seed) of each."""
+        drawn = []
+        for (t, e), g in self.results.groups.items():
+            if not g.runs:
+                continue
+            best = int(np.argmax([f.min() for f in g.champion_fitness]))
+            seed = g.seeds[best]
+            run_dir = study_mod.run_dir(self.results.study_dir, Cell(t, e, seed))
+            if not run_dir.is_dir():
+                continue  # results assembled in memory: nothing to replay
+            replayed = replay.replay_champion(replay.run_champion(run_dir))
+            fig = viz.trajectory_plot([r.evaluation for r in replayed],
+                                      labels=[f"{r.env_name}, {r.label}" for r in replayed],
+                                      title=f"{LABELS[t]}, E = {e}: the best run's champion (seed {seed}), "
+                                            f"torso paths, top down")
+            name = f"best-{t}-E{e}"
+            self.save(fig, name)
+            drawn.append((name, t, e, seed))
+        return drawn
+
     def champions(self) -> str:
         r = self.results
         envs = r.study.envs
@@ -488,13 +511,15 @@ def write_report(results: Results, out: Path, resamples: int = 10000, seed: int 
         atomic_write(out / f"{name}.md", t.markdown().encode())
     figures = Figures(results, out, figure_rng, resamples)
     drawn = [figures.fitness(), figures.compression(), figures.dc_vs_reverse(), figures.champions()]
-    text = report_markdown(results, tables, cost_summary, [d for d in drawn if d], figures, resamples, seed)
+    text = report_markdown(results, tables, cost_summary, [d for d in drawn if d], figures, resamples, seed,
+                           figures.best_runs())
     atomic_write(out / "report.md", text.encode())
     return out
 
 
 def report_markdown(results: Results, tables: Dict[str, Table], cost: dict, figures: Sequence[str],
-                    drawn: Figures, resamples: int, seed: int) -> str:
+                    drawn: Figures, resamples: int, seed: int,
+                    best_runs: Sequence[Tuple[str, str, int, int]] = ()) -> str:
     s = results.study
     paper = study_mod.PRESETS["paper"]
     total = sum(results.states.values())
@@ -545,6 +570,14 @@ def report_markdown(results: Results, tables: Dict[str, Table], cost: dict, figu
                   "what was clipped:", ""] + [f"- {n}" for n in drawn.notes] + [""]
     else:
         lines += ["No axis was clipped: every median and band is inside its panel.", ""]
+    if best_runs:
+        lines += ["## What the best runs do", "",
+                  "Per treatment and E, the run whose champion has the highest worst-environment fitness, "
+                  "re-simulated from its run directory (every fitness equal to the recorded one) and drawn top "
+                  "down: static simulations solid, developing ones dashed. `python -m devcomp.replay RUN_DIR` "
+                  "draws any run, with time series and an animation.", ""]
+        for name, t, e, seed in best_runs:
+            lines += [f"![{LABELS[t]}, E = {e}, seed {seed}]({name}.png)", ""]
     lines += ["## Cost", "",
               f"Measured over this study's run log: {cost['measured_simulations']:,} simulations in "
               f"{cost['measured_core_seconds'] / 3600:.2f} core-hours, "

@@ -168,6 +168,7 @@ def test_analyze_a_real_study_end_to_end_and_deterministically(real_study, tmp_p
     names = sorted(p.name for p in out.iterdir())
     expected = [f"{n}.{x}" for n in ("champions", "compression", "dc-vs-reverse-dc", "fitness") for x in ("png", "svg")]
     expected += [f"{n}.{x}" for n in ("cost", "faults", "table", "tests") for x in ("csv", "md")] + ["report.md"]
+    expected += [f"best-{t}-E2.{x}" for t in ("dc", "reverse-dc", "control", "random") for x in ("png", "svg")]
     assert names == sorted(expected)
     table = rows(out / "table.csv")
     assert [(r["E"], r["treatment"], r["runs"]) for r in table] == \
@@ -176,6 +177,12 @@ def test_analyze_a_real_study_end_to_end_and_deterministically(real_study, tmp_p
     assert {r["pairs"] for r in rows(out / "tests.csv")} == {"6"}
     text = (out / "report.md").read_text()
     assert "**12 of 12 finished**" in text and "![dc-vs-reverse-dc](dc-vs-reverse-dc.png)" in text
+    assert "## What the best runs do" in text and "(best-control-E2.png)" in text
+    # the best DC run is the one whose champion's worst environment is highest, drawn with its fitness
+    best = max(range(3), key=lambda seed: devcomp.load_champion(real_study / "runs" / f"dc-E2-seed{seed}").min_fitness)
+    assert f"DC, E = 2, seed {best}]" in text
+    champion = devcomp.load_champion(real_study / "runs" / f"dc-E2-seed{best}")
+    assert f"fitness {champion.env_fitness[0]:.6f}" in svg_text(out / "best-dc-E2.svg")
     dvr = svg_text(out / "dc-vs-reverse-dc.svg")
     assert "DC against reverse DC, E = 2: worst environment" in dvr and "reverse DC (n=3)" in dvr
     # the same study and seed give the same bytes, figures included
