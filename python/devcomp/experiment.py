@@ -7,6 +7,7 @@
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 import time
 from pathlib import Path
@@ -174,5 +175,12 @@ def _summarise(result, seconds: float) -> None:
           f"devcomp.evolution.load_champion({str(d)!r})")
 
 
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt(signal.Signals(signum).name)
+
+
 if __name__ == "__main__":
+    # A batch scheduler stops a job with SIGTERM: treat it as Ctrl-C, which saves the last
+    # completed generation. Installed here, not in main(), so callers keep their own handlers.
+    signal.signal(signal.SIGTERM, _interrupt)
     sys.exit(main())

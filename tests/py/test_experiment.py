@@ -191,9 +191,10 @@ def test_killed_command_resumed_equals_uninterrupted(tmp_path, uninterrupted):
 
 
 @pytest.mark.slow
-def test_interrupted_command_saves_and_resumes_to_the_same_files(tmp_path, uninterrupted):
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_interrupted_command_saves_and_resumes_to_the_same_files(tmp_path, uninterrupted, sig):
     out = tmp_path / "run"
-    code, _, stderr = _start_and_signal(out, signal.SIGINT)
+    code, _, stderr = _start_and_signal(out, sig)
     assert code == 130, stderr
     assert f"--resume {out}" in stderr and "Traceback" not in stderr
     assert evolution.resume(out, checkpoint_every=3).complete
