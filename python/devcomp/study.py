@@ -175,9 +175,10 @@ class RunStatus(NamedTuple):
 def run_status(study: Study, study_dir, cell: Cell) -> RunStatus:
     """Where a run stands, from its files; a run of other settings is a RunDirError.
 
-    Finished means: the table holds every generation and champion.npz is the
-    champion of its last row. (The engine writes checkpoint, table, champion in
-    that order, so a run killed between the last two has a stale champion.)
+    Finished means: the table and champions.npz hold every generation and
+    champion.npz is the champion of the table's last row. (The engine writes
+    checkpoint, table, champions, champion in that order, so a run killed
+    between two of them has stale files, which its resume rewrites.)
     """
     d = run_dir(study_dir, cell)
     target = make_treatment(cell.treatment, cell.envs).generations(study.generations)
@@ -194,7 +195,8 @@ def run_status(study: Study, study_dir, cell: Cell) -> RunStatus:
     if not (d / runio.TABLE).exists():
         return RunStatus("partial", 0, target)
     table = evolution.load_table(d)
-    if len(table) == target and (d / runio.CHAMPION).exists():
+    if len(table) == target and (d / runio.CHAMPION).exists() and (d / runio.CHAMPIONS).exists() \
+            and len(evolution.load_champion_genomes(d)) == target:
         champion = evolution.load_champion(d)
         if champion.score == table["score"][-1] and champion.min_fitness == table["fitness_min"][-1]:
             return RunStatus("finished", target, target)

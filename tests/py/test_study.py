@@ -68,20 +68,30 @@ def test_rerun_skips_finished_runs_and_resumes_interrupted_ones(reference, tmp_p
     evolution.run("control", 2, 0, 4, 6, config=SHORT, out=stale, stop_after=1)
     shutil.copy(stale / "champion.npz", work / "runs" / "control-E2-seed0" / "champion.npz")
     assert run_status(TINY, work, Cell("control", 2, 0)).state == "partial"
+    # dc seed 2: killed while its last save had written the table but not yet champions.npz
+    short = tmp_path / "short"
+    evolution.run("dc", 2, 2, 4, 6, config=SHORT, out=short, stop_after=2)
+    shutil.copy(short / "champions.npz", work / "runs" / "dc-E2-seed2" / "champions.npz")
+    assert run_status(TINY, work, Cell("dc", 2, 2)).state == "partial"
 
-    untouched = ["dc-E2-seed0", "dc-E2-seed2", "control-E2-seed1"]
+    untouched = ["dc-E2-seed0", "control-E2-seed1"]
     before = {name: stamps(work / "runs" / name) for name in untouched}
     time.sleep(0.01)  # so that a rewrite would show in the nanosecond mtimes
     summary = run_study(TINY, work, workers=2)
     actions = {r["run"]: r["action"] for r in summary.done}
-    assert actions == {"dc-E2-seed0": "skipped", "dc-E2-seed2": "skipped", "control-E2-seed1": "skipped",
+    assert actions == {"dc-E2-seed0": "skipped", "dc-E2-seed2": "resumed", "control-E2-seed1": "skipped",
                        "dc-E2-seed1": "resumed", "control-E2-seed2": "started", "control-E2-seed0": "resumed"}
     log = {r["run"]: r for r in study.read_log(work)}
-    assert sorted(log) == ["control-E2-seed0", "control-E2-seed2", "dc-E2-seed1"]
+    assert sorted(log) == ["control-E2-seed0", "control-E2-seed2", "dc-E2-seed1", "dc-E2-seed2"]
     assert log["dc-E2-seed1"]["from_generation"] == 2
     for name in untouched:
         assert stamps(work / "runs" / name) == before[name], name
     assert tree(work / "runs") == tree(reference / "runs")
+
+
+def finished_runs(study_dir):
+    s = study.load_study(study_dir)
+    return {cell.name for cell in s.cells() if study.run_status(s, study_dir, cell).state == "finished"}
 
 
 def cli_study(out, *extra):
@@ -108,7 +118,8 @@ def test_a_killed_study_finishes_on_rerun_without_redoing_finished_runs(tmp_path
     output = proc.communicate(timeout=60)[0].decode()
     if how == "SIGTERM":
         assert proc.returncode == 130 and "interrupted" in output, output
-    finished = {r["run"] for r in study.read_log(out)}
+    # finished on disk: a run can complete its files just before the kill, before the study logs it
+    finished = finished_runs(out)
     before = {name: stamps(out / "runs" / name) for name in finished}
     assert len(finished) < 6, "the study ended before it was killed"
 
@@ -117,8 +128,7 @@ def test_a_killed_study_finishes_on_rerun_without_redoing_finished_runs(tmp_path
     assert f"{len(finished)} already finished" in done.stdout
     for name in finished:
         assert stamps(out / "runs" / name) == before[name], name
-    again = {r["run"] for r in study.read_log(out)} - finished
-    assert len(finished) + len(again) == 6
+    assert len(finished_runs(out)) == 6
 
     clean = tmp_path / "clean"
     assert subprocess.run(cli_study(clean), capture_output=True, timeout=120).returncode == 0
