@@ -88,7 +88,10 @@ class SimConfig:
             elif field.name == "light_clip":
                 native.light_clip = math.inf if value is None else float(value)
             else:
-                setattr(native, field.name, value)
+                try:
+                    setattr(native, field.name, value)
+                except TypeError:
+                    raise ValueError(f"SimConfig.{field.name} must be of type {field.type}, got {value!r}") from None
         native.validate()
         return native
 

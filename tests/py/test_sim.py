@@ -133,6 +133,8 @@ def test_bad_input_raises_value_error_naming_it(call, message):
         ({"light_clip": -1.0}, r"SimConfig.light_clip must be positive"),
         ({"joint_range": 4.0}, r"SimConfig.joint_range = 4 is invalid"),
         ({"max_contacts": 0}, r"SimConfig.max_contacts = 0 is invalid"),
+        ({"steps": 10.5}, r"SimConfig.steps must be of type int, got 10.5"),
+        ({"gravity": "down"}, r"SimConfig.gravity must be of type float, got 'down'"),
     ],
 )
 def test_bad_config_raises_value_error_naming_the_field(fields, message):
