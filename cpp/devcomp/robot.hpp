@@ -65,7 +65,7 @@ class Robot {
   void add_box(int index, const double* centre, const double* size);
   void add_capsule(int index, const double* centre, const double* axis);
 
-  const SimConfig& config_;
+  const SimConfig config_;  // a copy: a Robot may outlive the value it was made from
   dWorldID world_ = nullptr;
   dSpaceID space_ = nullptr;
   dJointGroupID contact_group_ = nullptr;
