@@ -15,22 +15,31 @@
 
 namespace devcomp {
 
-void check_weights(const double* weights, const std::string& name) {
+namespace {
+
+// "bases[3]" for an element of a batch, "base" for a single matrix; built only for an error.
+std::string describe(const char* name, long index) {
+  return index < 0 ? std::string(name) : std::string(name) + "[" + std::to_string(index) + "]";
+}
+
+}  // namespace
+
+void check_weights(const double* weights, const char* name, long index) {
   for (int k = 0; k < kWeights; ++k) {
     const double w = weights[k];
     if (w >= -1.0 && w <= 1.0) continue;  // false for NaN too
     std::ostringstream message;
     message.precision(17);
-    message << name << "[" << k / kMotors << ", " << k % kMotors << "] = " << w
+    message << describe(name, index) << "[" << k / kMotors << ", " << k % kMotors << "] = " << w
             << (std::isnan(w) ? " is NaN" : " is outside [-1, 1]");
     throw std::invalid_argument(message.str());
   }
 }
 
-void check_environment(int environment, const std::string& name) {
+void check_environment(int environment, const char* name, long index) {
   if (environment >= 0 && environment < kEnvironments) return;
   std::ostringstream message;
-  message << name << " = " << environment << " is not an environment (0 front, 1 back, 2 right, 3 left)";
+  message << describe(name, index) << " = " << environment << " is not an environment (0 front, 1 back, 2 right, 3 left)";
   throw std::invalid_argument(message.str());
 }
 
@@ -132,10 +141,10 @@ void simulate_batch(std::size_t n, const double* bases, const double* targets, c
   config.validate();
   if (threads < 1) throw std::invalid_argument("threads = " + std::to_string(threads) + " must be at least 1");
   for (std::size_t k = 0; k < n; ++k) {
-    const std::string index = "[" + std::to_string(k) + "]";
-    check_weights(bases + k * kWeights, "bases" + index);
-    check_weights(targets + k * kWeights, "targets" + index);
-    check_environment(environments[k], "envs" + index);
+    const long index = static_cast<long>(k);
+    check_weights(bases + k * kWeights, "bases", index);
+    check_weights(targets + k * kWeights, "targets", index);
+    check_environment(environments[k], "envs", index);
   }
 
   // Workers pull the next simulation index; each result lands in its own slot,

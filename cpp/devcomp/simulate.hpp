@@ -26,10 +26,10 @@ struct Outcome {
   std::string fault;  // empty: no fault
 };
 
-// Checks a 5x8 weight matrix: every value finite and in [-1, 1]. `name` names
-// it in the message (e.g. "bases[3]").
-void check_weights(const double* weights, const std::string& name);
-void check_environment(int environment, const std::string& name);
+// Checks a 5x8 weight matrix: every value finite and in [-1, 1]. The message
+// names it as `name`, or `name[index]` for an element of a batch (index >= 0).
+void check_weights(const double* weights, const char* name, long index = -1);
+void check_environment(int environment, const char* name, long index = -1);
 
 // Simulates config.steps steps with weights developing from w0 to we (row-major
 // 5x8; pass the same matrix twice for static weights) in one environment.

@@ -184,7 +184,7 @@ class Evolution:
                  config: Optional[SimConfig] = None, evaluator: Optional[Evaluator] = None,
                  threads: Optional[int] = None, reuse: bool = True, state: Optional[State] = None):
         self.treatment = treatment
-        self.population = _positive("population", population)
+        self.population = positive_integer("population", population)
         self.seed = seed
         self.config = SimConfig() if config is None else config
         if not isinstance(self.config, SimConfig):
@@ -433,7 +433,8 @@ class RunResult:
     complete: bool            # False when stopped early by stop_after
 
 
-def _positive(name: str, value) -> int:
+def positive_integer(name: str, value) -> int:
+    """`value` as an int, or a ValueError naming `name` (bools are not integers here)."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or value < 1:
         raise ValueError(f"{name} must be a positive integer, got {value!r}")
     return int(value)
@@ -441,15 +442,15 @@ def _positive(name: str, value) -> int:
 
 def _check_driving(checkpoint_every, progress, stop_after) -> None:
     """Checked before anything is written, so a bad argument leaves no trace."""
-    _positive("checkpoint_every", checkpoint_every)
+    positive_integer("checkpoint_every", checkpoint_every)
     if stop_after is not None:
-        _positive("stop_after", stop_after)
+        positive_integer("stop_after", stop_after)
     if progress not in (None, "bar", "log"):
         raise ValueError(f"progress must be None, 'bar' or 'log', got {progress!r}")
 
 
 def _target(treatment: Treatment, budget) -> int:
-    budget = _positive("generations", budget)
+    budget = positive_integer("generations", budget)
     target = treatment.generations(budget)
     if target < 1:
         raise ValueError(f"generations must be at least 2 for {treatment.name} (it runs half the "

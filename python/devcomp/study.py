@@ -95,9 +95,7 @@ class Study:
         if min(self.seeds) < 0:
             raise ValueError(f"seeds must be non-negative, got {list(self.seeds)}")
         for what in ("population", "generations"):
-            value = getattr(self, what)
-            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-                raise ValueError(f"{what} must be a positive integer, got {value!r}")
+            evolution.positive_integer(what, getattr(self, what))
         for name in self.treatments:
             if make_treatment(name, 1).generations(self.generations) < 1:
                 raise ValueError(f"generations must be at least 2 for {name} (it runs half the "
