@@ -16,23 +16,24 @@ from __future__ import annotations
 import json
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, NamedTuple, Optional
+from typing import Callable, Dict, NamedTuple, Optional
 
 import numpy as np
 
-from . import runio
-from .runio import RunDirError
+from . import mutation as mutation_mod, runio, selection as selection_mod
+from .mutation import Mutation
+from .runio import Champion, RunDirError
 from .sim import WEIGHT_SHAPE, SimConfig, evaluate_batch
-from .treatments import SIMULATION_DTYPE, TREATMENTS, Treatment, make_treatment
+from .treatments import TREATMENTS, Treatment, make_treatment
 
 __all__ = ["TREATMENTS", "PRESETS", "Champion", "Evolution", "RunDirError", "RunResult",
            "initial_genomes", "load_champion", "load_champion_genomes", "load_table", "make_rng", "mutate", "resume",
            "run", "select", "table_dtype"]
 
-CHECKPOINT_FORMAT = "devcomp-checkpoint-1"
-RUN_FORMAT = "devcomp-run-1"
+CHECKPOINT_FORMAT = runio.CHECKPOINT_FORMAT
+RUN_FORMAT = runio.RUN_FORMAT
 
 
 class Preset(NamedTuple):
@@ -67,43 +68,25 @@ def initial_genomes(rng: np.random.Generator, count: int, sheets: int) -> np.nda
 
 # ---------------------------------------------------------------- variation and selection
 
-class Mutation(NamedTuple):
-    children: np.ndarray  # (n, S, 5, 8)
-    parent: np.ndarray    # (n,) index of each child's parent
-    sheet: np.ndarray     # (n,) where the one mutation landed
-    row: np.ndarray
-    col: np.ndarray
-    changed: np.ndarray   # (n,) bool: False means the child is a clone of its parent
-
-
 def mutate(parents: np.ndarray, rng: np.random.Generator, count: Optional[int] = None) -> Mutation:
-    """`count` children (default: as many as parents), each one mutation away from its parent.
+    """`count` children (default: as many as parents) of the published operator: one mutation each.
 
     A weight at 0 has sigma 0 and a sample clipped back to +/-1 leaves the weight
-    as it was: such children are clones and `changed` says so.
+    as it was: such children are clones, and `changed` (per sheet) says so.
     """
-    n_parents, sheets = parents.shape[:2]
-    count = n_parents if count is None else count
-    parent = rng.integers(n_parents, size=count)
-    sheet = rng.integers(sheets, size=count)
-    row = rng.integers(WEIGHT_SHAPE[0], size=count)
-    col = rng.integers(WEIGHT_SHAPE[1], size=count)
-    children = parents[parent]
-    child = np.arange(count)
-    old = children[child, sheet, row, col]
-    new = np.clip(rng.normal(old, np.abs(old)), -1.0, 1.0)
-    children[child, sheet, row, col] = new
-    return Mutation(children, parent, sheet, row, col, new != old)
+    count = len(parents) if count is None else count
+    return mutation_mod.get(mutation_mod.DEFAULT).mutate(parents, {}, rng, count)
 
 
 def select(parent_scores: np.ndarray, child_scores: np.ndarray, mu: int) -> np.ndarray:
-    """Indices into (parents then children) of the `mu` new parents, best first.
+    """Indices into (parents then children) of the `mu` new parents under truncation, best first.
 
     A stable sort on descending score puts an old parent before any child of equal
     score, so on a tie the parent stays. NaN scores sort last.
     """
     scores = np.concatenate([parent_scores, child_scores])
-    return np.argsort(-scores, kind="stable")[:mu]
+    pool = selection_mod.Pool(scores, scores[:, None], np.zeros(len(scores), dtype=np.int64), 0)
+    return selection_mod.get(selection_mod.DEFAULT).select(pool, mu, None)
 
 
 # ---------------------------------------------------------------- the per-generation table
@@ -124,29 +107,6 @@ def table_dtype(treatment: Treatment) -> np.dtype:
     return np.dtype(fields)
 
 
-@dataclass(frozen=True, eq=False)
-class Champion:
-    """One individual with all its simulation results."""
-
-    treatment: str
-    envs: int
-    sheet_names: tuple
-    genome: np.ndarray        # (S, 5, 8)
-    simulations: np.ndarray   # SIMULATION_DTYPE: what fitness[j] is
-    fitness: np.ndarray       # (n,) per simulation
-    faults: np.ndarray        # (n,) bool
-    score: float              # mean of fitness
-    env_fitness: np.ndarray   # (E,) non-developmental fitness per environment
-    dev_fitness: np.ndarray   # (E,) developing simulation per environment, NaN without development
-    compression: float
-    generation: int           # the generation it was born in
-
-    @property
-    def min_fitness(self) -> float:
-        """Worst-environment non-developmental fitness: the paper's table statistic."""
-        return float(self.env_fitness.min())
-
-
 def _champion(treatment: Treatment, genome, fitness, faults, birth) -> Champion:
     dev = treatment.developing_simulation
     return Champion(
@@ -165,7 +125,7 @@ class State:
     interrupt between two statements cannot leave a half-updated run."""
 
     generation: int           # the last completed generation
-    genomes: np.ndarray       # (P, S, 5, 8), best first
+    genomes: np.ndarray       # (P, S, 5, 8), in the order selection left them
     fitness: np.ndarray       # (P, n) per-simulation results
     faults: np.ndarray        # (P, n)
     scores: np.ndarray        # (P,)
@@ -175,6 +135,8 @@ class State:
     rng_state: dict
     rows: tuple
     champions: tuple          # each generation's champion genome, (S, 5, 8)
+    champion: int = 0         # index of the generational champion in the population
+    traits: Dict[str, np.ndarray] = field(default_factory=dict)  # per individual, see _traits
 
 
 class Evolution:
@@ -182,13 +144,21 @@ class Evolution:
 
     def __init__(self, treatment: Treatment, population: int, seed: int,
                  config: Optional[SimConfig] = None, evaluator: Optional[Evaluator] = None,
-                 threads: Optional[int] = None, reuse: bool = True, state: Optional[State] = None):
+                 threads: Optional[int] = None, reuse: bool = True, state: Optional[State] = None,
+                 selection: Optional[str] = None, mutation: Optional[str] = None):
         self.treatment = treatment
         self.population = positive_integer("population", population)
         self.seed = seed
         self.config = SimConfig() if config is None else config
         if not isinstance(self.config, SimConfig):
             raise ValueError(f"config must be a devcomp.SimConfig, got {type(self.config).__name__}")
+        if not isinstance(reuse, (bool, np.bool_)):
+            raise ValueError(f"reuse must be True or False, got {reuse!r}")
+        self.selection = selection_mod.get(treatment.spec.selection if selection is None else selection)
+        self.mutation = mutation_mod.get(treatment.spec.mutation if mutation is None else mutation)
+        if self.selection.newcomers >= self.population:
+            raise ValueError(f"population must be larger than the {self.selection.newcomers} newcomer(s) "
+                             f"{self.selection.name} adds each generation, got {self.population}")
         self.evaluator = evaluate_batch if evaluator is None else evaluator
         self.threads = threads
         self.reuse = bool(reuse)
@@ -202,41 +172,66 @@ class Evolution:
     def completed(self) -> int:
         return 0 if self.state is None else self.state.generation + 1
 
+    @property
+    def trait_names(self) -> tuple:
+        """Per-individual arrays this run carries: the lineage origin for a method that uses age,
+        the mutation operator's own (none for the published methods, whose files stay as they were)."""
+        own = ("origin",) if self.selection.newcomers else ()
+        return own + tuple(self.mutation.initial_traits(0))
+
+    def _fresh_traits(self, count: int, generation: int) -> Dict[str, np.ndarray]:
+        traits = dict(self.mutation.initial_traits(count))
+        if "origin" in self.trait_names:
+            traits["origin"] = np.full(count, generation, dtype=np.int64)
+        return traits
+
     def step(self) -> None:
         t, p = self.treatment, self.population
         n = len(t.simulations)
         previous = self.state
+        generation = 0 if previous is None else previous.generation + 1
         if previous is not None and t.heredity:
-            m = mutate(previous.genomes, self.rng, p)
+            fresh = self.selection.newcomers
+            m = self.mutation.mutate(previous.genomes, previous.traits, self.rng, p - fresh)
             genomes = m.children
             fitness, faults = previous.fitness[m.parent], previous.faults[m.parent]
-            # a simulation depends only on the sheets it reads: re-run those of the mutated sheet
-            rerun = m.changed[:, None] & t.uses[m.sheet] if self.reuse else np.ones((p, n), dtype=bool)
+            # a simulation depends only on the sheets it reads: re-run those of the changed sheets
+            rerun = (m.changed.astype(np.int64) @ t.uses > 0) if self.reuse else np.ones((p - fresh, n), dtype=bool)
+            traits = {k: v[m.parent] for k, v in previous.traits.items()}
+            traits.update(m.traits)
+            if fresh:
+                genomes = np.concatenate([genomes, initial_genomes(self.rng, fresh, t.sheets)])
+                fitness = np.concatenate([fitness, np.empty((fresh, n))])
+                faults = np.concatenate([faults, np.empty((fresh, n), dtype=bool)])
+                rerun = np.concatenate([rerun, np.ones((fresh, n), dtype=bool)])
+                new = self._fresh_traits(fresh, generation)
+                traits = {k: np.concatenate([v, new[k]]) for k, v in traits.items()}
         else:
             # generation 0, and every generation of random search: fresh draws
             genomes = initial_genomes(self.rng, p, t.sheets)
             fitness, faults = np.empty((p, n)), np.empty((p, n), dtype=bool)
             rerun = np.ones((p, n), dtype=bool)
+            traits = self._fresh_traits(p, generation)
         ran = self._simulate(genomes, rerun, fitness, faults)
         generation_faults = int(faults.sum())
         scores = fitness.mean(axis=1)
-        generation = 0 if previous is None else previous.generation + 1
         birth = np.full(p, generation, dtype=np.int64)
 
-        if previous is None:
-            keep = select(scores[:0], scores, p)
-        else:
+        if previous is not None:
             # old parents first, so that on a tie the parent stays
-            keep = select(previous.scores, scores, p)
             genomes, fitness, faults, scores, birth = (
                 np.concatenate([old, new]) for old, new in
                 ((previous.genomes, genomes), (previous.fitness, fitness), (previous.faults, faults),
                  (previous.scores, scores), (previous.birth, birth)))
+            traits = {k: np.concatenate([previous.traits[k], v]) for k, v in traits.items()}
+        keep = self.selection.select(self._pool(fitness, scores, traits, generation), p, self.rng)
         genomes, fitness, faults, scores, birth = genomes[keep], fitness[keep], faults[keep], scores[keep], birth[keep]
+        traits = {k: v[keep] for k, v in traits.items()}
+        best = self.selection.champion(self._pool(fitness, scores, traits, generation))
 
         evaluations = (0 if previous is None else previous.evaluations) + p * n
         simulations = (0 if previous is None else previous.simulations) + ran
-        champion = _champion(t, genomes[0], fitness[0], faults[0], birth[0])
+        champion = _champion(t, genomes[best], fitness[best], faults[best], birth[best])
         row = (generation, evaluations, simulations, champion.score,
                *champion.env_fitness.tolist(), champion.min_fitness, float(champion.env_fitness.max()),
                *champion.dev_fitness.tolist(), champion.compression, float(np.median(scores)),
@@ -245,7 +240,11 @@ class Evolution:
         champions = () if previous is None else previous.champions
         self.state = State(generation, genomes, fitness, faults, scores, birth, evaluations,
                            simulations, self.rng.bit_generator.state, rows + (row,),
-                           champions + (genomes[0],))
+                           champions + (genomes[best],), best, traits)
+
+    def _pool(self, fitness, scores, traits, generation) -> selection_mod.Pool:
+        origin = traits.get("origin", np.zeros(len(scores), dtype=np.int64))
+        return selection_mod.Pool(scores, fitness @ self.treatment.env_weights, origin, generation)
 
     def _simulate(self, genomes, rerun, fitness, faults) -> int:
         """Run the marked simulations in one evaluator call; write results in place."""
@@ -276,142 +275,56 @@ class Evolution:
 
     def champion(self) -> Champion:
         s = self.state
-        return _champion(self.treatment, s.genomes[0], s.fitness[0], s.faults[0], s.birth[0])
+        k = s.champion
+        return _champion(self.treatment, s.genomes[k], s.fitness[k], s.faults[k], s.birth[k])
 
     def identity(self) -> dict:
         """What determines the run's trajectory; a checkpoint must match it exactly."""
-        return {"format": RUN_FORMAT, "treatment": self.treatment.name, "envs": self.treatment.envs,
-                "seed": int(self.seed), "population": self.population, "reuse": self.reuse,
-                "sim": self.config.to_dict()}
+        return runio.run_identity(self.treatment.name, self.treatment.envs, self.seed, self.population,
+                                  self.reuse, self.config, self.selection.name, self.mutation.name)
+
+    def checkpoint_bytes(self) -> bytes:
+        s = self.state
+        return runio.checkpoint_bytes(self.identity(), s.generation, vars(s), s.evaluations, s.simulations,
+                                      s.rng_state, self.table(), self.champion_genomes(), s.traits)
+
+    def restore(self, path: Path) -> None:
+        """Continue from the checkpoint at `path` (checked to be this run's)."""
+        a = runio.read_checkpoint(path, self.identity(), self.treatment, self.population, self.dtype,
+                                  self.trait_names)
+        pool = self._pool(a["fitness"], a["scores"], a["traits"], int(a["generation"]))
+        self.state = State(int(a["generation"]), a["genomes"], a["fitness"], a["faults"], a["scores"], a["birth"],
+                           int(a["evaluations"]), int(a["simulations"]), a["rng_state"],
+                           tuple(a["table"].tolist()), tuple(a["champions"]), self.selection.champion(pool),
+                           a["traits"])
+        self.rng.bit_generator.state = a["rng_state"]
 
 
 # ---------------------------------------------------------------- run directory contents
 
-def _run_config(evo: Evolution, budget: int) -> dict:
+def _run_config_bytes(evo: Evolution, budget: int, checkpoint_every: int) -> bytes:
     from . import __version__
-    t = evo.treatment
-    identity = evo.identity()
-    return {
-        "format": identity["format"],
-        "devcomp_version": __version__,
-        "numpy_version": np.__version__,
-        "treatment": t.name,
-        "envs": t.envs,
-        "environments": list(t.env_names),
-        "seed": identity["seed"],
-        "population": evo.population,
-        "budget_generations": budget,
-        "generations": t.generations(budget),
-        "evaluations_per_generation": evo.population * len(t.simulations),
-        "reuse": evo.reuse,
-        "sheets": list(t.sheet_names),
-        "simulations": [{"base": t.sheet_names[s["base"]], "target": t.sheet_names[s["target"]],
-                         "env": t.env_names[s["env"]], "developmental": bool(s["developmental"])}
-                        for s in t.simulations],
-        "sim": identity["sim"],
-    }
-
-
-def _checkpoint_arrays(evo: Evolution) -> dict:
-    s = evo.state
-    return {
-        "format": np.array(CHECKPOINT_FORMAT),
-        "identity": np.array(json.dumps(evo.identity(), sort_keys=True)),
-        "generation": np.int64(s.generation),
-        "genomes": s.genomes, "fitness": s.fitness, "faults": s.faults, "scores": s.scores,
-        "birth": s.birth,
-        "evaluations": np.int64(s.evaluations), "simulations": np.int64(s.simulations),
-        "rng_state": np.array(json.dumps(s.rng_state, sort_keys=True)),
-        "table": evo.table(),
-        "champions": evo.champion_genomes(),
-    }
-
-
-def _load_state(path: Path, evo: Evolution) -> State:
-    """The checkpoint's state, after checking it belongs to `evo`'s run and is whole."""
-    a = runio.read_npz(path, ["format", "identity", "generation", "genomes", "fitness", "faults",
-                              "scores", "birth", "evaluations", "simulations", "rng_state", "table",
-                              "champions"])
-
-    def bad(problem: str) -> RunDirError:
-        return RunDirError(f"{path}: {problem}")
-
-    if a["format"].shape != () or str(a["format"]) != CHECKPOINT_FORMAT:
-        raise bad(f"not a {CHECKPOINT_FORMAT} file")
-    try:
-        theirs = json.loads(str(a["identity"]))
-        rng_state = json.loads(str(a["rng_state"]))
-    except json.JSONDecodeError as exc:
-        raise bad(f"corrupt ({exc})") from None
-    ours = evo.identity()
-    if theirs != ours:
-        keys = sorted(set(theirs) | set(ours), key=str)
-        diff = "; ".join(f"{k}: {theirs.get(k)!r} in the checkpoint, {ours.get(k)!r} in this run"
-                         for k in keys if theirs.get(k) != ours.get(k))
-        raise bad(f"made by a different run ({diff})")
-
-    t, p = evo.treatment, evo.population
-    n = len(t.simulations)
-    expected = {"genomes": ((p,) + t.genome_shape, "f8"), "fitness": ((p, n), "f8"),
-                "faults": ((p, n), "?"), "scores": ((p,), "f8"), "birth": ((p,), "i8")}
-    for name, (shape, kind) in expected.items():
-        if a[name].shape != shape or a[name].dtype != np.dtype(kind):
-            raise bad(f"{name} has shape {a[name].shape} and dtype {a[name].dtype}, "
-                      f"expected {shape} {np.dtype(kind)}")
-    generation = int(a["generation"])
-    table = a["table"]
-    if generation < 0 or table.dtype != evo.dtype or table.shape != (generation + 1,):
-        raise bad(f"table does not match generation {generation}")
-    if a["champions"].shape != (generation + 1,) + t.genome_shape or a["champions"].dtype != np.float64:
-        raise bad(f"champions has shape {a['champions'].shape}, expected one genome per generation")
-    if int(a["evaluations"]) != (generation + 1) * p * n:
-        raise bad(f"evaluations {int(a['evaluations'])} do not match generation {generation}")
-    if not (np.all(np.abs(a["genomes"]) <= 1.0) and np.array_equal(a["scores"], a["fitness"].mean(axis=1))):
-        raise bad("genomes or scores are inconsistent")
-    try:
-        np.random.PCG64().state = rng_state
-    except (TypeError, ValueError, KeyError) as exc:
-        raise bad(f"bad random generator state ({exc})") from None
-    return State(generation, a["genomes"], a["fitness"], a["faults"], a["scores"], a["birth"],
-                 int(a["evaluations"]), int(a["simulations"]), rng_state,
-                 tuple(table.tolist()), tuple(a["champions"]))
+    return runio.config_bytes(evo.identity(), evo.treatment, budget, checkpoint_every,
+                              {"devcomp_version": __version__, "numpy_version": np.__version__})
 
 
 def _save(run_dir: Path, evo: Evolution) -> None:
     # the checkpoint first: it is the truth the other files are derived from
-    runio.atomic_write(run_dir / runio.CHECKPOINT, runio.npz_bytes(_checkpoint_arrays(evo)))
+    runio.atomic_write(run_dir / runio.CHECKPOINT, evo.checkpoint_bytes())
     runio.atomic_write(run_dir / runio.TABLE, runio.csv_bytes(evo.table()))
-    runio.atomic_write(run_dir / runio.CHAMPIONS, runio.npz_bytes({"genomes": evo.champion_genomes()}))
+    runio.atomic_write(run_dir / runio.CHAMPIONS, runio.champions_bytes(evo.champion_genomes()))
     # the run champion last: a champion.npz that matches the table's last row marks a finished save
-    runio.atomic_write(run_dir / runio.CHAMPION, runio.npz_bytes(_champion_arrays(evo.champion())))
-
-
-def _champion_arrays(c: Champion) -> dict:
-    return {"treatment": np.array(c.treatment), "envs": np.int64(c.envs),
-            "sheet_names": np.array(c.sheet_names), "genome": c.genome, "simulations": c.simulations,
-            "fitness": c.fitness, "faults": c.faults, "score": np.float64(c.score),
-            "env_fitness": c.env_fitness, "dev_fitness": c.dev_fitness,
-            "compression": np.float64(c.compression), "generation": np.int64(c.generation)}
+    runio.atomic_write(run_dir / runio.CHAMPION, runio.champion_bytes(evo.champion()))
 
 
 def load_champion(run_dir) -> Champion:
     """The run champion saved in `run_dir` (its champion.npz)."""
-    path = Path(run_dir) / runio.CHAMPION
-    a = runio.read_npz(path, ["treatment", "envs", "sheet_names", "genome", "simulations", "fitness",
-                              "faults", "score", "env_fitness", "dev_fitness", "compression",
-                              "generation"])
-    if a["simulations"].dtype != SIMULATION_DTYPE:
-        raise RunDirError(f"{path}: simulations have dtype {a['simulations'].dtype}")
-    return Champion(treatment=str(a["treatment"]), envs=int(a["envs"]),
-                    sheet_names=tuple(str(s) for s in a["sheet_names"]), genome=a["genome"],
-                    simulations=a["simulations"], fitness=a["fitness"], faults=a["faults"],
-                    score=float(a["score"]), env_fitness=a["env_fitness"], dev_fitness=a["dev_fitness"],
-                    compression=float(a["compression"]), generation=int(a["generation"]))
+    return runio.read_champion(run_dir)
 
 
 def load_champion_genomes(run_dir) -> np.ndarray:
     """(generations, S, 5, 8): every generation's champion genome (champions.npz)."""
-    return runio.read_npz(Path(run_dir) / runio.CHAMPIONS, ["genomes"])["genomes"]
+    return runio.read_champions(run_dir)
 
 
 def load_table(run_dir) -> np.ndarray:
@@ -461,8 +374,9 @@ def _target(treatment: Treatment, budget) -> int:
 def run(treatment: str = "dc", envs: int = 2, seed: int = 0, population: Optional[int] = None,
         generations: Optional[int] = None, *, config: Optional[SimConfig] = None,
         threads: Optional[int] = None, evaluator: Optional[Evaluator] = None, reuse: bool = True,
-        out=None, checkpoint_every: int = 10, progress: Optional[str] = None,
-        stop_after: Optional[int] = None) -> RunResult:
+        out=None, checkpoint_every: int = runio.DEFAULT_CHECKPOINT_EVERY, progress: Optional[str] = None,
+        stop_after: Optional[int] = None, selection: Optional[str] = None,
+        mutation: Optional[str] = None) -> RunResult:
     """Run one experiment from generation 0.
 
     `generations` is the control-equivalent budget: DC and reverse DC run half as
@@ -470,14 +384,17 @@ def run(treatment: str = "dc", envs: int = 2, seed: int = 0, population: Optiona
     nominal simulations. Defaults: the `quick` preset. Files are written only when
     `out` (a run directory) is given. `progress`: None, "bar" (tqdm) or "log".
     `stop_after`: stop once that many generations are complete (resume later).
+    `selection`, `mutation`: by name (devcomp.selection, devcomp.mutation); None: the
+    treatment's own (the published truncation and one-weight mutation for the paper's four).
     """
     _check_driving(checkpoint_every, progress, stop_after)
     t = make_treatment(treatment, envs)
     population = PRESETS["quick"].population if population is None else population
     budget = PRESETS["quick"].generations if generations is None else generations
     target = _target(t, budget)
-    evo = Evolution(t, population, seed, config, evaluator, threads, reuse)
-    run_config = _run_config(evo, budget)
+    evo = Evolution(t, population, seed, config, evaluator, threads, reuse,
+                    selection=selection, mutation=mutation)
+    config_bytes = _run_config_bytes(evo, budget, checkpoint_every)
     run_dir = None
     if out is not None:
         run_dir = Path(out)
@@ -488,43 +405,45 @@ def run(treatment: str = "dc", envs: int = 2, seed: int = 0, population: Optiona
             raise RunDirError(f"{run_dir} already holds a run ({', '.join(existing)}): resume it "
                               f"(--resume {run_dir}) or choose another output directory")
         run_dir.mkdir(parents=True, exist_ok=True)
-        runio.atomic_write(run_dir / runio.CONFIG, runio.json_bytes(run_config))
-    return _drive(evo, target, run_config, run_dir, checkpoint_every, progress, stop_after)
+        runio.atomic_write(run_dir / runio.CONFIG, config_bytes)
+    return _drive(evo, target, json.loads(config_bytes), run_dir, checkpoint_every, progress, stop_after)
 
 
 def resume(run_dir, *, generations: Optional[int] = None, threads: Optional[int] = None,
-           evaluator: Optional[Evaluator] = None, checkpoint_every: int = 10,
-           progress: Optional[str] = None, stop_after: Optional[int] = None) -> RunResult:
+           evaluator: Optional[Evaluator] = None, checkpoint_every: Optional[int] = None,
+           progress: Optional[str] = None, stop_after: Optional[int] = None,
+           selection: Optional[str] = None, mutation: Optional[str] = None) -> RunResult:
     """Continue the run in `run_dir` from its checkpoint; the result equals an uninterrupted run.
 
     `generations` (control-equivalent) may extend the run; default: its config.json.
+    `checkpoint_every`: default the run's own. `selection` and `mutation`, if given,
+    must be the run's (a different one is refused, naming both).
     Everything is checked before any file is touched.
     """
-    _check_driving(checkpoint_every, progress, stop_after)
     run_dir = Path(run_dir)
-    config_path = run_dir / runio.CONFIG
-    saved = runio.read_json(config_path)
-    try:
-        t = make_treatment(saved["treatment"], saved["envs"])
-        evo = Evolution(t, saved["population"], saved["seed"], SimConfig(**saved["sim"]),
-                        evaluator, threads, saved["reuse"])
-        budget = saved["budget_generations"] if generations is None else generations
-    except (KeyError, TypeError, ValueError) as exc:
-        raise RunDirError(f"{config_path}: not a usable devcomp run configuration ({exc!r})") from None
-    if saved.get("format") != RUN_FORMAT:
-        raise RunDirError(f"{config_path}: format {saved.get('format')!r}, expected {RUN_FORMAT!r}")
+    saved = runio.read_config(run_dir)
+    for what, given, theirs in (("selection", selection, saved.selection), ("mutation", mutation, saved.mutation)):
+        if given is not None and given != theirs:
+            raise RunDirError(f"{run_dir / runio.CONFIG}: the run uses {what} {theirs!r}, not {given!r}; "
+                              f"a run keeps its {what} (start a new run for another)")
+    if checkpoint_every is None:
+        checkpoint_every = saved.checkpoint_every or runio.DEFAULT_CHECKPOINT_EVERY
+    _check_driving(checkpoint_every, progress, stop_after)
+    t = saved.treatment
+    evo = Evolution(t, saved.population, saved.seed, saved.sim, evaluator, threads, saved.reuse,
+                    selection=saved.selection, mutation=saved.mutation)
+    budget = saved.budget if generations is None else generations
     target = _target(t, budget)
     checkpoint = run_dir / runio.CHECKPOINT
     if checkpoint.exists():
-        evo = Evolution(t, evo.population, evo.seed, evo.config, evaluator, threads, evo.reuse,
-                        state=_load_state(checkpoint, evo))
+        evo.restore(checkpoint)
         if evo.completed > target:
             raise RunDirError(f"{checkpoint}: already at generation {evo.completed - 1}, past the "
                               f"{target} generations asked for")
     # else: stopped before its first checkpoint; the run is deterministic, so start again
-    run_config = _run_config(evo, budget)
-    runio.atomic_write(config_path, runio.json_bytes(run_config))
-    return _drive(evo, target, run_config, run_dir, checkpoint_every, progress, stop_after)
+    config_bytes = _run_config_bytes(evo, budget, checkpoint_every)
+    runio.atomic_write(run_dir / runio.CONFIG, config_bytes)
+    return _drive(evo, target, json.loads(config_bytes), run_dir, checkpoint_every, progress, stop_after)
 
 
 def _drive(evo: Evolution, target: int, run_config: dict, run_dir: Optional[Path],

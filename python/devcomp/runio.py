@@ -1,4 +1,9 @@
-"""Files of a run directory: atomic, byte-reproducible writes and checked reads.
+"""Files of a run directory, every format in one place: atomic, byte-reproducible writes and checked reads.
+
+config.json (`RunConfig`), generations.csv (`read_csv`), checkpoint.npz
+(`checkpoint_bytes` / `read_checkpoint`), champion.npz (`Champion`) and
+champions.npz (`champions_bytes` / `read_champions`). docs/evolution.md lists
+what each holds.
 
 Every file is written to a temporary name in the same directory, fsynced and
 renamed over the old one, so an interrupted run never leaves a half-written
@@ -11,10 +16,15 @@ import io
 import json
 import os
 import zipfile
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Dict, Iterable
+from typing import Dict, Iterable, Optional, Tuple
 
 import numpy as np
+
+from . import mutation as mutation_mod, selection as selection_mod, treatments
+from .sim import SimConfig
+from .treatments import SIMULATION_DTYPE, Treatment
 
 CONFIG = "config.json"
 TABLE = "generations.csv"
@@ -141,3 +151,234 @@ def read_csv(path: Path) -> np.ndarray:
 
 def existing_results(run_dir: Path) -> list:
     return [name for name in RESULT_FILES if (Path(run_dir) / name).exists()]
+
+
+# ---------------------------------------------------------------- config.json
+
+RUN_FORMAT = "devcomp-run-1"
+CHECKPOINT_FORMAT = "devcomp-checkpoint-1"
+
+
+def run_identity(treatment: str, envs: int, seed: int, population: int, reuse: bool, sim: SimConfig,
+                 selection: str, mutation: str) -> dict:
+    """What determines a run's trajectory; a checkpoint must match it exactly. The published
+    selection and mutation are left out, so runs made before they were choices keep their identity."""
+    identity = {"format": RUN_FORMAT, "treatment": treatment, "envs": int(envs), "seed": int(seed),
+                "population": int(population), "reuse": bool(reuse), "sim": sim.to_dict()}
+    if selection != selection_mod.DEFAULT:
+        identity["selection"] = selection
+    if mutation != mutation_mod.DEFAULT:
+        identity["mutation"] = mutation
+    return identity
+
+
+def method_names(d: dict) -> Tuple[str, str]:
+    """(selection, mutation) of an identity or config dict: absent means the published ones."""
+    return d.get("selection", selection_mod.DEFAULT), d.get("mutation", mutation_mod.DEFAULT)
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """config.json, parsed and checked once for everyone who reads a run (resume, replay, study)."""
+
+    treatment: Treatment
+    seed: int
+    population: int
+    budget: int              # control-equivalent generations
+    reuse: bool
+    sim: SimConfig
+    selection: str
+    mutation: str
+    checkpoint_every: Optional[int]
+    raw: dict
+
+    @property
+    def generations(self) -> int:
+        return self.treatment.generations(self.budget)
+
+    def identity(self) -> dict:
+        return run_identity(self.treatment.name, self.treatment.envs, self.seed, self.population, self.reuse,
+                            self.sim, self.selection, self.mutation)
+
+
+def config_bytes(identity: dict, treatment: Treatment, budget: int, checkpoint_every: int,
+                 versions: Dict[str, str]) -> bytes:
+    t = treatment
+    d = {
+        "format": RUN_FORMAT, **versions,
+        "treatment": t.name, "envs": t.envs, "environments": list(t.env_names), "seed": identity["seed"],
+        "population": identity["population"], "budget_generations": budget, "generations": t.generations(budget),
+        "evaluations_per_generation": identity["population"] * len(t.simulations), "reuse": identity["reuse"],
+        "sheets": list(t.sheet_names),
+        "simulations": [{"base": t.sheet_names[s["base"]], "target": t.sheet_names[s["target"]],
+                         "env": t.env_names[s["env"]], "developmental": bool(s["developmental"])}
+                        for s in t.simulations],
+        "sim": identity["sim"],
+    }
+    # written only when they are not the defaults, so a default run's files stay as they always were
+    for key in ("selection", "mutation"):
+        if key in identity:
+            d[key] = identity[key]
+    plugins = treatments.plugin_modules([t.name])
+    if plugins:
+        d["plugins"] = plugins
+    if checkpoint_every != DEFAULT_CHECKPOINT_EVERY:
+        d["checkpoint_every"] = checkpoint_every
+    return json_bytes(d)
+
+
+DEFAULT_CHECKPOINT_EVERY = 10
+
+
+def read_config(run_dir: Path) -> RunConfig:
+    path = Path(run_dir) / CONFIG
+    d = read_json(path)
+    if d.get("format") != RUN_FORMAT:
+        raise RunDirError(f"{path}: format {d.get('format')!r}, expected {RUN_FORMAT!r}")
+    try:
+        treatments.import_modules(d.get("plugins", []))
+        selection, mutation = method_names(d)
+        selection_mod.get(selection)
+        mutation_mod.get(mutation)
+        every = d.get("checkpoint_every")
+        return RunConfig(treatment=treatments.make_treatment(d["treatment"], d["envs"]), seed=d["seed"],
+                         population=d["population"], budget=d["budget_generations"], reuse=d["reuse"],
+                         sim=SimConfig(**d["sim"]), selection=selection, mutation=mutation,
+                         checkpoint_every=None if every is None else int(every), raw=d)
+    except (KeyError, TypeError, ValueError) as exc:
+        raise RunDirError(f"{path}: not a usable devcomp run configuration ({exc!r})") from None
+
+
+# ---------------------------------------------------------------- checkpoint.npz
+
+_CHECKPOINT_ARRAYS = ("format", "identity", "generation", "genomes", "fitness", "faults", "scores", "birth",
+                      "evaluations", "simulations", "rng_state", "table", "champions")
+TRAIT_PREFIX = "trait_"  # per-individual arrays a selection method or mutation operator carries
+
+
+def checkpoint_bytes(identity: dict, generation: int, arrays: Dict[str, np.ndarray], evaluations: int,
+                     simulations: int, rng_state: dict, table: np.ndarray, champions: np.ndarray,
+                     traits: Dict[str, np.ndarray]) -> bytes:
+    return npz_bytes({
+        "format": np.array(CHECKPOINT_FORMAT),
+        "identity": np.array(json.dumps(identity, sort_keys=True)),
+        "generation": np.int64(generation),
+        **{k: arrays[k] for k in ("genomes", "fitness", "faults", "scores", "birth")},
+        "evaluations": np.int64(evaluations), "simulations": np.int64(simulations),
+        "rng_state": np.array(json.dumps(rng_state, sort_keys=True)),
+        "table": table, "champions": champions,
+        **{TRAIT_PREFIX + k: v for k, v in sorted(traits.items())},
+    })
+
+
+def read_checkpoint(path: Path, identity: dict, treatment: Treatment, population: int, table_dtype: np.dtype,
+                    trait_names: Iterable[str]) -> dict:
+    """The checkpoint's arrays, after checking it belongs to the run of `identity` and is whole."""
+    a = read_npz(path, list(_CHECKPOINT_ARRAYS) + [TRAIT_PREFIX + n for n in trait_names])
+
+    def bad(problem: str) -> RunDirError:
+        return RunDirError(f"{path}: {problem}")
+
+    if a["format"].shape != () or str(a["format"]) != CHECKPOINT_FORMAT:
+        raise bad(f"not a {CHECKPOINT_FORMAT} file")
+    try:
+        theirs = json.loads(str(a["identity"]))
+        rng_state = json.loads(str(a["rng_state"]))
+    except json.JSONDecodeError as exc:
+        raise bad(f"corrupt ({exc})") from None
+    if theirs != identity:
+        # the published methods are absent from an identity: name them in the message
+        theirs_named = dict(zip(("selection", "mutation"), method_names(theirs)), **theirs)
+        ours_named = dict(zip(("selection", "mutation"), method_names(identity)), **identity)
+        keys = sorted(set(theirs_named) | set(ours_named), key=str)
+        diff = "; ".join(f"{k}: {theirs_named.get(k)!r} in the checkpoint, {ours_named.get(k)!r} in this run"
+                         for k in keys if theirs_named.get(k) != ours_named.get(k))
+        raise bad(f"made by a different run ({diff})")
+
+    t, p = treatment, population
+    n = len(t.simulations)
+    expected = {"genomes": ((p,) + t.genome_shape, "f8"), "fitness": ((p, n), "f8"),
+                "faults": ((p, n), "?"), "scores": ((p,), "f8"), "birth": ((p,), "i8")}
+    for name, (shape, kind) in expected.items():
+        if a[name].shape != shape or a[name].dtype != np.dtype(kind):
+            raise bad(f"{name} has shape {a[name].shape} and dtype {a[name].dtype}, "
+                      f"expected {shape} {np.dtype(kind)}")
+    for name in trait_names:
+        if a[TRAIT_PREFIX + name].shape[:1] != (p,):
+            raise bad(f"trait {name} has shape {a[TRAIT_PREFIX + name].shape}, expected one value per individual")
+    generation = int(a["generation"])
+    table = a["table"]
+    if generation < 0 or table.dtype != table_dtype or table.shape != (generation + 1,):
+        raise bad(f"table does not match generation {generation}")
+    if a["champions"].shape != (generation + 1,) + t.genome_shape or a["champions"].dtype != np.float64:
+        raise bad(f"champions has shape {a['champions'].shape}, expected one genome per generation")
+    if int(a["evaluations"]) != (generation + 1) * p * n:
+        raise bad(f"evaluations {int(a['evaluations'])} do not match generation {generation}")
+    if not (np.all(np.abs(a["genomes"]) <= 1.0) and np.array_equal(a["scores"], a["fitness"].mean(axis=1))):
+        raise bad("genomes or scores are inconsistent")
+    try:
+        np.random.PCG64().state = rng_state
+    except (TypeError, ValueError, KeyError) as exc:
+        raise bad(f"bad random generator state ({exc})") from None
+    a["rng_state"] = rng_state
+    a["traits"] = {name: a[TRAIT_PREFIX + name] for name in trait_names}
+    return a
+
+
+# ---------------------------------------------------------------- champion.npz and champions.npz
+
+@dataclass(frozen=True, eq=False)
+class Champion:
+    """One individual with all its simulation results (what champion.npz holds)."""
+
+    treatment: str
+    envs: int
+    sheet_names: tuple
+    genome: np.ndarray        # (S, 5, 8)
+    simulations: np.ndarray   # SIMULATION_DTYPE: what fitness[j] is
+    fitness: np.ndarray       # (n,) per simulation
+    faults: np.ndarray        # (n,) bool
+    score: float              # mean of fitness
+    env_fitness: np.ndarray   # (E,) non-developmental fitness per environment
+    dev_fitness: np.ndarray   # (E,) developing simulation per environment, NaN without development
+    compression: float
+    generation: int           # the generation it was born in
+
+    @property
+    def min_fitness(self) -> float:
+        """Worst-environment non-developmental fitness: the paper's table statistic."""
+        return float(self.env_fitness.min())
+
+
+_CHAMPION_ARRAYS = ("treatment", "envs", "sheet_names", "genome", "simulations", "fitness", "faults", "score",
+                    "env_fitness", "dev_fitness", "compression", "generation")
+
+
+def champion_bytes(c: Champion) -> bytes:
+    return npz_bytes({"treatment": np.array(c.treatment), "envs": np.int64(c.envs),
+                      "sheet_names": np.array(c.sheet_names), "genome": c.genome, "simulations": c.simulations,
+                      "fitness": c.fitness, "faults": c.faults, "score": np.float64(c.score),
+                      "env_fitness": c.env_fitness, "dev_fitness": c.dev_fitness,
+                      "compression": np.float64(c.compression), "generation": np.int64(c.generation)})
+
+
+def read_champion(run_dir) -> Champion:
+    """The run champion saved in `run_dir` (its champion.npz)."""
+    path = Path(run_dir) / CHAMPION
+    a = read_npz(path, _CHAMPION_ARRAYS)
+    if a["simulations"].dtype != SIMULATION_DTYPE:
+        raise RunDirError(f"{path}: simulations have dtype {a['simulations'].dtype}")
+    return Champion(treatment=str(a["treatment"]), envs=int(a["envs"]),
+                    sheet_names=tuple(str(s) for s in a["sheet_names"]), genome=a["genome"],
+                    simulations=a["simulations"], fitness=a["fitness"], faults=a["faults"],
+                    score=float(a["score"]), env_fitness=a["env_fitness"], dev_fitness=a["dev_fitness"],
+                    compression=float(a["compression"]), generation=int(a["generation"]))
+
+
+def champions_bytes(genomes: np.ndarray) -> bytes:
+    return npz_bytes({"genomes": genomes})
+
+
+def read_champions(run_dir) -> np.ndarray:
+    """(generations, S, 5, 8): every generation's champion genome (champions.npz)."""
+    return read_npz(Path(run_dir) / CHAMPIONS, ["genomes"])["genomes"]

@@ -1,26 +1,109 @@
-"""The four treatments of the paper as data: genome shape and the simulations each individual gets.
+"""Treatments: one registered object says everything about a treatment.
 
-A genome is S sheets of 5x8 weights. A treatment says, per environment e, which
-simulations an individual runs: (base sheet, target sheet, environment,
-developmental). The individual's score is the plain mean over all of them; the
-static (non-developmental) ones are the fitness the paper reports.
-See docs/evolution.md and shared/spec/evolution.md sections 1-3.
+A genome is S sheets of 5x8 weights. A treatment's *layout* says, for E
+environments, the sheet names and the simulations one individual runs:
+(base sheet, target sheet, environment, developmental). The individual's score
+is the plain mean over all of them; the static (non-developmental) ones are the
+fitness the paper reports. The registered `TreatmentSpec` adds how reports
+show it (label, colour, order), whether it has heredity, and its default
+selection method and mutation operator. Everything else is derived: the budget
+rule (generations a control-equivalent budget buys) from the simulations per
+environment, the expected share of simulations actually run from which sheets
+each simulation reads.
+
+    register(TreatmentSpec("mine", layout=my_layout, label="mine", colour="#2a9d8f"))
+
+See docs/extending.md, docs/evolution.md and shared/spec/evolution.md sections 1-3.
 """
 from __future__ import annotations
 
+import importlib
 from dataclasses import dataclass
-from functools import cached_property
-from typing import Tuple
+from functools import cached_property, lru_cache
+from typing import Callable, Dict, Iterable, List, Sequence, Tuple
 
 import numpy as np
 
 from .sim import ENVIRONMENTS, WEIGHT_SHAPE
 
-TREATMENTS = ("control", "dc", "random", "reverse-dc")
-
 #: numpy dtype of one row of a treatment's simulation table.
 SIMULATION_DTYPE = np.dtype([("base", np.int64), ("target", np.int64), ("env", np.int64),
                              ("developmental", np.bool_)])
+
+#: layout(env_names) -> (sheet names, rows of (base, target, env, developmental))
+Layout = Callable[[Tuple[str, ...]], Tuple[Sequence[str], Sequence[tuple]]]
+
+
+@dataclass(frozen=True)
+class TreatmentSpec:
+    """What a treatment is. Register it once (`register`); every module reads it from there."""
+
+    name: str
+    layout: Layout
+    label: str
+    colour: str                      # matplotlib colour of its curves, boxes and table rows
+    order: int = 100                 # reports list treatments by (order, name)
+    heredity: bool = True            # False: each generation's children are fresh draws (random search)
+    selection: str = "truncation"    # default selection method (devcomp.selection)
+    mutation: str = "published"      # default mutation operator (devcomp.mutation)
+    description: str = ""
+
+    @property
+    def module(self) -> str:
+        """Where it is defined: a study's workers import this module to know the treatment."""
+        return self.layout.__module__
+
+
+_REGISTRY: Dict[str, TreatmentSpec] = {}
+
+
+def register(spec: TreatmentSpec) -> TreatmentSpec:
+    """Add a treatment. The same name again is an error unless it is the same definition
+    (a module imported twice, as a study worker does)."""
+    if not isinstance(spec, TreatmentSpec):
+        raise ValueError(f"register takes a TreatmentSpec, got {type(spec).__name__}")
+    old = _REGISTRY.get(spec.name)
+    if old is not None and (old.module, old.layout.__qualname__) != (spec.module, spec.layout.__qualname__):
+        raise ValueError(f"a treatment named {spec.name!r} is already registered (from {old.module})")
+    from . import mutation, selection
+    selection.get(spec.selection)
+    mutation.get(spec.mutation)
+    _REGISTRY[spec.name] = spec
+    _build.cache_clear()
+    return spec
+
+
+def unregister(name: str) -> None:
+    """Remove a treatment (for tests that register a toy one)."""
+    _REGISTRY.pop(name, None)
+    _build.cache_clear()
+
+
+def names() -> Tuple[str, ...]:
+    """Registered treatment names in report order."""
+    return tuple(s.name for s in sorted(_REGISTRY.values(), key=lambda s: (s.order, s.name)))
+
+
+def spec(name: str) -> TreatmentSpec:
+    try:
+        return _REGISTRY[name]
+    except (KeyError, TypeError):
+        raise ValueError(f"treatment must be one of {', '.join(names())}, got {name!r}") from None
+
+
+def import_modules(modules: Iterable[str]) -> None:
+    """Import the modules that register treatments (recorded in a run or study for its workers)."""
+    for module in modules:
+        try:
+            importlib.import_module(module)
+        except ImportError as exc:
+            raise ValueError(f"cannot import {module!r}, which defines a treatment of this run: {exc}") from None
+
+
+def plugin_modules(treatment_names: Iterable[str]) -> List[str]:
+    """The modules outside devcomp that the named treatments come from (none for the built-ins)."""
+    found = {spec(n).module for n in treatment_names}
+    return sorted(m for m in found if m != __name__ and not m.startswith("devcomp."))
 
 
 def _readonly(array: np.ndarray) -> np.ndarray:
@@ -36,7 +119,15 @@ class Treatment:
     envs: int
     sheet_names: Tuple[str, ...]
     simulations: np.ndarray  # SIMULATION_DTYPE, one row per simulation of one individual
-    heredity: bool           # False for random search: children are fresh draws
+    spec: TreatmentSpec
+
+    @property
+    def heredity(self) -> bool:
+        return self.spec.heredity
+
+    @property
+    def label(self) -> str:
+        return self.spec.label
 
     @property
     def sheets(self) -> int:
@@ -79,14 +170,29 @@ class Treatment:
             uses[sim["base"], j] = uses[sim["target"], j] = True
         return _readonly(uses)
 
+    @cached_property
+    def env_weights(self) -> np.ndarray:
+        """(n_simulations, E): averaging matrix from per-simulation fitness to per-environment score."""
+        w = np.zeros((len(self.simulations), self.envs))
+        w[np.arange(len(self.simulations)), self.simulations["env"]] = 1.0
+        return _readonly(w / w.sum(axis=0))
+
     def generations(self, budget: int) -> int:
         """Generations that spend the control-equivalent budget of `budget` generations.
 
-        Control runs E simulations per individual, DC and reverse DC 2E, so they
-        get half (rounded down) for the same number of nominal simulations.
+        Control runs E simulations per individual, DC and reverse DC 2E: a treatment
+        with k simulations per environment gets budget // k generations (rounded
+        down) for the same number of nominal simulations.
         """
-        per_individual = len(self.simulations) // self.envs
-        return budget // per_individual
+        return budget // (len(self.simulations) // self.envs)
+
+    def expected_share(self, sheet_probabilities: np.ndarray) -> float:
+        """Share of nominal simulations a run simulates after generation 0 (before clones), when a
+        child's one mutation lands on sheet s with the given probability: without heredity all."""
+        if not self.heredity:
+            return 1.0
+        reads = self.uses.sum(axis=1) / len(self.simulations)
+        return float(np.dot(sheet_probabilities, reads))
 
     def compression(self, genome: np.ndarray) -> float:
         """Mean Euclidean distance between the two ends of each developing simulation.
@@ -108,22 +214,73 @@ def check_envs(envs) -> int:
 
 
 def make_treatment(name: str, envs: int) -> Treatment:
-    """The treatment `name` (one of TREATMENTS) over environments 0..envs-1."""
-    envs = check_envs(envs)
-    names = [ENVIRONMENTS[e].name for e in range(envs)]
-    if name in ("control", "random"):
-        sheet_names = ("W",)
-        rows = [(0, 0, e, False) for e in range(envs)]
-    elif name == "dc":
-        # sheet 0 = base W0, sheet 1+e = target We
-        sheet_names = ("W0",) + tuple(f"W_{n}" for n in names)
-        rows = [row for e in range(envs) for row in ((0, 1 + e, e, True), (0, 0, e, False))]
-    elif name == "reverse-dc":
-        # sheets 0..E-1 = bases Be, sheet E = the shared target T (the final network)
-        sheet_names = tuple(f"B_{n}" for n in names) + ("T",)
-        rows = [row for e in range(envs) for row in ((e, envs, e, True), (envs, envs, e, False))]
-    else:
-        raise ValueError(f"treatment must be one of {', '.join(TREATMENTS)}, got {name!r}")
-    return Treatment(name=name, envs=envs, sheet_names=sheet_names,
-                     simulations=_readonly(np.array(rows, dtype=SIMULATION_DTYPE)),
-                     heredity=name != "random")
+    """The registered treatment `name` over environments 0..envs-1."""
+    return _build(spec(name).name, check_envs(envs))
+
+
+@lru_cache(maxsize=None)
+def _build(name: str, envs: int) -> Treatment:
+    s = spec(name)
+    env_names = tuple(ENVIRONMENTS[e].name for e in range(envs))
+    sheet_names, rows = s.layout(env_names)
+    sheet_names = tuple(sheet_names)
+    simulations = np.array([tuple(r) for r in rows], dtype=SIMULATION_DTYPE)
+    _check_layout(name, envs, sheet_names, simulations)
+    return Treatment(name=name, envs=envs, sheet_names=sheet_names, simulations=_readonly(simulations), spec=s)
+
+
+def _check_layout(name: str, envs: int, sheet_names: tuple, simulations: np.ndarray) -> None:
+    """A layout must give every environment one static simulation and the same number of simulations."""
+    def bad(problem: str):
+        return ValueError(f"treatment {name!r} at E={envs}: {problem}")
+    if not sheet_names or len(set(sheet_names)) != len(sheet_names):
+        raise bad(f"sheet names must be distinct and non-empty, got {sheet_names}")
+    if len(simulations) == 0:
+        raise bad("no simulations")
+    for column in ("base", "target"):
+        if simulations[column].min() < 0 or simulations[column].max() >= len(sheet_names):
+            raise bad(f"a simulation's {column} is not one of its {len(sheet_names)} sheets")
+    per_env = np.bincount(simulations["env"], minlength=envs) if simulations["env"].min() >= 0 else None
+    if per_env is None or len(per_env) != envs or len(set(per_env.tolist())) != 1:
+        raise bad("every environment 0..E-1 needs the same number of simulations")
+    static = simulations[~simulations["developmental"]]
+    if sorted(static["env"].tolist()) != list(range(envs)) or np.any(static["base"] != static["target"]):
+        raise bad("every environment needs exactly one static simulation (base == target)")
+    if np.any(simulations["developmental"] & (simulations["base"] == simulations["target"])):
+        raise bad("a developing simulation must read two different sheets")
+
+
+# ---------------------------------------------------------------- the paper's four
+
+def _single(env_names):
+    return ("W",), [(0, 0, e, False) for e in range(len(env_names))]
+
+
+def _dc(env_names):
+    # sheet 0 = base W0, sheet 1+e = target We
+    return (("W0",) + tuple(f"W_{n}" for n in env_names),
+            [row for e in range(len(env_names)) for row in ((0, 1 + e, e, True), (0, 0, e, False))])
+
+
+def _reverse_dc(env_names):
+    # sheets 0..E-1 = bases Be, sheet E = the shared target T (the final network)
+    E = len(env_names)
+    return (tuple(f"B_{n}" for n in env_names) + ("T",),
+            [row for e in range(E) for row in ((e, E, e, True), (E, E, e, False))])
+
+
+register(TreatmentSpec("dc", _dc, "DC", "#1b6ac9", order=10,
+                       description="developmental compression: base W0 develops toward a target We per environment"))
+register(TreatmentSpec("reverse-dc", _reverse_dc, "reverse DC", "#8a3ab9", order=20,
+                       description="one base per environment develops toward one shared target T"))
+register(TreatmentSpec("control", _single, "control", "#d9541e", order=30,
+                       description="one weight matrix, one static simulation per environment"))
+register(TreatmentSpec("random", _single, "random", "#6f6f6f", order=40, heredity=False,
+                       description="control without heredity: every generation's children are fresh draws"))
+register(TreatmentSpec("dc-base-mutation", _dc, "DC, base-only mutation", "#4fa3e0", order=15,
+                       mutation="base-only",
+                       description="DC as the published code at its last commit ran it: mutation changes "
+                                   "only W0, the targets keep their random initial values"))
+
+#: The paper's four treatments (every registered one: `names()`).
+TREATMENTS = ("control", "dc", "random", "reverse-dc")

@@ -147,12 +147,13 @@ def test_mutation_changes_exactly_one_weight_and_stays_in_range(parents, seed):
     for k, child in enumerate(m.children):
         parent = parents[m.parent[k]]
         differs = np.argwhere(child != parent)
-        if m.changed[k]:
+        assert np.flatnonzero(m.changed[k]).tolist() in ([], [m.sheet[k]])
+        if m.changed[k].any():
             assert [tuple(d) for d in differs] == [(m.sheet[k], m.row[k], m.col[k])]
         else:
             assert len(differs) == 0
         if parent[m.sheet[k], m.row[k], m.col[k]] == 0.0:
-            assert not m.changed[k]  # sigma = |w| = 0: a zero weight never moves
+            assert not m.changed[k].any()  # sigma = |w| = 0: a zero weight never moves
 
 
 def test_mutation_is_clip_normal_with_sigma_abs_w():
@@ -163,7 +164,7 @@ def test_mutation_is_clip_normal_with_sigma_abs_w():
     assert abs(new.mean() - 0.25) < 0.01 and abs(new.std() - 0.25) < 0.01
     assert np.bincount(m.sheet, minlength=1).tolist() == [20000]
     at_one = mutate(np.ones((4000, 3, 5, 8)), make_rng(2))
-    assert 0.4 < 1 - at_one.changed.mean() < 0.6  # half the samples clip back to 1: clones
+    assert 0.4 < 1 - at_one.changed.any(axis=1).mean() < 0.6  # half the samples clip back to 1: clones
     assert set(np.unique(at_one.sheet)) == {0, 1, 2}
 
 
@@ -183,7 +184,7 @@ def test_children_issue_only_the_simulations_of_their_mutated_sheet(name, envs):
         evo.step()
         bases, targets, env = rec.calls[-1]
         expected = [(m.children[k, b], m.children[k, tg], e)
-                    for k in range(12) if m.changed[k]
+                    for k in range(12) if m.changed[k].any()
                     for b, tg, e, _ in spec_rows(name, envs) if m.sheet[k] in (b, tg)]
         assert len(expected) == len(bases)
         for (b, tg, e), (b2, t2, e2) in zip(expected, zip(bases, targets, env)):
