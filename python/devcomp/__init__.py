@@ -1,8 +1,10 @@
 """devcomp: developmental compression against catastrophic forgetting (Beaulieu, Kriegman, Bongard, GECCO 2018).
 
-`devcomp.sim` simulates (the native core), `devcomp.evolution` evolves,
-`devcomp.study` runs and analyses many runs, `devcomp.viz` draws (imported on
-its own, so that `import devcomp` needs no matplotlib).
+`devcomp.sim` simulates (the native core), `devcomp.treatments`, `devcomp.selection`
+and `devcomp.mutation` are the registries a researcher extends (docs/extending.md),
+`devcomp.evolution` evolves, `devcomp.study` runs many runs and `devcomp.analysis` /
+`devcomp.report` analyse them, `devcomp.viz` draws (imported on its own, so that
+`import devcomp` needs no matplotlib).
 """
 from importlib.metadata import PackageNotFoundError, version as _version
 
@@ -11,10 +13,10 @@ try:
 except PackageNotFoundError:  # running from a source tree that was never installed
     __version__ = "0+unknown"
 
-from . import evolution
+from . import evolution, mutation, selection, treatments
 from .evolution import PRESETS, RunDirError, load_champion, load_table
 from .sim import ENVIRONMENTS, BatchResult, Environment, Evaluation, SimConfig, evaluate, evaluate_batch
-from .treatments import TREATMENTS, make_treatment
+from .treatments import TREATMENTS, TreatmentSpec, make_treatment, register as register_treatment
 
 __all__ = [
     "BatchResult",
@@ -25,11 +27,16 @@ __all__ = [
     "RunDirError",
     "SimConfig",
     "TREATMENTS",
+    "TreatmentSpec",
     "evaluate",
     "evaluate_batch",
     "evolution",
     "load_champion",
     "load_table",
     "make_treatment",
+    "mutation",
+    "register_treatment",
+    "selection",
+    "treatments",
     "__version__",
 ]

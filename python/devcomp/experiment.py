@@ -13,9 +13,10 @@ import time
 from pathlib import Path
 from typing import Optional
 
-from . import evolution, runio
+from . import evolution, mutation as mutation_mod, runio, selection as selection_mod, treatments
 from .sim import ENVIRONMENTS, SimConfig, default_threads
-from .treatments import TREATMENTS, make_treatment
+from .study.model import Variant
+from .treatments import make_treatment
 
 PROG = "python -m devcomp.experiment"
 
@@ -43,7 +44,11 @@ def build_parser() -> argparse.ArgumentParser:
         epilog="Budgets: --generations is the control-equivalent budget G. Control and random run G "
                "generations; dc and reverse-dc simulate twice per environment and run G/2, so every "
                "treatment spends G*P*E nominal simulations.")
-    p.add_argument("--treatment", choices=TREATMENTS, help="required unless --resume")
+    p.add_argument("--treatment", choices=treatments.names(), help="required unless --resume")
+    p.add_argument("--selection", choices=selection_mod.names(),
+                   help="selection method (default: the treatment's own; the published one is truncation)")
+    p.add_argument("--mutation", choices=mutation_mod.names(),
+                   help="mutation operator (default: the treatment's own; the published one is 'published')")
     p.add_argument("--envs", type=_integer(1, len(ENVIRONMENTS)), metavar="E",
                    help=f"number of environments, 1-{len(ENVIRONMENTS)}: uses environments 0..E-1 "
                         f"({', '.join(e.name for e in ENVIRONMENTS)}) (default: 2)")
@@ -61,8 +66,9 @@ def build_parser() -> argparse.ArgumentParser:
                    "results are identical whatever N is")
     p.add_argument("--out", type=Path, metavar="DIR",
                    help="run directory (default: runs/{treatment}-E{E}-seed{seed})")
-    p.add_argument("--checkpoint-every", type=_integer(1), default=10, metavar="K",
-                   help="write a checkpoint and the results every K generations (default: 10)")
+    p.add_argument("--checkpoint-every", type=_integer(1), metavar="K",
+                   help="write a checkpoint and the results every K generations (default: 10; on "
+                        "--resume: the run's own)")
     p.add_argument("--resume", type=Path, metavar="DIR",
                    help="continue the run in DIR from its checkpoint; --generations may extend it")
     p.add_argument("--steps", type=_integer(1), metavar="T",
@@ -109,7 +115,8 @@ def main(argv=None) -> int:
             out = args.resume
             print(f"resuming {out}", flush=True)
             result = evolution.resume(out, generations=args.generations, threads=threads,
-                                      checkpoint_every=args.checkpoint_every, progress=progress)
+                                      checkpoint_every=args.checkpoint_every, progress=progress,
+                                      selection=args.selection, mutation=args.mutation)
         else:
             if args.treatment is None:
                 parser.error("argument --treatment: required (or --resume DIR)")
@@ -124,13 +131,15 @@ def main(argv=None) -> int:
             if generations < 1:
                 parser.error(f"argument --generations: must be at least 2 for {args.treatment}, which "
                              f"runs half the control-equivalent budget; got {budget}")
-            out = args.out or Path("runs") / f"{args.treatment}-E{envs}-seed{seed}"
+            variant = Variant.make(args.treatment, args.selection, args.mutation)
+            out = args.out or Path("runs") / f"{variant.name}-E{envs}-seed{seed}"
             config = SimConfig() if args.steps is None else SimConfig(steps=args.steps)
             _describe(treatment, population, budget, generations, seed, threads, out, preset_name,
                       args.steps)
             result = evolution.run(args.treatment, envs, seed, population, budget, config=config,
                                    threads=threads, reuse=not args.no_reuse, out=out,
-                                   checkpoint_every=args.checkpoint_every, progress=progress)
+                                   checkpoint_every=args.checkpoint_every or runio.DEFAULT_CHECKPOINT_EVERY,
+                                   progress=progress, selection=args.selection, mutation=args.mutation)
     except KeyboardInterrupt:
         print(f"\ninterrupted: the last completed generation is kept in {out}; continue with\n"
               f"  {PROG} --resume {out}", file=sys.stderr, flush=True)

@@ -27,7 +27,7 @@ import numpy as np
 from . import evolution, runio, viz
 from .runio import RunDirError
 from .sim import ENVIRONMENTS, Evaluation, SimConfig, evaluate
-from .treatments import Treatment, make_treatment
+from .treatments import Treatment
 
 PROG = "python -m devcomp.replay"
 SUMMARY = "replay.json"
@@ -71,13 +71,9 @@ class RunChampion:
 
 
 def load_run(run_dir) -> tuple:
-    """(config.json as a dict, its Treatment, its SimConfig), checked."""
-    path = Path(run_dir) / runio.CONFIG
-    saved = runio.read_json(path)
-    try:
-        return saved, make_treatment(saved["treatment"], saved["envs"]), SimConfig(**saved["sim"])
-    except (KeyError, TypeError, ValueError) as exc:
-        raise RunDirError(f"{path}: not a usable devcomp run configuration ({exc!r})") from None
+    """(config.json as a dict, its Treatment, its SimConfig), checked (runio.read_config)."""
+    config = runio.read_config(run_dir)
+    return config.raw, config.treatment, config.sim
 
 
 def run_champion(run_dir, generation: Optional[int] = None) -> RunChampion:

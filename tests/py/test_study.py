@@ -173,7 +173,7 @@ def test_the_grid_may_grow(reference, tmp_path):
 
 def test_one_study_process_at_a_time(tmp_path):
     study.prepare(TINY, tmp_path)
-    lock = study._Lock(tmp_path)
+    lock = study.runners._Lock(tmp_path)
     try:
         with pytest.raises(runio.RunDirError, match="another `study run` is working on it"):
             run_study(TINY, tmp_path)

@@ -1,21 +1,13 @@
-"""python -m devcomp.study: many runs (treatments x E x seeds), on this machine or a Dask cluster.
+"""Running a study: a local pool of processes or a Dask cluster brings every run to completion.
 
-    python -m devcomp.study run --preset repro-e2 --out studies/repro-e2
-    python -m devcomp.study run --treatments dc control --envs 2 3 --seeds 20 \\
-        --population 50 --generations 300 --out studies/mine --dask tcp://head:8786
-    python -m devcomp.study analyze studies/repro-e2        # tables, tests, figures: STUDY_DIR/report/
-
-A study directory holds `study.json` (the grid and the shared settings), one run
-directory per cell under `runs/` in the experiment's own format, and `log.jsonl`
-(one line per run attempt: how long it took, on how many threads). Running the
-same study again skips finished runs and resumes interrupted ones from their
-checkpoints. Runs are the unit of work: each is one process (a local pool
-worker or a Dask task) driving `devcomp.evolution`; nothing here schedules.
-See docs/study.md.
+Runs are the unit of work: each is one process (a local pool worker or a Dask
+task) driving `devcomp.evolution`; nothing here schedules within a run. One
+`study run` per study directory at a time (a lock), SIGINT and SIGTERM save
+every running run's last generation, and progress is counted in expected
+simulations. See docs/study.md.
 """
 from __future__ import annotations
 
-import argparse
 import fcntl
 import json
 import multiprocessing
@@ -26,180 +18,14 @@ import sys
 import threading
 import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Dict, List, NamedTuple, Optional
 
-import numpy as np
-
-from . import evolution, runio
-from .runio import RunDirError
-from .sim import ENVIRONMENTS, SimConfig, default_threads
-from .treatments import TREATMENTS, make_treatment
-
-PROG = "python -m devcomp.study"
-STUDY_FORMAT = "devcomp-study-1"
-STUDY_FILE = "study.json"
-RUNS = "runs"
-LOG = "log.jsonl"
-LOCK = ".lock"
-REPORT = "report"
-
-
-class StudyPreset(NamedTuple):
-    treatments: tuple
-    envs: tuple
-    seeds: int
-    population: int
-    generations: int  # control-equivalent budget, as in devcomp.evolution
-
-
-#: `paper`: the published grid (a cluster job, see docs/study.md for its cost).
-#: `repro-e2`: our reproduction on 2 cores in about an hour (docs/results/report.md).
-#: `tiny`: a smoke test of the machinery in seconds (pair it with --steps).
-PRESETS = {
-    "paper": StudyPreset(("dc", "control", "random", "reverse-dc"), (2, 3, 4), 100, 200, 1500),
-    "repro-e2": StudyPreset(("dc", "control", "random", "reverse-dc"), (2,), 10, 20, 120),
-    "tiny": StudyPreset(("dc", "control"), (2,), 3, 4, 6),
-}
-
-#: The order treatments are listed in tables and figures.
-TREATMENT_ORDER = ("dc", "reverse-dc", "control", "random")
-
-
-# ---------------------------------------------------------------- the study definition
-
-@dataclass(frozen=True)
-class Study:
-    """A grid of treatments x E x seeds with shared settings."""
-
-    treatments: tuple
-    envs: tuple
-    seeds: tuple
-    population: int
-    generations: int          # control-equivalent budget
-    sim: SimConfig = SimConfig()
-    reuse: bool = True
-
-    def __post_init__(self):
-        for name in self.treatments:
-            make_treatment(name, 1)  # raises ValueError naming a bad treatment
-        for e in self.envs:
-            make_treatment("control", e)  # and a bad E
-        if not (self.treatments and self.envs and self.seeds):
-            raise ValueError("a study needs at least one treatment, one E and one seed")
-        for what in ("treatments", "envs", "seeds"):
-            values = getattr(self, what)
-            if len(set(values)) != len(values):
-                raise ValueError(f"{what} repeat a value: {list(values)}")
-        if min(self.seeds) < 0:
-            raise ValueError(f"seeds must be non-negative, got {list(self.seeds)}")
-        for what in ("population", "generations"):
-            evolution.positive_integer(what, getattr(self, what))
-        for name in self.treatments:
-            if make_treatment(name, 1).generations(self.generations) < 1:
-                raise ValueError(f"generations must be at least 2 for {name} (it runs half the "
-                                 f"control-equivalent budget), got {self.generations}")
-
-    def cells(self) -> List["Cell"]:
-        """Every run, in grid order (treatment, E, seed)."""
-        return [Cell(t, e, s) for t in self.treatments for e in self.envs for s in self.seeds]
-
-    def settings(self) -> dict:
-        """What every run shares; runs made with other settings do not belong to this study."""
-        return {"population": self.population, "generations": self.generations,
-                "sim": self.sim.to_dict(), "reuse": self.reuse}
-
-    def to_dict(self) -> dict:
-        return {"format": STUDY_FORMAT, "treatments": list(self.treatments), "envs": list(self.envs),
-                "seeds": list(self.seeds), **self.settings()}
-
-    @classmethod
-    def from_dict(cls, d: dict) -> "Study":
-        return cls(treatments=tuple(d["treatments"]), envs=tuple(d["envs"]), seeds=tuple(d["seeds"]),
-                   population=d["population"], generations=d["generations"], sim=SimConfig(**d["sim"]),
-                   reuse=d["reuse"])
-
-
-class Cell(NamedTuple):
-    treatment: str
-    envs: int
-    seed: int
-
-    @property
-    def name(self) -> str:
-        return f"{self.treatment}-E{self.envs}-seed{self.seed}"
-
-
-def expected_share(treatment: str, envs: int) -> float:
-    """Share of the nominal simulations a run actually simulates (docs/evolution.md), for planning."""
-    if treatment in ("dc", "reverse-dc"):
-        return 3 / (2 * (envs + 1))
-    return 1.0
-
-
-def cell_cost(study: Study, cell: Cell) -> float:
-    """Expected simulations of one run: what the ETA and the longest-first order go by."""
-    t = make_treatment(cell.treatment, cell.envs)
-    generations = t.generations(study.generations)
-    per_generation = study.population * len(t.simulations)
-    # generation 0 simulates everything; later ones only what a mutation changed
-    return per_generation * (1 + (generations - 1) * expected_share(cell.treatment, cell.envs))
-
-
-def load_study(study_dir) -> Study:
-    path = Path(study_dir) / STUDY_FILE
-    d = runio.read_json(path)
-    if d.get("format") != STUDY_FORMAT:
-        raise RunDirError(f"{path}: format {d.get('format')!r}, expected {STUDY_FORMAT!r}")
-    try:
-        return Study.from_dict(d)
-    except (KeyError, TypeError, ValueError) as exc:
-        raise RunDirError(f"{path}: not a usable study definition ({exc!r})") from None
-
-
-def run_dir(study_dir, cell: Cell) -> Path:
-    return Path(study_dir) / RUNS / cell.name
-
-
-# ---------------------------------------------------------------- the state of one run
-
-class RunStatus(NamedTuple):
-    state: str        # "new", "partial" or "finished"
-    completed: int    # generations in its generations.csv
-    target: int       # generations the study asks of it
-
-
-def run_status(study: Study, study_dir, cell: Cell) -> RunStatus:
-    """Where a run stands, from its files; a run of other settings is a RunDirError.
-
-    Finished means: the table and champions.npz hold every generation and
-    champion.npz is the champion of the table's last row. (The engine writes
-    checkpoint, table, champions, champion in that order, so a run killed
-    between two of them has stale files, which its resume rewrites.)
-    """
-    d = run_dir(study_dir, cell)
-    target = make_treatment(cell.treatment, cell.envs).generations(study.generations)
-    if not (d / runio.CONFIG).exists():
-        return RunStatus("new", 0, target)
-    config = runio.read_json(d / runio.CONFIG)
-    theirs = {"treatment": config.get("treatment"), "envs": config.get("envs"), "seed": config.get("seed"),
-              "population": config.get("population"), "generations": config.get("budget_generations"),
-              "sim": config.get("sim"), "reuse": config.get("reuse")}
-    ours = {"treatment": cell.treatment, "envs": cell.envs, "seed": cell.seed, **study.settings()}
-    if theirs != ours:
-        diff = "; ".join(f"{k} {theirs[k]!r}, the study's {ours[k]!r}" for k in ours if theirs[k] != ours[k])
-        raise RunDirError(f"{d}: a run of other settings ({diff})")
-    if not (d / runio.TABLE).exists():
-        return RunStatus("partial", 0, target)
-    table = evolution.load_table(d)
-    if len(table) == target and (d / runio.CHAMPION).exists() and (d / runio.CHAMPIONS).exists() \
-            and len(evolution.load_champion_genomes(d)) == target:
-        champion = evolution.load_champion(d)
-        if champion.score == table["score"][-1] and champion.min_fitness == table["fitness_min"][-1]:
-            return RunStatus("finished", target, target)
-    return RunStatus("partial", len(table), target)
-
+from .. import evolution, runio
+from ..runio import RunDirError
+from ..sim import default_threads
+from ..treatments import make_treatment
+from .model import LOCK, LOG, RUNS, STUDY_FILE, Cell, RunStatus, Study, cell_cost, load_study, run_dir, run_status
 
 _stopping = False  # set once this process was told to stop
 
@@ -225,7 +51,8 @@ def run_one(study_dict: dict, study_dir: str, cell: tuple, threads: int, checkpo
     if status.state == "new":
         result = evolution.run(cell.treatment, cell.envs, cell.seed, study.population, study.generations,
                                config=study.sim, threads=threads, reuse=study.reuse, out=d,
-                               checkpoint_every=checkpoint_every)
+                               checkpoint_every=checkpoint_every, selection=cell.variant.selection_name,
+                               mutation=cell.variant.mutation_name)
     else:
         result = evolution.resume(d, threads=threads, checkpoint_every=checkpoint_every)
     seconds = time.monotonic() - started
@@ -276,18 +103,6 @@ def _append_log(study_dir: Path, record: dict) -> None:
         f.flush()
         os.fsync(f.fileno())
 
-
-def read_log(study_dir) -> List[dict]:
-    path = Path(study_dir) / LOG
-    if not path.exists():
-        return []
-    records = []
-    for line in path.read_text().splitlines():
-        try:
-            records.append(json.loads(line))
-        except json.JSONDecodeError:
-            pass  # a line cut by a crash; the run itself is in its directory
-    return records
 
 
 def interrupt_on_signals() -> None:
@@ -583,115 +398,3 @@ def _duration(seconds: float) -> str:
         f"{seconds // 60}m{seconds % 60:02d}s"
 
 
-# ---------------------------------------------------------------- the command
-
-def _integer(minimum: int):
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-        if value < minimum:
-            raise argparse.ArgumentTypeError(f"must be an integer at least {minimum}, got {value}")
-        return value
-    return parse
-
-
-def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog=PROG, description="Studies: many runs of the GECCO 2018 experiment "
-                                "(treatments x E x seeds), run locally or on Dask, and their analysis.")
-    sub = p.add_subparsers(dest="command", required=True)
-    r = sub.add_parser("run", help="run (or continue) a study",
-                       description="Run every unfinished run of the study into STUDY_DIR/runs/. Run it "
-                                   "again to continue: finished runs are skipped, interrupted ones resumed.")
-    presets = ", ".join(f"{k}: {' '.join(v.treatments)} x E {' '.join(map(str, v.envs))} x {v.seeds} seeds, "
-                        f"P={v.population}, G={v.generations}" for k, v in PRESETS.items())
-    r.add_argument("--preset", choices=sorted(PRESETS), help=f"the grid and budget ({presets}); the flags "
-                   "below override it (default: repro-e2; on a rerun: the study's own study.json)")
-    r.add_argument("--treatments", nargs="+", choices=TREATMENTS, metavar="T",
-                   help=f"treatments, from {', '.join(TREATMENTS)}")
-    r.add_argument("--envs", nargs="+", type=_integer(1), metavar="E",
-                   help=f"values of E, 1-{len(ENVIRONMENTS)}")
-    r.add_argument("--seeds", type=_integer(1), metavar="N", help="seeds 0..N-1 per treatment and E")
-    r.add_argument("--population", type=_integer(1), metavar="P")
-    r.add_argument("--generations", type=_integer(1), metavar="G",
-                   help="control-equivalent budget; dc and reverse-dc run G/2 generations")
-    r.add_argument("--steps", type=_integer(1), metavar="T",
-                   help="simulation length (default 1000, the published robot; shorter is for smoke tests)")
-    r.add_argument("--out", type=Path, required=True, metavar="STUDY_DIR")
-    r.add_argument("--workers", type=_integer(1), metavar="N",
-                   help="runs at once (default: one per core; with --dask local, its worker processes)")
-    r.add_argument("--threads", type=_integer(1), metavar="N",
-                   help="simulator threads per run (default: cores / workers locally, 1 on Dask)")
-    r.add_argument("--dask", metavar="ADDRESS",
-                   help="run on a Dask scheduler: its address (tcp://host:8786), a scheduler file "
-                        "(written by `dask scheduler --scheduler-file FILE.json`), or 'local' for a "
-                        "LocalCluster of --workers processes")
-    r.add_argument("--checkpoint-every", type=_integer(1), default=10, metavar="K")
-    r.add_argument("--quiet", action="store_true", help="plain log lines instead of a progress bar "
-                   "(also the default when stderr is not a terminal)")
-    a = sub.add_parser("analyze", help="the paper's table, tests and figures into STUDY_DIR/report/")
-    a.add_argument("study_dir", type=Path, metavar="STUDY_DIR")
-    a.add_argument("--out", type=Path, metavar="DIR", help="default: STUDY_DIR/report")
-    a.add_argument("--resamples", type=_integer(100), default=10000, metavar="N",
-                   help="bootstrap resamples for the table (default: 10000)")
-    a.add_argument("--seed", type=_integer(0), default=0, help="bootstrap seed (default: 0)")
-    return p
-
-
-def _study_from_args(parser, args) -> Study:
-    given_preset = args.preset is not None
-    existing = (args.out / STUDY_FILE).exists()
-    if existing and not given_preset:
-        base = load_study(args.out)
-        preset = StudyPreset(base.treatments, base.envs, len(base.seeds), base.population, base.generations)
-        sim = base.sim
-    else:
-        preset = PRESETS[args.preset or "repro-e2"]
-        sim = SimConfig()
-    if args.steps is not None:
-        sim = SimConfig(**{**sim.to_dict(), "steps": args.steps})
-    try:
-        return Study(treatments=tuple(args.treatments or preset.treatments),
-                     envs=tuple(args.envs or preset.envs),
-                     seeds=tuple(range(args.seeds or preset.seeds)),
-                     population=args.population or preset.population,
-                     generations=args.generations or preset.generations, sim=sim)
-    except ValueError as exc:
-        parser.error(str(exc))
-
-
-def main(argv=None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    try:
-        if args.command == "analyze":
-            from . import report
-            written = report.analyze(args.study_dir, out=args.out, resamples=args.resamples, seed=args.seed)
-            print(f"report in {written}/: report.md, tables (CSV and Markdown), figures (PNG and SVG)")
-            return 0
-        study = _study_from_args(parser, args)
-        interrupt_on_signals()
-        mode = "log" if args.quiet or not sys.stderr.isatty() else "bar"
-        summary = run_study(study, args.out, workers=args.workers, threads=args.threads, dask=args.dask,
-                            checkpoint_every=args.checkpoint_every, progress=mode)
-    except (RunDirError, ValueError, OSError) as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
-        return 2
-    counts = {a: sum(r["action"] == a for r in summary.done) for a in ("skipped", "started", "resumed")}
-    print(f"runs: {counts['started']} started, {counts['resumed']} resumed, {counts['skipped']} already "
-          f"finished, {len(summary.failed)} failed", flush=True)
-    for name, error in summary.failed.items():
-        print(f"  {name}: {error}", file=sys.stderr)
-    if summary.interrupted:
-        print(f"interrupted: every run keeps its last checkpoint; continue with\n  {PROG} run --out {args.out}",
-              file=sys.stderr)
-        return 130
-    if summary.failed:
-        return 1
-    print(f"analyse it with\n  {PROG} analyze {args.out}")
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,0 +1,23 @@
+"""Studies: many runs (variants x E x seeds), on this machine or a Dask cluster, and their analysis.
+
+    python -m devcomp.study run --preset repro-e2 --out studies/repro-e2
+    python -m devcomp.study analyze studies/repro-e2        # tables, tests, figures: STUDY_DIR/report/
+
+A study directory holds `study.json` (the grid and the shared settings), one run
+directory per cell under `runs/` in the experiment's own format, and `log.jsonl`
+(one line per run attempt: how long it took, on how many threads). Running the
+same study again skips finished runs and resumes interrupted ones from their
+checkpoints. Modules, each one concern: `model` (the grid, presets, cost model,
+run status), `runners` (local pool, Dask, lock, progress), `cli` (the command);
+the analysis is `devcomp.analysis` (tables) and `devcomp.report` (figures, report.md).
+See docs/study.md.
+"""
+from .model import (LOCK, LOG, PRESETS, REPORT, RUNS, STUDY_FILE, STUDY_FORMAT, Cell, RunStatus, Study,
+                    StudyPreset, Variant, cell_cost, expected_share, load_study, read_log, run_dir, run_status)
+from .runners import Summary, interrupt_on_signals, prepare, run_one, run_study
+from .cli import PROG, build_parser, main
+
+__all__ = ["LOCK", "LOG", "PRESETS", "PROG", "REPORT", "RUNS", "STUDY_FILE", "STUDY_FORMAT", "Cell", "RunStatus",
+           "Study", "StudyPreset", "Summary", "Variant", "build_parser", "cell_cost", "expected_share",
+           "interrupt_on_signals", "load_study", "main", "prepare", "read_log", "run_dir", "run_one", "run_status",
+           "run_study"]

@@ -1,0 +1,153 @@
+"""`python -m devcomp.study`: the command line over the study model, its runners and its analysis.
+
+    python -m devcomp.study run --preset pop200-g150 --out studies/pop200-g150
+    python -m devcomp.study run --treatments dc control --selection truncation lexicase --envs 2 \\
+        --seeds 5 --population 20 --generations 120 --out studies/mine --dask tcp://head:8786
+    python -m devcomp.study analyze studies/pop200-g150          # STUDY_DIR/report/
+    python -m devcomp.study compare studies/a studies/b --out studies/a-vs-b
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .. import mutation as mutation_mod, selection as selection_mod, treatments
+from ..runio import RunDirError
+from ..sim import ENVIRONMENTS, SimConfig
+from .model import PRESETS, STUDY_FILE, Study, StudyPreset, load_study
+from .runners import interrupt_on_signals, run_study
+
+PROG = "python -m devcomp.study"
+
+# ---------------------------------------------------------------- the command
+
+def _integer(minimum: int):
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"must be an integer at least {minimum}, got {value}")
+        return value
+    return parse
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog=PROG, description="Studies: many runs of the GECCO 2018 experiment "
+                                "(treatments x E x seeds), run locally or on Dask, and their analysis.")
+    sub = p.add_subparsers(dest="command", required=True)
+    r = sub.add_parser("run", help="run (or continue) a study",
+                       description="Run every unfinished run of the study into STUDY_DIR/runs/. Run it "
+                                   "again to continue: finished runs are skipped, interrupted ones resumed.")
+    presets = "; ".join(f"{k}: {' '.join(v.treatments)}"
+                        + (f" x selection {' '.join(v.selections)}" if v.selections != (None,) else "")
+                        + f" x E {' '.join(map(str, v.envs))} x {v.seeds} seeds, P={v.population}, "
+                        f"G={v.generations}" + (f", {v.sim}" if v.sim else "") for k, v in PRESETS.items())
+    r.add_argument("--preset", choices=sorted(PRESETS), help=f"the grid and budget ({presets}); the flags "
+                   "below override it (default: repro-e2; on a rerun: the study's own study.json)")
+    r.add_argument("--treatments", nargs="+", choices=treatments.names(), metavar="T",
+                   help=f"treatments, from {', '.join(treatments.names())}")
+    r.add_argument("--selection", nargs="+", choices=selection_mod.names(), metavar="S",
+                   help=f"selection methods, each combined with every treatment, from "
+                        f"{', '.join(selection_mod.names())} (default: each treatment's own)")
+    r.add_argument("--mutation", nargs="+", choices=mutation_mod.names(), metavar="M",
+                   help=f"mutation operators, likewise, from {', '.join(mutation_mod.names())}")
+    r.add_argument("--envs", nargs="+", type=_integer(1), metavar="E",
+                   help=f"values of E, 1-{len(ENVIRONMENTS)}")
+    r.add_argument("--seeds", type=_integer(1), metavar="N", help="seeds 0..N-1 per treatment and E")
+    r.add_argument("--population", type=_integer(1), metavar="P")
+    r.add_argument("--generations", type=_integer(1), metavar="G",
+                   help="control-equivalent budget; dc and reverse-dc run G/2 generations")
+    r.add_argument("--steps", type=_integer(1), metavar="T",
+                   help="simulation length (default 1000, the published robot; shorter is for smoke tests)")
+    r.add_argument("--out", type=Path, required=True, metavar="STUDY_DIR")
+    r.add_argument("--workers", type=_integer(1), metavar="N",
+                   help="runs at once (default: one per core; with --dask local, its worker processes)")
+    r.add_argument("--threads", type=_integer(1), metavar="N",
+                   help="simulator threads per run (default: cores / workers locally, 1 on Dask)")
+    r.add_argument("--dask", metavar="ADDRESS",
+                   help="run on a Dask scheduler: its address (tcp://host:8786), a scheduler file "
+                        "(written by `dask scheduler --scheduler-file FILE.json`), or 'local' for a "
+                        "LocalCluster of --workers processes")
+    r.add_argument("--checkpoint-every", type=_integer(1), default=10, metavar="K")
+    r.add_argument("--quiet", action="store_true", help="plain log lines instead of a progress bar "
+                   "(also the default when stderr is not a terminal)")
+    a = sub.add_parser("analyze", help="the paper's table, tests and figures into STUDY_DIR/report/")
+    a.add_argument("study_dir", type=Path, metavar="STUDY_DIR")
+    a.add_argument("--out", type=Path, metavar="DIR", help="default: STUDY_DIR/report")
+    a.add_argument("--resamples", type=_integer(100), default=10000, metavar="N",
+                   help="bootstrap resamples for the table (default: 10000)")
+    a.add_argument("--seed", type=_integer(0), default=0, help="bootstrap seed (default: 0)")
+    c = sub.add_parser("compare", help="several studies side by side: the paper's table and tests for each, "
+                                       "one figure of their run champions",
+                       description="Put studies of the same E side by side (for example another P, G or "
+                                   "simulator), each row labelled with its study's settings.")
+    c.add_argument("study_dirs", type=Path, nargs="+", metavar="STUDY_DIR")
+    c.add_argument("--out", type=Path, required=True, metavar="DIR")
+    c.add_argument("--resamples", type=_integer(100), default=10000, metavar="N")
+    c.add_argument("--seed", type=_integer(0), default=0, help="bootstrap seed (default: 0)")
+    return p
+
+
+def _study_from_args(parser, args) -> Study:
+    given_preset = args.preset is not None
+    existing = (args.out / STUDY_FILE).exists()
+    if existing and not given_preset:
+        base = load_study(args.out)
+        preset = StudyPreset(base.treatments, base.envs, len(base.seeds), base.population, base.generations,
+                             selections=base.selections)
+        sim, mutations = base.sim, base.mutations
+    else:
+        preset = PRESETS[args.preset or "repro-e2"]
+        sim, mutations = SimConfig(**preset.sim), (None,)
+    if args.steps is not None:
+        sim = SimConfig(**{**sim.to_dict(), "steps": args.steps})
+    try:
+        return Study(treatments=tuple(args.treatments or preset.treatments),
+                     envs=tuple(args.envs or preset.envs),
+                     seeds=tuple(range(args.seeds or preset.seeds)),
+                     population=args.population or preset.population,
+                     generations=args.generations or preset.generations, sim=sim,
+                     selections=tuple(args.selection or preset.selections),
+                     mutations=tuple(args.mutation or mutations))
+    except ValueError as exc:
+        parser.error(str(exc))
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        if args.command in ("analyze", "compare"):
+            from .. import report
+            if args.command == "analyze":
+                written = report.analyze(args.study_dir, out=args.out, resamples=args.resamples, seed=args.seed)
+            else:
+                written = report.compare(args.study_dirs, out=args.out, resamples=args.resamples, seed=args.seed)
+            print(f"report in {written}/: report.md, tables (CSV and Markdown), figures (PNG and SVG)")
+            return 0
+        study = _study_from_args(parser, args)
+        interrupt_on_signals()
+        mode = "log" if args.quiet or not sys.stderr.isatty() else "bar"
+        summary = run_study(study, args.out, workers=args.workers, threads=args.threads, dask=args.dask,
+                            checkpoint_every=args.checkpoint_every, progress=mode)
+    except (RunDirError, ValueError, OSError) as exc:
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return 2
+    counts = {a: sum(r["action"] == a for r in summary.done) for a in ("skipped", "started", "resumed")}
+    print(f"runs: {counts['started']} started, {counts['resumed']} resumed, {counts['skipped']} already "
+          f"finished, {len(summary.failed)} failed", flush=True)
+    for name, error in summary.failed.items():
+        print(f"  {name}: {error}", file=sys.stderr)
+    if summary.interrupted:
+        print(f"interrupted: every run keeps its last checkpoint; continue with\n  {PROG} run --out {args.out}",
+              file=sys.stderr)
+        return 130
+    if summary.failed:
+        return 1
+    print(f"analyse it with\n  {PROG} analyze {args.out}")
+    return 0
+
+

@@ -1,0 +1,302 @@
+"""What a study is: a grid of variants x E x seeds with shared settings, its presets, its cost
+model, and where each of its runs stands on disk.
+
+A *variant* is a treatment with a selection method and a mutation operator
+(None: the treatment's own). Its runs live in `STUDY_DIR/runs/<variant>-E<E>-seed<seed>`.
+"""
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import List, NamedTuple, Optional
+
+from .. import evolution, mutation as mutation_mod, runio, selection as selection_mod, treatments
+from ..runio import RunDirError
+from ..sim import SimConfig
+
+STUDY_FORMAT = "devcomp-study-1"
+STUDY_FILE = "study.json"
+RUNS = "runs"
+LOG = "log.jsonl"
+LOCK = ".lock"
+REPORT = "report"
+
+#: The paper's prose variants of the simulator (shared/spec/simulation.md).
+PROSE_SIM = {"touch": "signed", "joint_range": math.pi / 2}
+
+
+class StudyPreset(NamedTuple):
+    treatments: tuple
+    envs: tuple
+    seeds: int
+    population: int
+    generations: int  # control-equivalent budget, as in devcomp.evolution
+    sim: dict = {}    # SimConfig fields that differ from the published robot
+    selections: tuple = (None,)
+    description: str = ""
+
+
+PRESETS = {
+    "paper": StudyPreset(("dc", "control", "random", "reverse-dc"), (2, 3, 4), 100, 200, 1500,
+                         description="the published grid (a cluster job; docs/study.md has its cost)"),
+    "repro-e2": StudyPreset(("dc", "control", "random", "reverse-dc"), (2,), 10, 20, 120,
+                            description="our first reproduction, about an hour on 2 cores"),
+    "tiny": StudyPreset(("dc", "control"), (2,), 3, 4, 6, description="a smoke test (pair it with --steps)"),
+    # docs/results/population.md
+    "pop200-g150": StudyPreset(("dc", "control", "random"), (2,), 10, 200, 150,
+                               description="the published population at a tenth of the budget, ~11 core-hours"),
+    "paper-e2": StudyPreset(("control", "dc"), (2,), 2, 200, 1500,
+                            description="the published population and budget at E = 2, ~6 core-hours a seed pair"),
+    "prose-g150": StudyPreset(("control", "dc"), (2,), 2, 200, 150, sim=PROSE_SIM,
+                              description="pop200-g150 with the paper's prose simulator (signed touch, +/-90 deg)"),
+    "pop20-g1500": StudyPreset(("dc", "control"), (2,), 5, 20, 1500,
+                               description="a small population with the published generations"),
+    "base-mutation": StudyPreset(("dc-base-mutation", "dc"), (2,), 2, 200, 150,
+                                 description="DC with W0-only mutation (the published code) beside DC"),
+    # docs/results/extensions.md
+    "selection-e2": StudyPreset(("dc", "control"), (2,), 5, 20, 120,
+                                selections=("truncation", "worst-env", "lexicase", "afpo"),
+                                description="DC and control under four selection methods, about an hour"),
+}
+
+
+class Variant(NamedTuple):
+    """A treatment with a selection method and a mutation operator; None means the treatment's own."""
+
+    treatment: str
+    selection: Optional[str] = None
+    mutation: Optional[str] = None
+
+    @classmethod
+    def make(cls, treatment: str, selection: Optional[str] = None, mutation: Optional[str] = None) -> "Variant":
+        """Checked, with a method equal to the treatment's own written as None (so names stay short)."""
+        spec = treatments.spec(treatment)
+        if selection is not None:
+            selection = selection_mod.get(selection).name
+        if mutation is not None:
+            mutation = mutation_mod.get(mutation).name
+        return cls(treatment, None if selection == spec.selection else selection,
+                   None if mutation == spec.mutation else mutation)
+
+    @property
+    def spec(self) -> treatments.TreatmentSpec:
+        return treatments.spec(self.treatment)
+
+    @property
+    def name(self) -> str:
+        return self.treatment + (f"+{self.selection}" if self.selection else "") + \
+            (f"+mut-{self.mutation}" if self.mutation else "")
+
+    @property
+    def label(self) -> str:
+        extra = [x for x in (self.selection, self.mutation and f"{self.mutation} mutation") if x]
+        return ", ".join([self.spec.label] + extra)
+
+    @property
+    def selection_name(self) -> str:
+        return self.selection or self.spec.selection
+
+    @property
+    def mutation_name(self) -> str:
+        return self.mutation or self.spec.mutation
+
+    def sort_key(self):
+        return (self.spec.order, self.treatment, selection_mod.names().index(self.selection_name),
+                mutation_mod.names().index(self.mutation_name))
+
+
+class Cell(NamedTuple):
+    treatment: str
+    envs: int
+    seed: int
+    selection: Optional[str] = None
+    mutation: Optional[str] = None
+
+    @property
+    def variant(self) -> Variant:
+        return Variant(self.treatment, self.selection, self.mutation)
+
+    @property
+    def name(self) -> str:
+        return f"{self.variant.name}-E{self.envs}-seed{self.seed}"
+
+
+def _optional_names(values, what) -> tuple:
+    values = tuple(values) if values else (None,)
+    if len(set(values)) != len(values):
+        raise ValueError(f"{what} repeat a value: {list(values)}")
+    return values
+
+
+@dataclass(frozen=True)
+class Study:
+    """A grid of treatments (x selections x mutations) x E x seeds with shared settings."""
+
+    treatments: tuple
+    envs: tuple
+    seeds: tuple
+    population: int
+    generations: int          # control-equivalent budget
+    sim: SimConfig = SimConfig()
+    reuse: bool = True
+    selections: tuple = (None,)  # None: each treatment's own
+    mutations: tuple = (None,)
+
+    def __post_init__(self):
+        object.__setattr__(self, "selections", _optional_names(self.selections, "selections"))
+        object.__setattr__(self, "mutations", _optional_names(self.mutations, "mutations"))
+        if not (self.treatments and self.envs and self.seeds):
+            raise ValueError("a study needs at least one treatment, one E and one seed")
+        for what in ("treatments", "envs", "seeds"):
+            values = getattr(self, what)
+            if len(set(values)) != len(values):
+                raise ValueError(f"{what} repeat a value: {list(values)}")
+        for e in self.envs:
+            treatments.check_envs(e)
+        if min(self.seeds) < 0:
+            raise ValueError(f"seeds must be non-negative, got {list(self.seeds)}")
+        for what in ("population", "generations"):
+            evolution.positive_integer(what, getattr(self, what))
+        variants = self.variants()  # checks every name
+        if len(set(variants)) != len(variants):
+            raise ValueError("two combinations of the grid are the same variant (a method named that is the "
+                             "treatment's own); name each once")
+        for v in variants:
+            t = treatments.make_treatment(v.treatment, 1)
+            if t.generations(self.generations) < 1:
+                raise ValueError(f"generations must be at least {len(t.simulations)} for {v.treatment} (it runs "
+                                 f"1/{len(t.simulations)} of the control-equivalent budget), got {self.generations}")
+            newcomers = selection_mod.get(v.selection_name).newcomers
+            if newcomers >= self.population:
+                raise ValueError(f"population must be larger than the {newcomers} newcomer(s) that "
+                                 f"{v.selection_name} adds each generation, got {self.population}")
+
+    def variants(self) -> List[Variant]:
+        """Every combination, in report order."""
+        found = {Variant.make(t, s, m) for t in self.treatments for s in self.selections for m in self.mutations}
+        return sorted(found, key=Variant.sort_key)
+
+    def cells(self) -> List[Cell]:
+        """Every run, in grid order (variant, E, seed)."""
+        return [Cell(v.treatment, e, s, v.selection, v.mutation)
+                for v in self.variants() for e in self.envs for s in self.seeds]
+
+    def settings(self) -> dict:
+        """What every run shares; runs made with other settings do not belong to this study."""
+        return {"population": self.population, "generations": self.generations,
+                "sim": self.sim.to_dict(), "reuse": self.reuse}
+
+    def to_dict(self) -> dict:
+        d = {"format": STUDY_FORMAT, "treatments": list(self.treatments), "envs": list(self.envs),
+             "seeds": list(self.seeds), **self.settings()}
+        # only when used, so that studies of the paper's four keep their study.json
+        if self.selections != (None,):
+            d["selections"] = list(self.selections)
+        if self.mutations != (None,):
+            d["mutations"] = list(self.mutations)
+        plugins = treatments.plugin_modules(self.treatments)
+        if plugins:
+            d["plugins"] = plugins
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "Study":
+        treatments.import_modules(d.get("plugins", []))
+        return cls(treatments=tuple(d["treatments"]), envs=tuple(d["envs"]), seeds=tuple(d["seeds"]),
+                   population=d["population"], generations=d["generations"], sim=SimConfig(**d["sim"]),
+                   reuse=d["reuse"], selections=tuple(d.get("selections", [None])),
+                   mutations=tuple(d.get("mutations", [None])))
+
+    def describe(self) -> str:
+        """One line: P, G and the simulator settings (what tells two studies apart)."""
+        sim = "published robot" if self.sim == SimConfig() else ", ".join(
+            f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}"
+            for k, v in self.sim.to_dict().items() if SimConfig().to_dict().get(k) != v)
+        return f"P={self.population}, G={self.generations}, {sim}"
+
+
+def cell_cost(study: Study, cell: Cell) -> float:
+    """Expected simulations of one run: what the ETA and the longest-first order go by.
+
+    Generation 0 simulates everything; later ones what a mutation can have changed, from which
+    sheets each simulation reads and where the mutation operator lands (clones make it less)."""
+    t = treatments.make_treatment(cell.treatment, cell.envs)
+    generations = t.generations(study.generations)
+    per_generation = study.population * len(t.simulations)
+    share = expected_share(cell.variant, cell.envs)
+    return per_generation * (1 + (generations - 1) * share)
+
+
+def expected_share(variant: Variant, envs: int) -> float:
+    """Share of the nominal simulations a run of `variant` simulates after generation 0, for planning."""
+    t = treatments.make_treatment(variant.treatment, envs)
+    return t.expected_share(mutation_mod.get(variant.mutation_name).sheet_probabilities(t.sheets))
+
+
+def load_study(study_dir) -> Study:
+    path = Path(study_dir) / STUDY_FILE
+    d = runio.read_json(path)
+    if d.get("format") != STUDY_FORMAT:
+        raise RunDirError(f"{path}: format {d.get('format')!r}, expected {STUDY_FORMAT!r}")
+    try:
+        return Study.from_dict(d)
+    except (KeyError, TypeError, ValueError) as exc:
+        raise RunDirError(f"{path}: not a usable study definition ({exc!r})") from None
+
+
+def run_dir(study_dir, cell: Cell) -> Path:
+    return Path(study_dir) / RUNS / cell.name
+
+
+class RunStatus(NamedTuple):
+    state: str        # "new", "partial" or "finished"
+    completed: int    # generations in its generations.csv
+    target: int       # generations the study asks of it
+
+
+def run_status(study: Study, study_dir, cell: Cell) -> RunStatus:
+    """Where a run stands, from its files; a run of other settings is a RunDirError.
+
+    Finished means: the table and champions.npz hold every generation and
+    champion.npz is the champion of the table's last row. (The engine writes
+    checkpoint, table, champions, champion in that order, so a run killed
+    between two of them has stale files, which its resume rewrites.)
+    """
+    d = run_dir(study_dir, cell)
+    target = treatments.make_treatment(cell.treatment, cell.envs).generations(study.generations)
+    if not (d / runio.CONFIG).exists():
+        return RunStatus("new", 0, target)
+    config = runio.read_config(d)
+    theirs = {"treatment": config.treatment.name, "envs": config.treatment.envs, "seed": config.seed,
+              "selection": config.selection, "mutation": config.mutation, "population": config.population,
+              "generations": config.budget, "sim": config.sim.to_dict(), "reuse": config.reuse}
+    ours = {"treatment": cell.treatment, "envs": cell.envs, "seed": cell.seed,
+            "selection": cell.variant.selection_name, "mutation": cell.variant.mutation_name, **study.settings()}
+    if theirs != ours:
+        diff = "; ".join(f"{k} {theirs[k]!r}, the study's {ours[k]!r}" for k in ours if theirs[k] != ours[k])
+        raise RunDirError(f"{d}: a run of other settings ({diff})")
+    if not (d / runio.TABLE).exists():
+        return RunStatus("partial", 0, target)
+    table = evolution.load_table(d)
+    if len(table) == target and (d / runio.CHAMPION).exists() and (d / runio.CHAMPIONS).exists() \
+            and len(evolution.load_champion_genomes(d)) == target:
+        champion = evolution.load_champion(d)
+        if champion.score == table["score"][-1] and champion.min_fitness == table["fitness_min"][-1]:
+            return RunStatus("finished", target, target)
+    return RunStatus("partial", len(table), target)
+
+
+def read_log(study_dir) -> List[dict]:
+    """log.jsonl: one record per run attempt (how long it took, on how many threads)."""
+    path = Path(study_dir) / LOG
+    if not path.exists():
+        return []
+    records = []
+    for line in path.read_text().splitlines():
+        try:
+            records.append(json.loads(line))
+        except json.JSONDecodeError:
+            pass  # a line cut by a crash; the run itself is in its directory
+    return records
