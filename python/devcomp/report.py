@@ -36,6 +36,24 @@ def _pyplot():
     return plt
 
 
+def save_figure(fig, out: Path, name: str) -> List[str]:
+    """`out/name.png` and `.svg`, byte-reproducible; closes the figure. Returns the file names."""
+    plt = _pyplot()
+    files = []
+    for ext in ("png", "svg"):
+        path = out / f"{name}.{ext}"
+        buffer = io.BytesIO()
+        # fixed metadata: the same study gives the same files
+        metadata = {"Software": None} if ext == "png" else {"Date": None, "Creator": None}
+        # fixed SVG ids rather than random ones; text as text, so an SVG can be searched
+        with plt.rc_context({"svg.hashsalt": "devcomp", "svg.fonttype": "none"}):
+            fig.savefig(buffer, format=ext, dpi=120, metadata=metadata)
+        atomic_write(path, buffer.getvalue())
+        files.append(path.name)
+    plt.close(fig)
+    return files
+
+
 def _thin(n: int) -> np.ndarray:
     return np.unique(np.linspace(0, n - 1, min(n, CURVE_POINTS)).round().astype(int))
 
@@ -51,17 +69,7 @@ class Figures:
         self.stand_still = stand_still_fitness(results.study.sim, max(results.study.envs))
 
     def save(self, fig, name: str) -> None:
-        for ext in ("png", "svg"):
-            path = self.out / f"{name}.{ext}"
-            buffer = io.BytesIO()
-            # fixed metadata: the same study gives the same files
-            metadata = {"Software": None} if ext == "png" else {"Date": None, "Creator": None}
-            # fixed SVG ids rather than random ones; text as text, so an SVG can be searched
-            with self.plt.rc_context({"svg.hashsalt": "devcomp", "svg.fonttype": "none"}):
-                fig.savefig(buffer, format=ext, dpi=120, metadata=metadata)
-            atomic_write(path, buffer.getvalue())
-            self.files.append(path.name)
-        self.plt.close(fig)
+        self.files += save_figure(fig, self.out, name)
 
     def _limits(self, ax, values, where: str, log: bool = True) -> None:
         values = np.concatenate([np.ravel(np.asarray(v, float)) for v in values]) if values else np.array([])
@@ -392,3 +400,86 @@ def _tests_text(t: Table, labels: Dict[str, str]) -> str:
                     f"{r[i['median_min_a']]:.4f}, {r[i['median_min_b']]:.4f} | {r[i['U']]:g} | {_p(r[i['p']])} | "
                     f"{_p(r[i['p_bonferroni']])} | {r[i['common_language']]:.2f} | {r[i['rank_biserial']]:+.2f} |")
     return "\n".join(rows)
+
+
+# ---------------------------------------------------------------- several studies side by side
+
+def compare(study_dirs: Sequence, out, resamples: int = 10000, seed: int = 0) -> Path:
+    """Studies of the same E side by side (another P, G or simulator): the paper's table and the tests
+    of each, every row labelled with its study's settings, and one figure of the run champions' worst-
+    and best-environment fitness per variant, study by study. Writes into `out`."""
+    if len(study_dirs) < 1:
+        raise ValueError("compare needs at least one study directory")
+    studies = [collect(d) for d in study_dirs]
+    envs = {r.study_dir.name: tuple(r.study.envs) for r in studies}
+    if len(set(envs.values())) > 1:
+        raise ValueError("the studies have different E, so their rows would not compare: "
+                         + "; ".join(f"{name}: E = {', '.join(map(str, e))}" for name, e in envs.items()))
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    table_rng, figure_rng = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
+    combined = {}
+    for r in studies:
+        label = [r.study_dir.name, r.study.describe()]
+        for name, t in (("table", fitness_table(r, table_rng, resamples)), ("tests", tests_table(r))):
+            c = combined.setdefault(name, Table(["study", "settings"] + t.columns, []))
+            c.rows += [label + row for row in t.rows]
+    for name, t in combined.items():
+        atomic_write(out / f"{name}.csv", t.csv())
+        atomic_write(out / f"{name}.md", t.markdown().encode())
+    figure = _compare_figure(studies, out)
+    lines = ["# Studies side by side", "",
+             "Each study's run champions (finished runs only), with its population P, control-equivalent "
+             "budget G and simulator settings. Median of the worst- (min) and best-environment (max) static "
+             f"fitness with 95% percentile-bootstrap intervals ({resamples} resamples, seed {seed}); Mann-Whitney "
+             "U on the minimum fitness, every pair of variants within a study, Bonferroni over that study's "
+             "pairs.", ""]
+    for r in studies:
+        labels = {v.name: v.label for v in r.variants}
+        rows = [row[2:] for row in combined["table"].rows if row[0] == r.study_dir.name]
+        tests = [row[2:] for row in combined["tests"].rows if row[0] == r.study_dir.name]
+        finished, total = r.states["finished"], sum(r.states.values())
+        lines += [f"## `{r.study_dir.name}`: {r.study.describe()}", "",
+                  f"{finished} of {total} runs finished.", "",
+                  _paper_table(Table(combined["table"].columns[2:], rows), labels), "",
+                  _tests_text(Table(combined["tests"].columns[2:], tests), labels), ""]
+    lines += [f"![run champions]({figure}.png)", "",
+              "Run champions' worst (left box of each pair) and best environment, study by study; points are runs; "
+              "dotted: standing still.", ""]
+    atomic_write(out / "report.md", "\n".join(lines).encode())
+    return out
+
+
+def _compare_figure(studies: Sequence[Results], out: Path) -> str:
+    fig, axes = _pyplot().subplots(1, len(studies), figsize=(1.5 + 3.2 * len(studies), 4.6), squeeze=False,
+                                 sharey=True)
+    stand_still = stand_still_fitness(studies[0].study.sim, max(studies[0].study.envs))
+    everything = []
+    for ax, r in zip(axes[0], studies):
+        ticks, labels = [], []
+        for k, v in enumerate(r.variants):
+            values = [np.concatenate([r.groups[(v, e)].min_fitness for e in r.study.envs]),
+                      np.concatenate([r.groups[(v, e)].max_fitness for e in r.study.envs])]
+            for j, d in enumerate(values):
+                pos = 3 * k + j
+                if len(d):
+                    box = ax.boxplot([d], positions=[pos], widths=0.7, patch_artist=True, showfliers=False,
+                                     medianprops={"color": "black"})
+                    box["boxes"][0].set_facecolor(r.colours[v])
+                    box["boxes"][0].set_alpha(0.6 if j == 0 else 0.25)
+                    ax.plot(pos + np.linspace(-0.15, 0.15, len(d)), d, "o", ms=3, color=r.colours[v])
+                everything.append(d)
+            ticks.append(3 * k + 0.5)
+            labels.append(f"{v.label}\nworst | best")
+        ax.axhline(stand_still, color="0.4", ls=":", lw=1)
+        ax.set_xticks(ticks, labels, fontsize=7)
+        ax.set_title(f"{r.study_dir.name}\n{r.study.describe()}", fontsize=8)
+        ax.grid(alpha=0.3, axis="y")
+    axes[0, 0].set_ylabel("run champion's static fitness")
+    values = np.concatenate([np.ravel(v) for v in everything] + [[stand_still]])
+    lim = stats.robust_limits(values, log=False)
+    if not math.isnan(lim.low):
+        axes[0, 0].set_ylim(lim.low, lim.high)
+    fig.tight_layout()
+    save_figure(fig, out, "champions-by-study")
+    return "champions-by-study"

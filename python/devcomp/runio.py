@@ -274,7 +274,7 @@ def checkpoint_bytes(identity: dict, generation: int, arrays: Dict[str, np.ndarr
 def read_checkpoint(path: Path, identity: dict, treatment: Treatment, population: int, table_dtype: np.dtype,
                     trait_names: Iterable[str]) -> dict:
     """The checkpoint's arrays, after checking it belongs to the run of `identity` and is whole."""
-    a = read_npz(path, list(_CHECKPOINT_ARRAYS) + [TRAIT_PREFIX + n for n in trait_names])
+    a = read_npz(path, _CHECKPOINT_ARRAYS)
 
     def bad(problem: str) -> RunDirError:
         return RunDirError(f"{path}: {problem}")
@@ -304,6 +304,8 @@ def read_checkpoint(path: Path, identity: dict, treatment: Treatment, population
             raise bad(f"{name} has shape {a[name].shape} and dtype {a[name].dtype}, "
                       f"expected {shape} {np.dtype(kind)}")
     for name in trait_names:
+        if TRAIT_PREFIX + name not in a:
+            raise bad(f"no trait {name}, which this run's methods carry")
         if a[TRAIT_PREFIX + name].shape[:1] != (p,):
             raise bad(f"trait {name} has shape {a[TRAIT_PREFIX + name].shape}, expected one value per individual")
     generation = int(a["generation"])

@@ -1,0 +1,282 @@
+"""The research platform: a treatment, selection method or mutation operator added in one place.
+
+The toy treatment below is registered from this file only, and goes through a run, a
+study (on spawned pool workers, which import this module from the study's record),
+the analysis and a replay without any edit to the package. docs/extending.md uses it
+as its worked example.
+"""
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import devcomp
+from devcomp import analysis, evolution, mutation, replay, report, runio, selection, treatments
+from devcomp.selection import Pool
+from devcomp.study import PRESETS, Study, Variant, run_study
+
+SHORT = devcomp.SimConfig(steps=30)
+GOLDEN = Path(__file__).parent / "data" / "runs-v0.1"
+
+
+def shared_target(env_names):
+    """One base W0 and ONE target T shared by every environment."""
+    return ("W0", "T"), [row for e in range(len(env_names)) for row in ((0, 1, e, True), (0, 0, e, False))]
+
+
+TOY = treatments.register(treatments.TreatmentSpec(
+    "toy-shared", shared_target, label="toy: one shared target", colour="#2a9d8f", order=35,
+    description="DC with a single target for all environments (the example of docs/extending.md)"))
+
+
+def rows(path):
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+# ---------------------------------------------------------------- the registry
+
+def test_a_registered_treatment_carries_everything_the_package_needs():
+    t = devcomp.make_treatment("toy-shared", 3)
+    assert t.sheet_names == ("W0", "T") and len(t.simulations) == 6 and t.label == TOY.label
+    assert t.generations(100) == 50                   # 2 simulations per environment: half the budget
+    assert t.expected_share(np.array([0.5, 0.5])) == pytest.approx((6 / 6 + 3 / 6) / 2)
+    assert "toy-shared" in treatments.names()
+    assert treatments.plugin_modules(["toy-shared", "dc"]) == [__name__]
+    # the cost model is derived from which sheets each simulation reads (DC at E = 2: 1/2, E = 4: 3/10)
+    assert Variant("dc").spec.name == "dc"
+    for name, envs, share in (("dc", 2, 0.5), ("dc", 4, 0.3), ("control", 3, 1.0), ("reverse-dc", 2, 0.5),
+                              ("random", 2, 1.0), ("dc-base-mutation", 2, 1.0)):
+        from devcomp.study.model import expected_share
+        assert expected_share(Variant(name), envs) == pytest.approx(share), name
+
+
+def test_bad_registrations_and_names_are_refused_by_name():
+    with pytest.raises(ValueError, match="already registered"):
+        treatments.register(treatments.TreatmentSpec("dc", shared_target, "x", "#000000"))
+    with pytest.raises(ValueError, match="selection must be one of .*lexicase.*got 'tournament'"):
+        treatments.register(treatments.TreatmentSpec("t2", shared_target, "x", "#000000", selection="tournament"))
+    def no_static(env_names):
+        return ("A", "B"), [(0, 1, e, True) for e in range(len(env_names))]
+    treatments.register(treatments.TreatmentSpec("broken", no_static, "x", "#000000"))
+    try:
+        with pytest.raises(ValueError, match="exactly one static simulation"):
+            devcomp.make_treatment("broken", 2)
+    finally:
+        treatments.unregister("broken")
+    with pytest.raises(ValueError, match="mutation must be one of"):
+        evolution.run("dc", 1, 0, 4, 4, config=SHORT, mutation="gaussian")
+
+
+def test_the_toy_treatment_goes_through_run_study_analyze_and_replay(tmp_path):
+    # a run
+    result = evolution.run("toy-shared", 2, 0, 4, 6, config=SHORT, out=tmp_path / "run")
+    assert json.loads((tmp_path / "run" / "config.json").read_text())["plugins"] == [__name__]
+    champion = replay.run_champion(tmp_path / "run")
+    replayed = replay.replay_champion(champion)           # raises unless every fitness is reproduced
+    assert len(replayed) == 4 and result.champion.sheet_names == ("W0", "T")
+    # a study on spawned pool workers, which learn the treatment from study.json
+    s = Study(("toy-shared", "control"), (2,), (0, 1), population=4, generations=6, sim=SHORT)
+    summary = run_study(s, tmp_path / "study", workers=2)
+    assert not summary.failed, summary.failed
+    assert json.loads((tmp_path / "study" / "study.json").read_text())["plugins"] == [__name__]
+    out = report.analyze(tmp_path / "study", resamples=200)
+    for name in ("table", "faults", "cost"):
+        assert "toy-shared" in [r["treatment"] for r in rows(out / f"{name}.csv")], name
+    assert any({r["a"], r["b"]} == {"toy-shared", "control"} for r in rows(out / "tests.csv"))
+    text = (out / "report.md").read_text()
+    assert TOY.label in text and "toy: one shared target, E = 2" in text  # its best run replayed and drawn
+    for figure in ("fitness", "compression", "champions"):
+        assert TOY.label in (out / f"{figure}.svg").read_text(), figure   # its own curve / box, labelled
+    cost = [r for r in rows(out / "cost.csv") if r["treatment"] == "toy-shared"]
+    assert float(cost[0]["simulated_share"]) < 1.0   # reuse was applied and measured, not assumed
+
+
+# ---------------------------------------------------------------- truncation is the published GA, to the byte
+
+@pytest.mark.parametrize("name", ["control", "dc", "random", "reverse-dc"])
+def test_truncation_run_directories_equal_those_of_version_0_1(name, tmp_path):
+    """tests/py/data/runs-v0.1 was written by the code before selection and mutation were plug-ins."""
+    out = tmp_path / name
+    evolution.run(name, 2, 3, 4, 12, config=devcomp.SimConfig(steps=60), out=out, selection="truncation",
+                  mutation="published")
+    golden = GOLDEN / f"{name}-E2-seed3"
+    assert sorted(p.name for p in out.iterdir()) == sorted(p.name for p in golden.iterdir())
+    for path in golden.iterdir():
+        ours = (out / path.name).read_bytes()
+        if path.name == runio.CONFIG:  # the numpy version may differ on another machine
+            strip = lambda b: {k: v for k, v in json.loads(b).items() if not k.endswith("_version")}
+            assert strip(ours) == strip(path.read_bytes())
+            assert list(json.loads(ours)) == list(json.loads(path.read_bytes()))
+        else:
+            assert ours == path.read_bytes(), path.name
+
+
+def test_version_0_1_run_directories_still_resume_and_replay(tmp_path):
+    import shutil
+    run = tmp_path / "dc"
+    shutil.copytree(GOLDEN / "dc-E2-seed3", run)
+    config = runio.read_config(run)
+    assert (config.selection, config.mutation) == ("truncation", "published")
+    replay.replay_champion(replay.run_champion(run))
+    extended = evolution.resume(run, generations=16)
+    assert len(extended.table) == 8
+
+
+# ---------------------------------------------------------------- selection methods on hand-made pools
+
+def pool(scores_by_env, origin=None, generation=10):
+    env = np.array(scores_by_env, dtype=float)
+    origin = np.zeros(len(env), dtype=np.int64) if origin is None else np.array(origin)
+    return Pool(env.mean(axis=1), env, origin, generation)
+
+
+def test_worst_env_keeps_the_balanced_individual_that_truncation_drops():
+    p = pool([[0.30, 0.02], [0.14, 0.14], [0.15, 0.12]])   # means 0.16, 0.14, 0.135
+    assert sorted(selection.get("truncation").select(p, 2, None)) == [0, 1]
+    assert sorted(selection.get("worst-env").select(p, 2, None)) == [1, 2]
+    assert selection.get("worst-env").champion(p) == 1 and selection.get("truncation").champion(p) == 0
+
+
+def test_lexicase_keeps_a_specialist_that_truncation_drops():
+    # the specialist (index 0) is best in environment 0 by far, and last by mean score
+    p = pool([[0.60, 0.00], [0.50, 0.50], [0.49, 0.49], [0.48, 0.48]])
+    assert 0 not in selection.get("truncation").select(p, 2, None)
+    lexicase = selection.get("lexicase")
+    kept = [0 in lexicase.select(p, 2, np.random.default_rng(seed)) for seed in range(400)]
+    # an event starting with environment 0 picks it (1/2), or the second event does (1/4)
+    assert 0.65 < np.mean(kept) < 0.85
+    survivors = lexicase.select(p, 4, np.random.default_rng(0))
+    assert sorted(survivors) == [0, 1, 2, 3]     # selecting everyone keeps everyone, once
+    np.testing.assert_array_equal(lexicase.select(p, 2, np.random.default_rng(7)),
+                                  lexicase.select(p, 2, np.random.default_rng(7)))
+
+
+def test_afpo_keeps_a_young_individual_only_while_it_is_non_dominated():
+    afpo = selection.get("afpo")
+    # A old and best, B young and worse, C as old as A and worse: C is dominated by A, B by nobody
+    p = pool([[0.5, 0.5], [0.3, 0.3], [0.4, 0.4]], origin=[5, 10, 5])
+    assert sorted(afpo.select(p, 2, None)) == [0, 1]
+    assert sorted(selection.get("truncation").select(p, 2, None)) == [0, 2]
+    # D, as young as B and better, dominates B: now B goes and the older C stays in the second layer
+    p = pool([[0.5, 0.5], [0.3, 0.3], [0.4, 0.4], [0.35, 0.35]], origin=[5, 10, 5, 10])
+    assert sorted(afpo.select(p, 3, None)) == [0, 2, 3]
+    assert afpo.newcomers == 1 and afpo.champion(p) == 0
+
+
+def test_afpo_runs_add_one_newcomer_per_generation_and_carry_lineage_age():
+    evo = evolution.Evolution(devcomp.make_treatment("control", 1), 6, seed=2, config=SHORT, selection="afpo")
+    for _ in range(5):
+        evo.step()
+    s = evo.state
+    assert set(s.traits) == {"origin"} and s.traits["origin"].min() >= 0 and s.traits["origin"].max() <= 4
+    assert s.evaluations == 5 * 6 * 1   # P nominal evaluations per generation, newcomer included
+
+
+# ---------------------------------------------------------------- the adaptive mutation operator
+
+def test_adaptive_mutation_moves_zero_weights_and_self_adapts_its_step():
+    op = mutation.get("adaptive")
+    parents = np.zeros((3000, 2, 5, 8))
+    traits = op.initial_traits(3000)
+    m = op.mutate(parents, traits, np.random.default_rng(0), 3000)
+    assert m.changed.any(axis=1).mean() > 0.99          # the published operator could never move these
+    assert np.all(np.abs(m.children) <= 1) and m.changed.sum(axis=1).max() == 1
+    sigma = m.traits["sigma"]
+    assert np.all((sigma >= 0.01) & (sigma <= 1.0)) and 0.3 < np.median(sigma) < 0.7 and sigma.std() > 0
+    published = mutation.get("published").mutate(parents, {}, np.random.default_rng(0), 3000)
+    assert not published.changed.any()
+
+
+# ---------------------------------------------------------------- runs with the new methods
+
+@pytest.mark.parametrize("selection_name,mutation_name", [("worst-env", None), ("lexicase", None), ("afpo", None),
+                                                          (None, "adaptive"), ("lexicase", "adaptive")])
+def test_new_methods_are_deterministic_and_thread_count_free(selection_name, mutation_name, tmp_path):
+    def go(threads, out):
+        return evolution.run("dc", 2, 4, 6, 8, config=SHORT, threads=threads, out=out,
+                             selection=selection_name, mutation=mutation_name)
+    one, two = go(1, tmp_path / "one"), go(2, tmp_path / "two")
+    for name in (runio.TABLE, runio.CHAMPION, runio.CHAMPIONS, runio.CHECKPOINT):
+        assert (tmp_path / "one" / name).read_bytes() == (tmp_path / "two" / name).read_bytes(), name
+    np.testing.assert_array_equal(one.table["score"], two.table["score"])
+    config = json.loads((tmp_path / "one" / runio.CONFIG).read_text())
+    assert config.get("selection") == selection_name and config.get("mutation") == mutation_name
+    # the champion is the best by the method's own objective, wherever selection left it
+    assert one.champion.score == one.table["score"][-1]
+
+
+def test_resume_refuses_another_selection_or_mutation_naming_both(tmp_path):
+    out = tmp_path / "run"
+    evolution.run("control", 1, 0, 4, 10, config=SHORT, out=out, selection="lexicase", stop_after=3)
+    with pytest.raises(runio.RunDirError, match="uses selection 'lexicase', not 'truncation'"):
+        evolution.resume(out, selection="truncation")
+    with pytest.raises(runio.RunDirError, match="uses mutation 'published', not 'adaptive'"):
+        evolution.resume(out, mutation="adaptive")
+    # a config.json edited by hand meets the checkpoint's identity
+    config = json.loads((out / runio.CONFIG).read_text())
+    config["selection"] = "afpo"
+    (out / runio.CONFIG).write_text(json.dumps(config))
+    with pytest.raises(runio.RunDirError, match="selection: 'lexicase' in the checkpoint, 'afpo' in this run"):
+        evolution.resume(out)
+    from devcomp.experiment import main
+    config["selection"] = "lexicase"
+    (out / runio.CONFIG).write_text(json.dumps(config))
+    assert main(["--resume", str(out), "--selection", "worst-env", "--quiet"]) == 2
+    assert evolution.resume(out).complete
+
+
+# ---------------------------------------------------------------- presets and studies side by side
+
+def test_presets_are_what_their_names_say():
+    p = PRESETS["pop200-g150"]
+    assert (p.population, p.generations, p.seeds, p.envs, set(p.treatments)) == (200, 150, 10, (2,),
+                                                                                 {"dc", "control", "random"})
+    p = PRESETS["paper-e2"]
+    assert (p.population, p.generations, p.envs, set(p.treatments)) == (200, 1500, (2,), {"dc", "control"})
+    assert p.seeds >= 2 and p.sim == {}
+    p = PRESETS["prose-g150"]
+    assert (p.population, p.generations) == (200, 150)
+    assert devcomp.SimConfig(**p.sim) == devcomp.SimConfig(touch="signed", joint_range=np.pi / 2)
+    p = PRESETS["pop20-g1500"]
+    assert (p.population, p.generations, p.seeds, set(p.treatments)) == (20, 1500, 5, {"dc", "control"})
+    p = PRESETS["selection-e2"]
+    assert set(p.selections) == {"truncation", "worst-env", "lexicase", "afpo"} and p.seeds >= 5
+    assert "dc-base-mutation" in PRESETS["base-mutation"].treatments
+
+
+def test_compare_puts_studies_side_by_side_labelled_and_refuses_other_e(tmp_path):
+    grids = {"small": dict(population=4), "large": dict(population=6),
+             "prose": dict(population=4, sim=devcomp.SimConfig(steps=30, touch="signed", joint_range=np.pi / 2))}
+    for name, kw in grids.items():
+        kw.setdefault("sim", SHORT)
+        s = Study(("dc", "control"), (2,), (0, 1, 2), generations=6, **kw)
+        assert not run_study(s, tmp_path / name, workers=2).failed
+    out = report.compare([tmp_path / n for n in grids], tmp_path / "side-by-side", resamples=200)
+    table = rows(out / "table.csv")
+    assert [(r["study"], r["treatment"]) for r in table] == [(n, t) for n in grids for t in ("dc", "control")]
+    settings = {r["study"]: r["settings"] for r in table}
+    assert settings["small"].startswith("P=4, G=6") and settings["large"].startswith("P=6, G=6")
+    assert "touch=signed" in settings["prose"] and "joint_range=1.571" in settings["prose"]
+    assert {r["study"] for r in rows(out / "tests.csv")} == set(grids)
+    assert (out / "champions-by-study.png").stat().st_size > 0
+    assert "touch=signed" in (out / "report.md").read_text()
+    other = Study(("dc", "control"), (1,), (0, 1), population=4, generations=6, sim=SHORT)
+    run_study(other, tmp_path / "e1", workers=2)
+    with pytest.raises(ValueError, match="different E.*small: E = 2.*e1: E = 1"):
+        report.compare([tmp_path / "small", tmp_path / "e1"], tmp_path / "bad")
+
+
+def test_a_study_grid_of_selections_gives_each_combination_its_own_row(tmp_path):
+    s = Study(("dc", "control"), (2,), (0, 1), population=4, generations=6, sim=SHORT,
+              selections=("truncation", "lexicase"))
+    assert [v.name for v in s.variants()] == ["dc", "dc+lexicase", "control", "control+lexicase"]
+    assert not run_study(s, tmp_path, workers=2).failed
+    assert (tmp_path / "runs" / "control+lexicase-E2-seed1" / runio.CHAMPION).is_file()
+    results = analysis.collect(tmp_path)
+    assert [g.runs for g in results.groups.values()] == [2, 2, 2, 2]
+    table = analysis.fitness_table(results, np.random.default_rng(0), 200)
+    assert [r[1] for r in table.rows] == ["dc", "dc+lexicase", "control", "control+lexicase"]
+    assert len(set(results.colours.values())) == 4
