@@ -280,3 +280,11 @@ def test_a_study_grid_of_selections_gives_each_combination_its_own_row(tmp_path)
     table = analysis.fitness_table(results, np.random.default_rng(0), 200)
     assert [r[1] for r in table.rows] == ["dc", "dc+lexicase", "control", "control+lexicase"]
     assert len(set(results.colours.values())) == 4
+
+
+def test_the_docs_table_lists_every_built_in_treatment():
+    table = (Path(__file__).parents[2] / "docs" / "evolution.md").read_text().split("## Treatments are data")[1]
+    table = next(part for part in table.split("\n\n") if part.startswith("| treatment"))
+    for name in treatments.names():
+        if treatments.spec(name).module.startswith("devcomp"):
+            assert f"`{name}`" in table, f"docs/evolution.md's treatment table lacks {name}"
