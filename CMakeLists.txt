@@ -21,6 +21,7 @@ find_package(Threads REQUIRED)
 
 add_library(devcomp_core STATIC
   cpp/devcomp/config.cpp
+  cpp/devcomp/development.cpp
   cpp/devcomp/ode_runtime.cpp
   cpp/devcomp/robot.cpp
   cpp/devcomp/simulate.cpp)
@@ -44,7 +45,7 @@ if(DEVCOMP_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   include(GoogleTest)
-  add_executable(devcomp_tests tests/cpp/test_core.cpp)
+  add_executable(devcomp_tests tests/cpp/test_core.cpp tests/cpp/test_schedules.cpp)
   target_link_libraries(devcomp_tests PRIVATE devcomp_core GTest::gtest_main)
   gtest_discover_tests(devcomp_tests PROPERTIES LABELS cpp)
 endif()

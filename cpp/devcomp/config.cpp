@@ -1,6 +1,8 @@
 #include "devcomp/config.hpp"
 
-#include <sstream>
+#include "devcomp/development.hpp"
+
+#include <charconv>
 #include <stdexcept>
 #include <string>
 
@@ -15,16 +17,79 @@ const std::array<Environment, kEnvironments> kEnvironmentTable = {{
 
 namespace {
 
+struct ScheduleEntry {
+  Schedule schedule;
+  const char* name;
+  ScheduleParameters takes;
+};
+constexpr ScheduleEntry kSchedules[] = {
+    {Schedule::linear, "linear", {false, false, false}},
+    {Schedule::step, "step", {true, false, false}},
+    {Schedule::sigmoid, "sigmoid", {true, true, false}},
+    {Schedule::power, "power", {false, false, true}},
+    {Schedule::timed, "timed", {false, false, false}},
+};
+
+const ScheduleEntry* find_schedule(Schedule schedule) {
+  for (const ScheduleEntry& entry : kSchedules)
+    if (entry.schedule == schedule) return &entry;
+  return nullptr;
+}
+
+}  // namespace
+
+std::string shortest(double x) {
+  char text[32];
+  const std::to_chars_result end = std::to_chars(text, text + sizeof text, x);
+  return std::string(text, end.ptr);
+}
+
+const char* schedule_name(Schedule schedule) {
+  const ScheduleEntry* entry = find_schedule(schedule);
+  return entry ? entry->name : "unknown";
+}
+
+Schedule parse_schedule(const std::string& name) {
+  std::string names;
+  for (const ScheduleEntry& entry : kSchedules) {
+    if (name == entry.name) return entry.schedule;
+    names += names.empty() ? "" : ", ";
+    names += entry.name;
+  }
+  throw std::invalid_argument("SimConfig.schedule = '" + name + "' is invalid: must be one of " + names);
+}
+
+ScheduleParameters schedule_parameters(Schedule schedule) {
+  const ScheduleEntry* entry = find_schedule(schedule);
+  return entry ? entry->takes : ScheduleParameters{false, false, false};
+}
+
+namespace {
+
+std::string text(double x) { return shortest(x); }
+std::string text(int x) { return std::to_string(x); }
+
 template <typename T>
 void require(bool ok, const char* field, T value, const char* rule) {
   if (ok) return;
-  std::ostringstream message;
-  message.precision(17);
-  message << "SimConfig." << field << " = " << value << " is invalid: " << rule;
-  throw std::invalid_argument(message.str());
+  throw std::invalid_argument(std::string("SimConfig.") + field + " = " + text(value) + " is invalid: " + rule);
 }
 
 bool positive_finite(double x) { return std::isfinite(x) && x > 0; }
+
+// A schedule parameter must be set exactly when the schedule takes it, and then obey `ok`.
+void check_parameter(Schedule schedule, const char* field, const std::optional<double>& value, bool takes,
+                     bool (*ok)(double), const char* rule) {
+  if (!takes && value)
+    throw std::invalid_argument(std::string("SimConfig.") + field + " = " + shortest(*value) +
+                                " is invalid: schedule '" + schedule_name(schedule) + "' takes no " + field);
+  if (takes && !value)
+    throw std::invalid_argument(std::string("SimConfig.") + field + " is required by schedule '" +
+                                schedule_name(schedule) + "'");
+  if (value) require(ok(*value), field, *value, rule);
+}
+
+bool unit_interval(double x) { return x >= 0 && x <= 1; }  // false for NaN
 
 }  // namespace
 
@@ -45,6 +110,17 @@ void SimConfig::validate() const {
   require(max_contacts >= 1 && max_contacts <= 64, "max_contacts", max_contacts, "must be in 1..64");
   require(positive_finite(max_extent), "max_extent", max_extent, "must be a positive finite number");
   require(std::isfinite(fault_fitness), "fault_fitness", fault_fitness, "must be finite");
+
+  require(find_schedule(schedule) != nullptr, "schedule", static_cast<int>(schedule), "is not a Schedule");
+  const ScheduleParameters takes = schedule_parameters(schedule);
+  check_parameter(schedule, "onset", onset, takes.onset, unit_interval, "must be in [0, 1]");
+  check_parameter(schedule, "steepness", steepness, takes.steepness, positive_finite,
+                  "must be a positive finite number");
+  check_parameter(schedule, "exponent", exponent, takes.exponent, positive_finite,
+                  "must be a positive finite number");
+  if (schedule == Schedule::sigmoid)
+    require(logistic(1.0, *onset, *steepness) > logistic(0.0, *onset, *steepness), "steepness", *steepness,
+            "must be large enough that the logistic is not flat over the run in double precision");
 }
 
 }  // namespace devcomp

@@ -4,6 +4,8 @@
 
 #include <array>
 #include <cmath>
+#include <optional>
+#include <string>
 
 namespace devcomp {
 
@@ -15,6 +17,32 @@ inline constexpr int kRobotBodies = 9;   // torso + 8 capsules
 inline constexpr int kBodies = kRobotBodies + 1;  // + the light box
 inline constexpr int kEnvironments = 4;
 inline constexpr double kPi = 3.14159265358979323846;
+
+// How the weights develop from W0 (t = 0) to We (t = T-1); docs/simulation.md.
+//   linear  a*w0 + b*we, a = 1 - t/(T-1), b = 1 - (T-1-t)/(T-1): the published schedule
+//   step    w0 while t < onset*(T-1), then we
+//   sigmoid a logistic ramp in x = t/(T-1), centred at onset, slope steepness, normalised
+//           so that it is exactly w0 at t = 0 and we at t = T-1
+//   power   w0 + (we - w0) * x^exponent
+//   timed   per synapse: w0 while t < timing[i, o]*(T-1), then we (the timing is an input)
+enum class Schedule { linear, step, sigmoid, power, timed };
+inline constexpr std::array<Schedule, 5> kAllSchedules = {Schedule::linear, Schedule::step, Schedule::sigmoid,
+                                                          Schedule::power, Schedule::timed};
+
+// The shortest text that reads back as x ("0.1", "-2", "nan", "inf"): how error
+// messages show a value, as Python's repr would.
+std::string shortest(double x);
+
+// The schedule's name ("linear", ...), and back; an unknown name throws
+// std::invalid_argument naming it.
+const char* schedule_name(Schedule schedule);
+Schedule parse_schedule(const std::string& name);
+
+// Which of onset, steepness, exponent a schedule takes (the others must be unset).
+struct ScheduleParameters {
+  bool onset, steepness, exponent;
+};
+ScheduleParameters schedule_parameters(Schedule schedule);
 
 struct SimConfig {
   double dt = static_cast<double>(0.05f);  // the published simulator kept dt as a C float
@@ -32,6 +60,12 @@ struct SimConfig {
   // non-finite state, stops the simulation and scores it fault_fitness.
   double max_extent = 100.0;
   double fault_fitness = 0.0;
+
+  Schedule schedule = Schedule::linear;
+  // The schedule's parameters: set exactly those it takes, no defaults here.
+  std::optional<double> onset;      // step, sigmoid: in [0, 1], a fraction of T-1
+  std::optional<double> steepness;  // sigmoid: > 0, logistic slope per unit of t/(T-1)
+  std::optional<double> exponent;   // power: > 0
 
   // Throws std::invalid_argument naming the offending field and value.
   void validate() const;

@@ -9,6 +9,7 @@
 #include <stdexcept>
 #include <thread>
 
+#include "devcomp/development.hpp"
 #include "devcomp/network.hpp"
 #include "devcomp/ode_runtime.hpp"
 #include "devcomp/robot.hpp"
@@ -24,16 +25,38 @@ std::string describe(const char* name, long index) {
 
 }  // namespace
 
-void check_weights(const double* weights, const char* name, long index) {
+namespace {
+
+// Every value of a 5x8 matrix in [low, high]; the message names the element.
+void check_matrix(const double* values, double low, double high, const char* interval, const char* name,
+                  long index) {
   for (int k = 0; k < kWeights; ++k) {
-    const double w = weights[k];
-    if (w >= -1.0 && w <= 1.0) continue;  // false for NaN too
-    std::ostringstream message;
-    message.precision(17);
-    message << describe(name, index) << "[" << k / kMotors << ", " << k % kMotors << "] = " << w
-            << (std::isnan(w) ? " is NaN" : " is outside [-1, 1]");
-    throw std::invalid_argument(message.str());
+    const double w = values[k];
+    if (w >= low && w <= high) continue;  // false for NaN too
+    throw std::invalid_argument(describe(name, index) + "[" + std::to_string(k / kMotors) + ", " +
+                                std::to_string(k % kMotors) + "] = " + shortest(w) +
+                                (std::isnan(w) ? " is NaN" : std::string(" is outside ") + interval));
   }
+}
+
+}  // namespace
+
+void check_weights(const double* weights, const char* name, long index) {
+  check_matrix(weights, -1.0, 1.0, "[-1, 1]", name, index);
+}
+
+void check_timing(const double* timing, const char* name, long index) {
+  check_matrix(timing, 0.0, 1.0, "[0, 1]", name, index);
+}
+
+void check_timing_given(const SimConfig& config, bool given, const char* name) {
+  const bool timed = config.schedule == Schedule::timed;
+  if (timed && !given)
+    throw std::invalid_argument(std::string("schedule 'timed' needs ") + name +
+                                ": the 5x8 onsets in [0, 1] of every synapse");
+  if (!timed && given)
+    throw std::invalid_argument(std::string(name) + " is only for schedule 'timed', not '" +
+                                schedule_name(config.schedule) + "'");
 }
 
 void check_environment(int environment, const char* name, long index) {
@@ -84,10 +107,10 @@ void finish_recording(Recording& r, int steps_run) {
   r.body_quaternions.resize(t * kBodies * 4);
 }
 
-Outcome run(const double* w0, const double* we, int environment, const SimConfig& config,
+Outcome run(const double* w0, const double* we, const double* timing, int environment, const SimConfig& config,
             Recording* recording) {
   Robot robot(environment, config);
-  Network network(w0, we, config);
+  Network network(w0, we, config, timing);
   const double touch_off = config.signed_touch ? -1.0 : 0.0;
   if (recording) start_recording(*recording, config.steps);
 
@@ -99,6 +122,8 @@ Outcome run(const double* w0, const double* we, int environment, const SimConfig
     const double light = std::min(robot.light(), config.light_clip);
     sensors[kSensors - 1] = light;
     light_sum += light;
+    // Step t's weights act only on what comes after this step's light: those of
+    // the last step (t = T-1) never reach the fitness, only the recorded motors.
     network.update(t, sensors);
     robot.actuate(network.motors().data());
     if (recording) record_step(*recording, t, robot, sensors, light, network.motors());
@@ -115,10 +140,10 @@ Outcome run(const double* w0, const double* we, int environment, const SimConfig
 }
 
 // run() for inputs already validated, with ODE's fatal errors turned into a fault.
-Outcome run_guarded(const double* w0, const double* we, int environment, const SimConfig& config,
-                    Recording* recording) {
+Outcome run_guarded(const double* w0, const double* we, const double* timing, int environment,
+                    const SimConfig& config, Recording* recording) {
   try {
-    return run(w0, we, environment, config, recording);
+    return run(w0, we, timing, environment, config, recording);
   } catch (const OdeError& error) {
     if (recording) finish_recording(*recording, 0);
     return {config.fault_fitness, error.what()};
@@ -128,23 +153,28 @@ Outcome run_guarded(const double* w0, const double* we, int environment, const S
 }  // namespace
 
 Outcome simulate(const double* w0, const double* we, int environment, const SimConfig& config,
-                 Recording* recording) {
+                 Recording* recording, const double* timing) {
   config.validate();
   check_weights(w0, "base");
   check_weights(we, "target");
   check_environment(environment, "env");
-  return run_guarded(w0, we, environment, config, recording);
+  check_timing_given(config, timing != nullptr, "timing");
+  if (timing) check_timing(timing, "timing");
+  return run_guarded(w0, we, timing, environment, config, recording);
 }
 
 void simulate_batch(std::size_t n, const double* bases, const double* targets, const int* environments,
-                    const SimConfig& config, int threads, double* fitness, bool* faults) {
+                    const SimConfig& config, int threads, double* fitness, bool* faults,
+                    const double* timings) {
   config.validate();
   if (threads < 1) throw std::invalid_argument("threads = " + std::to_string(threads) + " must be at least 1");
+  check_timing_given(config, timings != nullptr, "timings");
   for (std::size_t k = 0; k < n; ++k) {
     const long index = static_cast<long>(k);
     check_weights(bases + k * kWeights, "bases", index);
     check_weights(targets + k * kWeights, "targets", index);
     check_environment(environments[k], "envs", index);
+    if (timings) check_timing(timings + k * kWeights, "timings", index);
   }
 
   // Workers pull the next simulation index; each result lands in its own slot,
@@ -155,8 +185,9 @@ void simulate_batch(std::size_t n, const double* bases, const double* targets, c
   auto work = [&] {
     try {
       for (std::size_t k = next++; k < n; k = next++) {
-        const Outcome outcome =
-            run_guarded(bases + k * kWeights, targets + k * kWeights, environments[k], config, nullptr);
+        const double* timing = timings ? timings + k * kWeights : nullptr;
+        const Outcome outcome = run_guarded(bases + k * kWeights, targets + k * kWeights, timing, environments[k],
+                                            config, nullptr);
         fitness[k] = outcome.fitness;
         faults[k] = !outcome.fault.empty();
       }
@@ -173,6 +204,17 @@ void simulate_batch(std::size_t n, const double* bases, const double* targets, c
   work();  // the calling thread is a worker too
   for (std::thread& thread : pool) thread.join();
   if (failure) std::rethrow_exception(failure);
+}
+
+void weight_schedule(const double* w0, const double* we, const SimConfig& config, const double* timing,
+                     double* out) {
+  config.validate();
+  check_weights(w0, "base");
+  check_weights(we, "target");
+  check_timing_given(config, timing != nullptr, "timing");
+  if (timing) check_timing(timing, "timing");
+  const Development development(w0, we, timing, config);
+  for (int t = 0; t < config.steps; ++t) development.weights_at(t, out + static_cast<std::size_t>(t) * kWeights);
 }
 
 }  // namespace devcomp

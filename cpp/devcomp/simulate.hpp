@@ -30,18 +30,31 @@ struct Outcome {
 // names it as `name`, or `name[index]` for an element of a batch (index >= 0).
 void check_weights(const double* weights, const char* name, long index = -1);
 void check_environment(int environment, const char* name, long index = -1);
+// Checks the per-synapse onsets of Schedule::timed: a 5x8 matrix, each finite
+// and in [0, 1]. A timing is required for Schedule::timed and refused for the
+// others: check_timing_given throws unless `given` matches config.schedule.
+void check_timing(const double* timing, const char* name, long index = -1);
+void check_timing_given(const SimConfig& config, bool given, const char* name);
 
 // Simulates config.steps steps with weights developing from w0 to we (row-major
-// 5x8; pass the same matrix twice for static weights) in one environment.
+// 5x8; pass the same matrix twice for static weights) in one environment, on
+// config.schedule (`timing`: the 5x8 onsets of Schedule::timed, else nullptr).
 // fitness = mean light; a simulation whose state goes non-finite or beyond
 // max_extent stops there, scores config.fault_fitness and names the fault.
 Outcome simulate(const double* w0, const double* we, int environment, const SimConfig& config,
-                 Recording* recording = nullptr);
+                 Recording* recording = nullptr, const double* timing = nullptr);
 
-// n simulations; bases/targets are n consecutive 5x8 matrices. Runs on `threads`
-// threads (each simulation owns its world), so results are bit-identical to n
-// calls of simulate() whatever the thread count. Validates everything first.
+// n simulations; bases/targets (and timings, for Schedule::timed; else nullptr)
+// are n consecutive 5x8 matrices. Runs on `threads` threads (each simulation
+// owns its world), so results are bit-identical to n calls of simulate()
+// whatever the thread count. Validates everything first.
 void simulate_batch(std::size_t n, const double* bases, const double* targets, const int* environments,
-                    const SimConfig& config, int threads, double* fitness, bool* faults);
+                    const SimConfig& config, int threads, double* fitness, bool* faults,
+                    const double* timings = nullptr);
+
+// The weights the network uses at every step, T x 5 x 8 row-major into `out`
+// (config.steps * 40 values), by the simulation's own code. Validates like simulate().
+void weight_schedule(const double* w0, const double* we, const SimConfig& config, const double* timing,
+                     double* out);
 
 }  // namespace devcomp

@@ -69,8 +69,8 @@ TEST(Robot, FeetStartOnTheGroundAndTheTorsoAtItsHeight) {
 
 TEST(Schedule, IsExactlyW0AtTheFirstStepAndWeAtTheLast) {
   for (int steps : {2, 10, 1000, 1001}) {
-    const Schedule first = schedule_at(0, steps);
-    const Schedule last = schedule_at(steps - 1, steps);
+    const LinearCoefficients first = linear_coefficients(0, steps);
+    const LinearCoefficients last = linear_coefficients(steps - 1, steps);
     EXPECT_EQ(first.a, 1.0);
     EXPECT_EQ(first.b, 0.0);
     EXPECT_EQ(last.a, 0.0);
@@ -78,11 +78,11 @@ TEST(Schedule, IsExactlyW0AtTheFirstStepAndWeAtTheLast) {
   }
   const std::vector<double> w0 = random_weights(1), we = random_weights(2);
   for (int k = 0; k < kWeights; ++k) {
-    EXPECT_EQ(developed_weight(w0[k], we[k], schedule_at(0, 1000)), w0[k]);
-    EXPECT_EQ(developed_weight(w0[k], we[k], schedule_at(999, 1000)), we[k]);
+    EXPECT_EQ(developed_weight(w0[k], we[k], linear_coefficients(0, 1000)), w0[k]);
+    EXPECT_EQ(developed_weight(w0[k], we[k], linear_coefficients(999, 1000)), we[k]);
   }
   // Halfway, the weight is the midpoint to rounding.
-  EXPECT_NEAR(developed_weight(-1.0, 1.0, schedule_at(500, 1001)), 0.0, 1e-15);
+  EXPECT_NEAR(developed_weight(-1.0, 1.0, linear_coefficients(500, 1001)), 0.0, 1e-15);
 }
 
 TEST(Network, DevelopingSynapseWithEqualEndsTracesLikeAStaticOne) {
