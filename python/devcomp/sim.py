@@ -3,6 +3,11 @@
 `evaluate` runs one simulation; `evaluate_batch` runs many on a C++ thread pool
 with the GIL released. Both give bit-identical results for the same inputs,
 whatever the thread count. The physics follows docs/simulation.md.
+
+Inputs are taken only when they convert to the core's types exactly (integers,
+float16/32/64, any memory order); anything else (complex, bool, strings, an
+environment or thread count beyond the core's range) is a ValueError naming the
+argument, and for arrays the index and value.
 """
 from __future__ import annotations
 
@@ -32,6 +37,14 @@ HINGE_BODIES = _core.HINGE_BODIES
 
 _NATIVE_DEFAULTS = _core.SimConfig()
 _TOUCH_ENCODINGS = ("binary", "signed")
+_INT32_MAX = 2**31 - 1
+
+#: The developmental schedules and the parameters each takes (from the core).
+#: "linear" is the published one; see docs/simulation.md for the others.
+SCHEDULES = dict(_core.SCHEDULES)
+#: The value a schedule parameter takes when the schedule needs it and it is omitted.
+SCHEDULE_DEFAULTS = {"onset": 0.5, "steepness": 10.0, "exponent": 2.0}
+_SCHEDULE_FIELDS = ("schedule", "onset", "steepness", "exponent")
 
 
 class Environment(NamedTuple):
@@ -48,6 +61,25 @@ ENVIRONMENTS = tuple(
 )
 
 
+def _exact_number(where: str, value, kind: str):
+    """`value` if it is a real number that the core's `kind` ("int" or "float") holds exactly."""
+    if kind == "int":
+        if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+            raise ValueError(f"{where} must be of type int, got {value!r}")
+        if not -_INT32_MAX - 1 <= value <= _INT32_MAX:
+            raise ValueError(f"{where} = {value} is out of the core's int range")
+        return value
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ValueError(f"{where} must be of type float, got {value!r}")
+    try:
+        converted = float(value)
+    except OverflowError:
+        converted = math.inf
+    if not (converted == value or math.isnan(converted)):
+        raise ValueError(f"{where} = {value!r} does not convert exactly to a float64")
+    return value
+
+
 @dataclass(frozen=True)
 class SimConfig:
     """Simulator parameters. `SimConfig()` is the published robot.
@@ -55,6 +87,13 @@ class SimConfig:
     The defaults are read from the native core, so they are defined once.
     `touch="signed"` and `joint_range=math.pi / 2` are the paper's prose variants;
     `light_clip` caps the 1/d^2 light sensor (None: unclipped, as published).
+
+    `schedule` is how the weights develop from base (t = 0) to target (t = T-1):
+    "linear" (published), "step" (onset), "sigmoid" (onset, steepness),
+    "power" (exponent) or "timed" (a per-synapse `timing` passed to evaluate).
+    A parameter the schedule takes and that is omitted gets its
+    SCHEDULE_DEFAULTS value when the config is made; one it does not take must
+    stay None. `to_dict()` leaves the schedule out when it is linear.
     """
 
     dt: float = _NATIVE_DEFAULTS.dt
@@ -70,12 +109,28 @@ class SimConfig:
     max_contacts: int = _NATIVE_DEFAULTS.max_contacts
     max_extent: float = _NATIVE_DEFAULTS.max_extent
     fault_fitness: float = _NATIVE_DEFAULTS.fault_fitness
+    schedule: str = "linear"
+    onset: Optional[float] = None
+    steepness: Optional[float] = None
+    exponent: Optional[float] = None
 
     def __post_init__(self):
         if self.touch not in _TOUCH_ENCODINGS:
             raise ValueError(f"SimConfig.touch must be one of {_TOUCH_ENCODINGS}, got {self.touch!r}")
-        if self.light_clip is not None and not self.light_clip > 0:
-            raise ValueError(f"SimConfig.light_clip must be positive or None, got {self.light_clip!r}")
+        if not isinstance(self.schedule, str):
+            raise ValueError(f"SimConfig.schedule must be one of {tuple(SCHEDULES)}, got {self.schedule!r}")
+        _core.SimConfig().schedule = self.schedule  # the core names an unknown schedule
+        for name in _SCHEDULE_FIELDS[1:]:
+            value = getattr(self, name)
+            if value is None and name in SCHEDULES[self.schedule]:
+                value = SCHEDULE_DEFAULTS[name]
+            if value is not None:  # stored as a plain float, so that to_dict() writes JSON
+                value = float(_exact_number(f"SimConfig.{name}", value, "float"))
+            object.__setattr__(self, name, value)
+        if self.light_clip is not None:
+            _exact_number("SimConfig.light_clip", self.light_clip, "float")
+            if not self.light_clip > 0:
+                raise ValueError(f"SimConfig.light_clip must be positive or None, got {self.light_clip!r}")
         # Everything else is checked by the core, which names the field.
         self._native()
 
@@ -87,16 +142,26 @@ class SimConfig:
                 native.signed_touch = value == "signed"
             elif field.name == "light_clip":
                 native.light_clip = math.inf if value is None else float(value)
+            elif field.name in _SCHEDULE_FIELDS:
+                setattr(native, field.name, value)  # checked in __post_init__
             else:
-                try:
-                    setattr(native, field.name, value)
-                except TypeError:
-                    raise ValueError(f"SimConfig.{field.name} must be of type {field.type}, got {value!r}") from None
+                setattr(native, field.name, _exact_number(f"SimConfig.{field.name}", value, field.type))
         native.validate()
         return native
 
     def to_dict(self) -> dict:
-        return dataclasses.asdict(self)
+        """The fields as a dict, `SimConfig(**d)` gives the config back.
+
+        A linear (published) schedule is left out, so the published robot's
+        dict is the same as before schedules existed; any other schedule adds
+        "schedule" and only the parameters it takes, after the other fields.
+        """
+        d = dataclasses.asdict(self)
+        takes = SCHEDULES[self.schedule]
+        for name in _SCHEDULE_FIELDS:
+            if self.schedule == "linear" or (name != "schedule" and name not in takes):
+                del d[name]
+        return d
 
 
 class Evaluation(NamedTuple):
@@ -129,13 +194,41 @@ def _native_config(config: Optional[SimConfig]) -> "_core.SimConfig":
     return config._native()
 
 
-def _as_float64(value) -> np.ndarray:
-    """C-contiguous float64, as the core takes it; the core checks the values."""
-    return np.ascontiguousarray(value, dtype=np.float64)
+def _as_float64(name: str, value, shape: str) -> np.ndarray:
+    """C-contiguous float64, as the core takes it, if `value` converts to it exactly.
+
+    Integers up to 2**53 and float16/32/64 do, in any memory order; complex,
+    bool, strings and objects do not. The core checks the values.
+    """
+    refusal = f"{name} must be a real float array of shape {shape}, got"
+    if value is None:
+        raise ValueError(f"{refusal} None")
+    try:
+        array = np.asarray(value)
+    except ValueError as error:  # a ragged nested list
+        raise ValueError(f"{refusal} a {type(value).__name__} that is not an array: {error}") from None
+    if array.dtype.kind not in "iuf":
+        # The dtype for arrays and lists ("complex128", "bool", "str96", "object"), else the type ("dict").
+        array_like = isinstance(value, (np.ndarray, list, tuple)) or array.dtype != object
+        what = array.dtype.name if array_like else type(value).__name__
+        raise ValueError(f"{refusal} {what}")
+    converted = np.ascontiguousarray(array, dtype=np.float64)
+    if array.dtype.kind in "iu":  # beyond 2**53 not every integer is a float64
+        inexact = (array > 2**53) | (array < -(2**53))
+        for index in map(tuple, np.argwhere(inexact)):
+            inexact[index] = int(converted[index]) != int(array[index])
+    elif array.dtype.itemsize > 8:  # long double
+        inexact = (converted != array) & ~np.isnan(array)
+    else:
+        return converted
+    if inexact.any():
+        index = tuple(int(i) for i in np.argwhere(inexact)[0])
+        raise ValueError(f"{name}{list(index)} = {array[index]!s} does not convert exactly to a float64")
+    return converted
 
 
 def _matrix(name: str, value) -> np.ndarray:
-    array = _as_float64(value)
+    array = _as_float64(name, value, str(WEIGHT_SHAPE))
     if array.shape != WEIGHT_SHAPE:
         raise ValueError(f"{name} must have shape {WEIGHT_SHAPE}, got {array.shape}")
     return array
@@ -143,17 +236,60 @@ def _matrix(name: str, value) -> np.ndarray:
 
 def _stack(name: str, value, n: Optional[int] = None) -> np.ndarray:
     """A stack of weight matrices, (N, 5, 8); `n` fixes N when given."""
-    array = _as_float64(value)
+    expected = f"({'N' if n is None else n}, {WEIGHT_SHAPE[0]}, {WEIGHT_SHAPE[1]})"
+    array = _as_float64(name, value, expected)
     if array.ndim != 3 or array.shape[1:] != WEIGHT_SHAPE or (n is not None and array.shape[0] != n):
-        expected = "N" if n is None else str(n)
-        raise ValueError(f"{name} must have shape ({expected}, {WEIGHT_SHAPE[0]}, {WEIGHT_SHAPE[1]}), got {array.shape}")
+        raise ValueError(f"{name} must have shape {expected}, got {array.shape}")
     return array
+
+
+def _not_an_environment(what: str, value) -> ValueError:
+    # The core's wording (check_environment), for values it could not even receive.
+    names = ", ".join(f"{e.index} {e.name}" for e in ENVIRONMENTS)
+    return ValueError(f"{what} = {value} is not an environment ({names})")
 
 
 def _env_index(value, what: str = "env") -> int:
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
         raise ValueError(f"{what} must be an integer environment index 0..{len(ENVIRONMENTS) - 1}, got {value!r}")
+    if not 0 <= value < len(ENVIRONMENTS):
+        raise _not_an_environment(what, value)
     return int(value)
+
+
+def _env_indices(envs, n: int) -> np.ndarray:
+    """(n,) int32 environment indices from an int or n integers, each checked before narrowing."""
+    if np.ndim(envs) == 0:
+        return np.full(n, _env_index(envs, "envs"), dtype=np.int32)
+    raw = np.asarray(envs)
+    if raw.shape != (n,):
+        raise ValueError(f"envs must be an int or have shape ({n},), got {raw.shape}")
+    if raw.dtype == object:  # e.g. Python ints beyond int64: check each one
+        return np.array([_env_index(e, f"envs[{k}]") for k, e in enumerate(raw)], dtype=np.int32)
+    if raw.size and not np.issubdtype(raw.dtype, np.integer):
+        raise ValueError(f"envs must hold integer environment indices, got dtype {raw.dtype}")
+    bad = np.flatnonzero((raw < 0) | (raw >= len(ENVIRONMENTS)))
+    if bad.size:
+        raise _not_an_environment(f"envs[{bad[0]}]", raw[bad[0]])
+    return np.ascontiguousarray(raw, dtype=np.int32)
+
+
+def _thread_count(threads) -> int:
+    if threads is None:
+        return default_threads()
+    if isinstance(threads, (bool, np.bool_)) or not isinstance(threads, (int, np.integer)):
+        raise ValueError(f"threads must be a positive integer or None, got {threads!r}")
+    if threads < 1:
+        raise ValueError(f"threads = {threads} must be at least 1")
+    if threads > _INT32_MAX:
+        raise ValueError(f"threads = {threads} is more than the core takes ({_INT32_MAX})")
+    return int(threads)
+
+
+def _flag(name: str, value) -> bool:
+    if not isinstance(value, (bool, np.bool_)):
+        raise ValueError(f"{name} must be True or False, got {value!r}")
+    return bool(value)
 
 
 def default_threads() -> int:
@@ -165,41 +301,50 @@ def default_threads() -> int:
 
 
 def evaluate(base, target=None, env: int = 0, config: Optional[SimConfig] = None,
-             record: bool = False) -> Evaluation:
+             record: bool = False, timing=None) -> Evaluation:
     """Simulate one robot for `config.steps` steps in environment `env`.
 
     `base` and `target` are 5x8 weight matrices, W[i, o] from sensor neuron i to
-    the motor of joint o; the weights develop linearly from base at t = 0 to
-    target at t = T-1. `target=None` means static weights.
+    the motor of joint o; the weights develop from base at t = 0 to target at
+    t = T-1 on `config.schedule` (linear unless set). `target=None` means static
+    weights. `timing`: the 5x8 onsets in [0, 1] of SimConfig(schedule="timed"),
+    required for it and refused for the other schedules.
     """
     base = _matrix("base", base)
     target = base if target is None else _matrix("target", target)
-    fitness, fault, arrays = _core.evaluate(base, target, _env_index(env), _native_config(config), bool(record))
+    timing = None if timing is None else _matrix("timing", timing)
+    fitness, fault, arrays = _core.evaluate(base, target, _env_index(env), _native_config(config),
+                                            _flag("record", record), timing)
     return Evaluation(fitness, fault, **(arrays or {}))
 
 
 def evaluate_batch(bases, targets=None, envs=0, config: Optional[SimConfig] = None,
-                   threads: Optional[int] = None) -> BatchResult:
+                   threads: Optional[int] = None, timings=None) -> BatchResult:
     """Run N simulations in one native call on `threads` threads (None: every core).
 
-    `bases`, `targets`: (N, 5, 8); `envs`: an int or (N,) ints. Results are
-    bit-identical to N calls of `evaluate`, whatever the thread count.
+    `bases`, `targets`: (N, 5, 8); `envs`: an int or (N,) ints; `timings`: (N, 5, 8)
+    onsets for SimConfig(schedule="timed"), else None. Results are bit-identical
+    to N calls of `evaluate`, whatever the thread count.
     """
     bases = _stack("bases", bases)
     n = bases.shape[0]
     targets = bases if targets is None else _stack("targets", targets, n)
-    if np.ndim(envs) == 0:
-        envs = np.full(n, _env_index(envs, "envs"), dtype=np.int32)
-    else:
-        raw = np.asarray(envs)
-        if raw.shape != (n,):
-            raise ValueError(f"envs must be an int or have shape ({n},), got {raw.shape}")
-        if raw.size and not np.issubdtype(raw.dtype, np.integer):
-            raise ValueError(f"envs must hold integer environment indices, got dtype {raw.dtype}")
-        envs = np.ascontiguousarray(raw, dtype=np.int32)
-    if threads is None:
-        threads = default_threads()
-    elif isinstance(threads, bool) or not isinstance(threads, (int, np.integer)):
-        raise ValueError(f"threads must be a positive integer or None, got {threads!r}")
-    fitness, faults = _core.evaluate_batch(bases, targets, envs, _native_config(config), int(threads))
+    timings = None if timings is None else _stack("timings", timings, n)
+    envs = _env_indices(envs, n)
+    fitness, faults = _core.evaluate_batch(bases, targets, envs, _native_config(config), _thread_count(threads),
+                                           timings)
     return BatchResult(fitness, faults)
+
+
+def weight_schedule(base, target=None, config: Optional[SimConfig] = None, timing=None) -> np.ndarray:
+    """The weights of every step, (T, 5, 8), as the core computes them in a simulation.
+
+    Arguments as for `evaluate`. Row t is W(t): row 0 equals `base` and row T-1
+    equals `target` for every schedule. In between, a static (base = target)
+    linear schedule is a*w + b*w as published, which can differ from w in the
+    last bit; the other schedules give exactly w (docs/simulation.md).
+    """
+    base = _matrix("base", base)
+    target = base if target is None else _matrix("target", target)
+    timing = None if timing is None else _matrix("timing", timing)
+    return _core.weight_schedule(base, target, _native_config(config), timing)

@@ -4,6 +4,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -45,16 +46,21 @@ py::dict recording_to_dict(Recording&& r) {
   return arrays;
 }
 
+// The data of an optional array, nullptr for None.
+const double* data_or_null(const std::optional<DoubleArray>& array) { return array ? array->data() : nullptr; }
+
 py::tuple evaluate(const DoubleArray& base, const DoubleArray& target, int env, const SimConfig& config,
-                   bool record) {
+                   bool record, const std::optional<DoubleArray>& timing) {
   require_shape(base, "base", {kSensors, kMotors});
   require_shape(target, "target", {kSensors, kMotors});
+  if (timing) require_shape(*timing, "timing", {kSensors, kMotors});
   Recording recording;
   Outcome outcome;
   {
     // The arrays stay alive and unchanged in this frame; no Python object is touched.
     py::gil_scoped_release release;
-    outcome = simulate(base.data(), target.data(), env, config, record ? &recording : nullptr);
+    outcome = simulate(base.data(), target.data(), env, config, record ? &recording : nullptr,
+                       data_or_null(timing));
   }
   py::object fault = outcome.fault.empty() ? py::object(py::none()) : py::object(py::str(outcome.fault));
   py::object arrays = record ? py::object(recording_to_dict(std::move(recording))) : py::object(py::none());
@@ -62,11 +68,12 @@ py::tuple evaluate(const DoubleArray& base, const DoubleArray& target, int env, 
 }
 
 py::tuple evaluate_batch(const DoubleArray& bases, const DoubleArray& targets, const IntArray& envs,
-                         const SimConfig& config, int threads) {
+                         const SimConfig& config, int threads, const std::optional<DoubleArray>& timings) {
   require_shape(bases, "bases", {-1, kSensors, kMotors});
   const py::ssize_t n = bases.shape(0);
   require_shape(targets, "targets", {n, kSensors, kMotors});
   require_shape(envs, "envs", {n});
+  if (timings) require_shape(*timings, "timings", {n, kSensors, kMotors});
   py::array_t<double> fitness(n);
   py::array_t<bool> faults(n);
   double* fitness_out = fitness.mutable_data();
@@ -76,9 +83,34 @@ py::tuple evaluate_batch(const DoubleArray& bases, const DoubleArray& targets, c
     // exceptions become ValueError once the GIL is back.
     py::gil_scoped_release release;
     simulate_batch(static_cast<std::size_t>(n), bases.data(), targets.data(), envs.data(), config, threads,
-                   fitness_out, faults_out);
+                   fitness_out, faults_out, data_or_null(timings));
   }
   return py::make_tuple(fitness, faults);
+}
+
+py::array weights_of_every_step(const DoubleArray& base, const DoubleArray& target, const SimConfig& config,
+                                 const std::optional<DoubleArray>& timing) {
+  require_shape(base, "base", {kSensors, kMotors});
+  require_shape(target, "target", {kSensors, kMotors});
+  if (timing) require_shape(*timing, "timing", {kSensors, kMotors});
+  config.validate();  // before config.steps sizes the result
+  py::array_t<double> weights({static_cast<py::ssize_t>(config.steps), static_cast<py::ssize_t>(kSensors),
+                               static_cast<py::ssize_t>(kMotors)});
+  weight_schedule(base.data(), target.data(), config, data_or_null(timing), weights.mutable_data());
+  return weights;
+}
+
+py::dict schedules() {
+  py::dict table;
+  for (Schedule s : kAllSchedules) {
+    const ScheduleParameters takes = schedule_parameters(s);
+    py::list names;
+    if (takes.onset) names.append("onset");
+    if (takes.steepness) names.append("steepness");
+    if (takes.exponent) names.append("exponent");
+    table[schedule_name(s)] = py::tuple(names);
+  }
+  return table;
 }
 
 }  // namespace
@@ -117,10 +149,23 @@ PYBIND11_MODULE(_core, m) {
       .def_readwrite("max_contacts", &SimConfig::max_contacts)
       .def_readwrite("max_extent", &SimConfig::max_extent)
       .def_readwrite("fault_fitness", &SimConfig::fault_fitness)
+      .def_property(
+          "schedule", [](const SimConfig& c) { return std::string(schedule_name(c.schedule)); },
+          [](SimConfig& c, const std::string& name) { c.schedule = parse_schedule(name); })
+      .def_readwrite("onset", &SimConfig::onset)
+      .def_readwrite("steepness", &SimConfig::steepness)
+      .def_readwrite("exponent", &SimConfig::exponent)
       .def("validate", &SimConfig::validate);
 
+  // Each schedule's name and the parameters it takes, in the core's order.
+  m.attr("SCHEDULES") = schedules();
+
   m.def("evaluate", &evaluate, py::arg("base"), py::arg("target"), py::arg("env"), py::arg("config"),
-        py::arg("record"));
+        py::arg("record"), py::arg("timing"),
+        "One simulation: (fitness, fault or None, dict of per-step arrays or None).");
   m.def("evaluate_batch", &evaluate_batch, py::arg("bases"), py::arg("targets"), py::arg("envs"),
-        py::arg("config"), py::arg("threads"));
+        py::arg("config"), py::arg("threads"), py::arg("timings"),
+        "n simulations on `threads` threads, GIL released: (fitness (n,), faults (n,)).");
+  m.def("weight_schedule", &weights_of_every_step, py::arg("base"), py::arg("target"), py::arg("config"),
+        py::arg("timing"), "The weights of every step as the simulation computes them, (T, 5, 8).");
 }
