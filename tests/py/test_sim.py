@@ -188,3 +188,32 @@ def test_random_genomes_give_finite_fitness_and_bounded_motors(base, target, env
         assert result.fitness > 0
         assert np.all(np.abs(result.motors) < 1)
         assert np.all(np.abs(result.joint_angles) < math.pi / 4 + 0.1)  # stops hold, up to ODE's softness
+
+
+def test_the_typed_stub_describes_the_binding():
+    """python/devcomp/_core.pyi names exactly what devcomp._core has, with the same parameters."""
+    import ast
+    import re
+    from pathlib import Path
+
+    from devcomp import _core
+
+    package = Path(devcomp.__file__).parent
+    assert (package / "py.typed").exists()
+    stub = ast.parse((package / "_core.pyi").read_text())
+    top = {}
+    for node in stub.body:
+        if isinstance(node, ast.AnnAssign):
+            top[node.target.id] = node
+        elif isinstance(node, (ast.FunctionDef, ast.ClassDef)):
+            top[node.name] = node
+    assert set(top) == {name for name in dir(_core) if not name.startswith("_")}
+    for name, node in top.items():
+        if isinstance(node, ast.FunctionDef):
+            bound = re.match(rf"{name}\((.*)\) ->", getattr(_core, name).__doc__).group(1)
+            assert [a.arg for a in node.args.args] == re.findall(r"(\w+): ", bound), name
+    fields = {n.target.id for n in top["SimConfig"].body if isinstance(n, ast.AnnAssign)}
+    methods = {n.name for n in top["SimConfig"].body if isinstance(n, ast.FunctionDef)} - {"__init__"}
+    native = _core.SimConfig()
+    assert fields | methods == {name for name in dir(native) if not name.startswith("_")}
+    assert all(not callable(getattr(native, f)) for f in fields) and all(callable(getattr(native, m)) for m in methods)
