@@ -26,7 +26,7 @@ from . import mutation as mutation_mod, runio, selection as selection_mod
 from .mutation import Mutation
 from .runio import Champion, RunDirError
 from .sim import WEIGHT_SHAPE, SimConfig, evaluate_batch
-from .treatments import TREATMENTS, Treatment, make_treatment
+from .treatments import TREATMENTS, Treatment, make_treatment, static_config
 
 __all__ = ["TREATMENTS", "PRESETS", "Champion", "Evolution", "RunDirError", "RunResult",
            "initial_genomes", "load_champion", "load_champion_genomes", "load_table", "make_rng", "mutate", "resume",
@@ -149,9 +149,10 @@ class Evolution:
         self.treatment = treatment
         self.population = positive_integer("population", population)
         self.seed = seed
-        self.config = SimConfig() if config is None else config
-        if not isinstance(self.config, SimConfig):
-            raise ValueError(f"config must be a devcomp.SimConfig, got {type(self.config).__name__}")
+        config = SimConfig() if config is None else config
+        if not isinstance(config, SimConfig):
+            raise ValueError(f"config must be a devcomp.SimConfig, got {type(config).__name__}")
+        self.config = treatment.configure(config)
         if not isinstance(reuse, (bool, np.bool_)):
             raise ValueError(f"reuse must be True or False, got {reuse!r}")
         self.selection = selection_mod.get(treatment.spec.selection if selection is None else selection)
@@ -247,21 +248,31 @@ class Evolution:
         return selection_mod.Pool(scores, fitness @ self.treatment.env_weights, origin, generation)
 
     def _simulate(self, genomes, rerun, fitness, faults) -> int:
-        """Run the marked simulations in one evaluator call; write results in place."""
+        """Run the marked simulations, one evaluator call per simulator configuration (one for the
+        published schedule); write results in place."""
         individual, sim = np.nonzero(rerun)
         if len(individual) == 0:
             return 0
-        spec = self.treatment.simulations
-        bases = genomes[individual, spec["base"][sim]]
-        targets = genomes[individual, spec["target"][sim]]
-        result = self.evaluator(bases, targets, spec["env"][sim].astype(np.int32),
-                                config=self.config, threads=self.threads)
-        got_fitness, got_faults = (np.asarray(a) for a in result)
-        if got_fitness.shape != individual.shape or got_faults.shape != individual.shape:
-            raise ValueError(f"evaluator returned shapes {got_fitness.shape} and {got_faults.shape}, "
-                             f"expected ({len(individual)},)")
-        fitness[individual, sim] = got_fitness
-        faults[individual, sim] = got_faults
+        t = self.treatment
+        spec = t.simulations
+        if self.config.schedule == "linear":
+            groups = [(np.ones(len(sim), dtype=bool), self.config)]
+        else:  # static simulations keep the published schedule (treatments.static_config)
+            developing = spec["developmental"][sim]
+            groups = [(~developing, static_config(self.config)), (developing, self.config)]
+        for chosen, config in groups:
+            if not chosen.any():
+                continue
+            k, j = individual[chosen], sim[chosen]
+            extra = {"timings": t.onsets(genomes, k, j)} if config.schedule == "timed" else {}
+            result = self.evaluator(genomes[k, spec["base"][j]], genomes[k, spec["target"][j]],
+                                    spec["env"][j].astype(np.int32), config=config, threads=self.threads, **extra)
+            got_fitness, got_faults = (np.asarray(a) for a in result)
+            if got_fitness.shape != k.shape or got_faults.shape != k.shape:
+                raise ValueError(f"evaluator returned shapes {got_fitness.shape} and {got_faults.shape}, "
+                                 f"expected ({len(k)},)")
+            fitness[k, j] = got_fitness
+            faults[k, j] = got_faults
         return len(individual)
 
     # what a run directory needs

@@ -15,6 +15,7 @@ from typing import Optional
 
 from . import evolution, mutation as mutation_mod, runio, selection as selection_mod, treatments
 from .sim import ENVIRONMENTS, SimConfig, default_threads
+from .arguments import add_schedule_arguments, schedule_config
 from .study.model import Variant
 from .treatments import make_treatment
 
@@ -74,6 +75,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--steps", type=_integer(1), metavar="T",
                    help="simulation length in steps (default: 1000). Anything else departs from the "
                         "published robot: for smoke tests only")
+    add_schedule_arguments(p)
     p.add_argument("--no-reuse", action="store_true",
                    help="simulate every simulation, even those a child shares with its parent "
                         "(identical results, slower; for checking)")
@@ -133,7 +135,7 @@ def main(argv=None) -> int:
                              f"runs half the control-equivalent budget; got {budget}")
             variant = Variant.make(args.treatment, args.selection, args.mutation)
             out = args.out or Path("runs") / f"{variant.name}-E{envs}-seed{seed}"
-            config = SimConfig() if args.steps is None else SimConfig(steps=args.steps)
+            config = schedule_config(SimConfig() if args.steps is None else SimConfig(steps=args.steps), args)
             _describe(treatment, population, budget, generations, seed, threads, out, preset_name,
                       args.steps)
             result = evolution.run(args.treatment, envs, seed, population, budget, config=config,

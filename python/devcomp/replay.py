@@ -140,8 +140,7 @@ def replay_champion(champion: RunChampion, envs: Optional[Sequence[int]] = None)
             if j < 0:
                 continue
             sim = t.simulations[j]
-            evaluation = evaluate(champion.genome[sim["base"]], champion.genome[sim["target"]],
-                                  env=e, config=champion.config, record=True)
+            evaluation = evaluate(**t.evaluate_arguments(champion.genome, j, champion.config), record=True)
             fault = None if champion.faults is None else bool(champion.faults[j])
             r = Replayed(e, bool(sim["developmental"]), _label(t, sim), float(champion.fitness[j]), fault,
                          evaluation)

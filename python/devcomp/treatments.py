@@ -18,19 +18,19 @@ See docs/extending.md, docs/evolution.md and shared/spec/evolution.md sections 1
 from __future__ import annotations
 
 import importlib
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 from functools import cached_property, lru_cache
 from typing import Callable, Dict, Iterable, List, Sequence, Tuple
 
 import numpy as np
 
-from .sim import ENVIRONMENTS, WEIGHT_SHAPE
+from .sim import ENVIRONMENTS, WEIGHT_SHAPE, SimConfig
 
 #: numpy dtype of one row of a treatment's simulation table.
 SIMULATION_DTYPE = np.dtype([("base", np.int64), ("target", np.int64), ("env", np.int64),
                              ("developmental", np.bool_)])
 
-#: layout(env_names) -> (sheet names, rows of (base, target, env, developmental))
+#: layout(env_names) -> (sheet names, rows of (base, target, env, developmental[, timing sheet]))
 Layout = Callable[[Tuple[str, ...]], Tuple[Sequence[str], Sequence[tuple]]]
 
 
@@ -46,6 +46,7 @@ class TreatmentSpec:
     heredity: bool = True            # False: each generation's children are fresh draws (random search)
     selection: str = "truncation"    # default selection method (devcomp.selection)
     mutation: str = "published"      # default mutation operator (devcomp.mutation)
+    sim: Dict[str, object] = field(default_factory=dict)  # SimConfig fields it fixes (a schedule)
     description: str = ""
 
     @property
@@ -120,6 +121,7 @@ class Treatment:
     sheet_names: Tuple[str, ...]
     simulations: np.ndarray  # SIMULATION_DTYPE, one row per simulation of one individual
     spec: TreatmentSpec
+    timing_sheet: np.ndarray  # (n_simulations,) the sheet of per-synapse onsets each reads, -1 none
 
     @property
     def heredity(self) -> bool:
@@ -168,7 +170,40 @@ class Treatment:
         uses = np.zeros((self.sheets, len(self.simulations)), dtype=bool)
         for j, sim in enumerate(self.simulations):
             uses[sim["base"], j] = uses[sim["target"], j] = True
+            if self.timing_sheet[j] >= 0:
+                uses[self.timing_sheet[j], j] = True
         return _readonly(uses)
+
+    @property
+    def timed(self) -> bool:
+        return bool(np.any(self.timing_sheet >= 0))
+
+    def configure(self, config: SimConfig) -> SimConfig:
+        """The run's simulator: `config` with the fields this treatment fixes (its schedule)."""
+        fixed = self.spec.sim
+        if not fixed:
+            return config
+        default = SimConfig()
+        for name, value in fixed.items():
+            given = getattr(config, name)
+            if given != getattr(default, name) and given != getattr(SimConfig(**fixed), name):
+                raise ValueError(f"treatment {self.name} fixes SimConfig.{name} = {value!r}, got {given!r}")
+        return SimConfig(**{**config.to_dict(), **fixed})
+
+    def onsets(self, genomes: np.ndarray, individual, simulation) -> np.ndarray:
+        """(n, 5, 8) per-synapse onsets in [0, 1] of genomes[individual] in simulation(s) `simulation`:
+        an onset gene g in [-1, 1] (initialised and mutated like a weight) is the onset (g + 1) / 2."""
+        return (genomes[individual, self.timing_sheet[simulation]] + 1.0) / 2.0
+
+    def evaluate_arguments(self, genome: np.ndarray, j: int, config: SimConfig) -> dict:
+        """What `devcomp.evaluate` takes to re-run simulation j of `genome` exactly as the run did."""
+        sim = self.simulations[j]
+        developing = bool(sim["developmental"])
+        args = {"base": genome[sim["base"]], "target": genome[sim["target"]], "env": int(sim["env"]),
+                "config": config if developing else static_config(config)}
+        if developing and self.timing_sheet[j] >= 0:
+            args["timing"] = self.onsets(genome[None], 0, j)
+        return args
 
     @cached_property
     def env_weights(self) -> np.ndarray:
@@ -206,6 +241,13 @@ class Treatment:
         return float(np.mean(np.sqrt(np.sum(diff * diff, axis=(1, 2)))))
 
 
+def static_config(config: SimConfig) -> SimConfig:
+    """The simulator of a treatment's static simulations: the published linear schedule (a*w + b*w),
+    so the fitness every treatment reports is computed the same way whatever its developing ones use."""
+    return config if config.schedule == "linear" else \
+        replace(config, schedule="linear", onset=None, steepness=None, exponent=None)
+
+
 def check_envs(envs) -> int:
     if isinstance(envs, (bool, np.bool_)) or not isinstance(envs, (int, np.integer)) \
             or not 1 <= envs <= len(ENVIRONMENTS):
@@ -224,9 +266,18 @@ def _build(name: str, envs: int) -> Treatment:
     env_names = tuple(ENVIRONMENTS[e].name for e in range(envs))
     sheet_names, rows = s.layout(env_names)
     sheet_names = tuple(sheet_names)
-    simulations = np.array([tuple(r) for r in rows], dtype=SIMULATION_DTYPE)
+    rows = [tuple(r) for r in rows]
+    simulations = np.array([r[:4] for r in rows], dtype=SIMULATION_DTYPE)
+    timing = np.array([r[4] if len(r) > 4 else -1 for r in rows], dtype=np.int64)
     _check_layout(name, envs, sheet_names, simulations)
-    return Treatment(name=name, envs=envs, sheet_names=sheet_names, simulations=_readonly(simulations), spec=s)
+    timed = SimConfig(**s.sim).schedule == "timed" if s.sim else False
+    developing = simulations["developmental"]
+    if timed != bool(np.all(timing[developing] >= 0)) or np.any(timing[~developing] >= 0) \
+            or np.any(timing >= len(sheet_names)):
+        raise ValueError(f"treatment {name!r} at E={envs}: a treatment with schedule 'timed' gives every "
+                         "developing simulation a timing sheet, and only then")
+    return Treatment(name=name, envs=envs, sheet_names=sheet_names, simulations=_readonly(simulations), spec=s,
+                     timing_sheet=_readonly(timing))
 
 
 def _check_layout(name: str, envs: int, sheet_names: tuple, simulations: np.ndarray) -> None:
@@ -281,6 +332,26 @@ register(TreatmentSpec("dc-base-mutation", _dc, "DC, base-only mutation", "#4fa3
                        mutation="base-only",
                        description="DC as the published code at its last commit ran it: mutation changes "
                                    "only W0, the targets keep their random initial values"))
+
+def _dc_timed(env_names):
+    # sheets: W0, a target We and an onset sheet O_e per environment (docs/evolution.md)
+    E = len(env_names)
+    sheets = ("W0",) + tuple(f"W_{n}" for n in env_names) + tuple(f"O_{n}" for n in env_names)
+    return sheets, [row for e in range(E) for row in ((0, 1 + e, e, True, 1 + E + e), (0, 0, e, False))]
+
+
+# Developmental programs beyond the straight line (the paper's Discussion; docs/results/schedules.md)
+register(TreatmentSpec("dc-step", _dc, "DC, step at 1/2", "#0b3d91", order=11, sim={"schedule": "step", "onset": 0.5},
+                       description="DC whose weights switch from W0 to We halfway through"))
+register(TreatmentSpec("dc-sigmoid", _dc, "DC, sigmoid", "#2f8fd8", order=12,
+                       sim={"schedule": "sigmoid", "onset": 0.5, "steepness": 10.0},
+                       description="DC along a logistic ramp centred halfway, steepness 10"))
+register(TreatmentSpec("dc-power", _dc, "DC, late (power 2)", "#5b5bd6", order=13,
+                       sim={"schedule": "power", "exponent": 2.0},
+                       description="DC along w0 + (we - w0) (t / (T-1))^2: late development"))
+register(TreatmentSpec("dc-timed", _dc_timed, "DC, evolved per-synapse timing", "#00a6a6", order=14,
+                       sim={"schedule": "timed"},
+                       description="DC where each synapse steps from W0 to We at its own evolved onset"))
 
 #: The paper's four treatments (every registered one: `names()`).
 TREATMENTS = ("control", "dc", "random", "reverse-dc")

@@ -16,6 +16,7 @@ from .. import mutation as mutation_mod, selection as selection_mod, treatments
 from ..runio import RunDirError
 from ..sim import ENVIRONMENTS, SimConfig
 from .model import PRESETS, STUDY_FILE, Study, StudyPreset, load_study
+from ..arguments import add_schedule_arguments, schedule_config
 from .runners import interrupt_on_signals, run_study
 
 PROG = "python -m devcomp.study"
@@ -62,6 +63,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="control-equivalent budget; dc and reverse-dc run G/2 generations")
     r.add_argument("--steps", type=_integer(1), metavar="T",
                    help="simulation length (default 1000, the published robot; shorter is for smoke tests)")
+    add_schedule_arguments(r)
     r.add_argument("--out", type=Path, required=True, metavar="STUDY_DIR")
     r.add_argument("--workers", type=_integer(1), metavar="N",
                    help="runs at once (default: one per core; with --dask local, its worker processes)")
@@ -104,6 +106,7 @@ def _study_from_args(parser, args) -> Study:
         sim, mutations = SimConfig(**preset.sim), (None,)
     if args.steps is not None:
         sim = SimConfig(**{**sim.to_dict(), "steps": args.steps})
+    sim = schedule_config(sim, args)
     try:
         return Study(treatments=tuple(args.treatments or preset.treatments),
                      envs=tuple(args.envs or preset.envs),

@@ -55,6 +55,9 @@ PRESETS = {
                                description="a small population with the published generations"),
     "base-mutation": StudyPreset(("dc-base-mutation", "dc"), (2,), 2, 200, 150,
                                  description="DC with W0-only mutation (the published code) beside DC"),
+    # docs/results/schedules.md
+    "schedules-e2": StudyPreset(("dc", "dc-step", "dc-sigmoid", "dc-timed", "control"), (2,), 5, 20, 120,
+                                description="DC's developmental programs beside linear DC and control, under an hour"),
     # docs/results/extensions.md
     "selection-e2": StudyPreset(("dc", "control"), (2,), 5, 20, 120,
                                 selections=("truncation", "worst-env", "lexicase", "afpo"),
@@ -274,6 +277,7 @@ def run_status(study: Study, study_dir, cell: Cell) -> RunStatus:
               "generations": config.budget, "sim": config.sim.to_dict(), "reuse": config.reuse}
     ours = {"treatment": cell.treatment, "envs": cell.envs, "seed": cell.seed,
             "selection": cell.variant.selection_name, "mutation": cell.variant.mutation_name, **study.settings()}
+    ours["sim"] = treatments.make_treatment(cell.treatment, cell.envs).configure(study.sim).to_dict()
     if theirs != ours:
         diff = "; ".join(f"{k} {theirs[k]!r}, the study's {ours[k]!r}" for k in ours if theirs[k] != ours[k])
         raise RunDirError(f"{d}: a run of other settings ({diff})")
