@@ -26,7 +26,7 @@ import numpy as np
 
 from . import evolution, runio, viz
 from .runio import RunDirError
-from .sim import ENVIRONMENTS, Evaluation, SimConfig, evaluate
+from .sim import ENVIRONMENTS, Evaluation, SimConfig, evaluate, weight_schedule
 from .treatments import Treatment
 
 PROG = "python -m devcomp.replay"
@@ -47,6 +47,7 @@ class Replayed:
     recorded: float          # the fitness the run wrote down
     recorded_fault: Optional[bool]  # None where the run did not record it (generation tables)
     evaluation: Evaluation   # the replay, with the per-step record
+    weights: Optional[np.ndarray] = None  # (T, 5, 8) the developing weights as the core ran them
 
     @property
     def env_name(self) -> str:
@@ -140,10 +141,13 @@ def replay_champion(champion: RunChampion, envs: Optional[Sequence[int]] = None)
             if j < 0:
                 continue
             sim = t.simulations[j]
-            evaluation = evaluate(**t.evaluate_arguments(champion.genome, j, champion.config), record=True)
+            arguments = t.evaluate_arguments(champion.genome, j, champion.config)
+            evaluation = evaluate(**arguments, record=True)
             fault = None if champion.faults is None else bool(champion.faults[j])
+            weights = weight_schedule(**{k: v for k, v in arguments.items() if k != "env"}) \
+                if sim["developmental"] else None
             r = Replayed(e, bool(sim["developmental"]), _label(t, sim), float(champion.fitness[j]), fault,
-                         evaluation)
+                         evaluation, weights)
             replayed.append(r)
             if evaluation.fitness != r.recorded or (fault is not None and fault != (evaluation.fault is not None)):
                 mismatches.append(f"{r.env_name}, {r.label}: replayed fitness {evaluation.fitness!r}"
@@ -174,7 +178,7 @@ def write_pictures(replayed: Sequence[Replayed], out, animate_env: Optional[int]
                              title=f"{title}torso paths, top down"), "trajectories.png")
     for r in replayed:
         save(viz.timeseries_plot(r.evaluation, title=f"{title}{r.env_name}, {r.label}: "
-                                                     f"fitness {r.evaluation.fitness:.6f}"),
+                                                     f"fitness {r.evaluation.fitness:.6f}", weights=r.weights),
              f"timeseries-{r.env_name}-{r.kind}.png")
     if animate_env is not None:
         shown = [r for r in replayed if r.env == animate_env and not r.developmental]

@@ -272,8 +272,9 @@ def _build(name: str, envs: int) -> Treatment:
     _check_layout(name, envs, sheet_names, simulations)
     timed = SimConfig(**s.sim).schedule == "timed" if s.sim else False
     developing = simulations["developmental"]
-    if timed != bool(np.all(timing[developing] >= 0)) or np.any(timing[~developing] >= 0) \
-            or np.any(timing >= len(sheet_names)):
+    has_timing = timing[developing] >= 0
+    if timed != bool(has_timing.any()) or not (has_timing.all() or not has_timing.any()) \
+            or np.any(timing[~developing] >= 0) or np.any(timing >= len(sheet_names)):
         raise ValueError(f"treatment {name!r} at E={envs}: a treatment with schedule 'timed' gives every "
                          "developing simulation a timing sheet, and only then")
     return Treatment(name=name, envs=envs, sheet_names=sheet_names, simulations=_readonly(simulations), spec=s,

@@ -38,6 +38,7 @@ LEGS = tuple((name, HINGE_BODIES[2 * k][1], HINGE_BODIES[2 * k + 1][1])
 assert tuple(lower for _, _, lower in LEGS) == TOUCH_BODIES, "leg order must be the touch sensor order"
 TOUCH_NAMES = tuple(f"foot {name}" for name, _, _ in LEGS)
 JOINT_NAMES = tuple(f"{part} {name}" for name, _, _ in LEGS for part in ("hip", "knee"))
+SENSOR_NAMES = TOUCH_NAMES + ("light",)  # the five inputs, in weight-row order
 
 LEG_COLOURS = ("#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e")
 TORSO_COLOUR = "#d62728"
@@ -193,6 +194,20 @@ def trajectory_plot(behaviour, env=0, *, target=None, config: Optional[SimConfig
     return fig
 
 
+def _weights_panel(ax, weights: np.ndarray, synapses: int) -> None:
+    """w(t) of the synapses whose weight moves most between the first and the last step."""
+    flat = weights.reshape(len(weights), -1)
+    moved = np.abs(flat[-1] - flat[0])
+    for k in np.argsort(-moved, kind="stable")[:synapses]:
+        i, o = divmod(int(k), weights.shape[2])
+        ax.plot(np.arange(len(flat)), flat[:, k], linewidth=1.2, label=f"{SENSOR_NAMES[i]} -> {JOINT_NAMES[o]}")
+    ax.set_ylabel("weight w(t)")
+    ax.set_ylim(-1.05, 1.05)
+    ax.grid(True, alpha=0.3)
+    ax.legend(ncol=3, fontsize=7, loc="upper right", title="developing synapses that move most",
+              title_fontsize=7)
+
+
 def _touch_runs(column: np.ndarray) -> List[Tuple[int, int]]:
     """(start, length) of each stretch of steps with the foot touching (value > 0)."""
     touching = np.concatenate([[False], column > 0, [False]])
@@ -201,13 +216,19 @@ def _touch_runs(column: np.ndarray) -> List[Tuple[int, int]]:
 
 
 def timeseries_plot(behaviour, env=0, *, target=None, config: Optional[SimConfig] = None,
-                    title: Optional[str] = None) -> Figure:
-    """Light, the four feet as a gait diagram, the eight joint angles and the eight motor outputs."""
+                    title: Optional[str] = None, weights: Optional[np.ndarray] = None,
+                    synapses: int = 6) -> Figure:
+    """Light, the four feet as a gait diagram, the eight joint angles and the eight motor outputs;
+    with `weights` ((T, 5, 8), `devcomp.sim.weight_schedule`), a panel of the developing weights:
+    the `synapses` that move most, so the program that ran can be seen."""
     evaluation = _one(behaviour, env, target, config)
     steps = np.arange(len(evaluation.light))
-    fig = Figure(figsize=(9, 9), layout="constrained")
-    ax_light, ax_gait, ax_angle, ax_motor = fig.subplots(4, 1, sharex=True,
-                                                         gridspec_kw={"height_ratios": [1, 0.8, 1.4, 1.4]})
+    ratios = [1, 0.8, 1.4, 1.4] + ([1.2] if weights is not None else [])
+    fig = Figure(figsize=(9, 9 + 2 * (weights is not None)), layout="constrained")
+    axes = fig.subplots(len(ratios), 1, sharex=True, gridspec_kw={"height_ratios": ratios})
+    ax_light, ax_gait, ax_angle, ax_motor = axes[:4]
+    if weights is not None:
+        _weights_panel(axes[4], np.asarray(weights), synapses)
     ax_light.plot(steps, evaluation.light, color="black", linewidth=1)
     ax_light.set_ylabel("light 1/d²")
 
@@ -225,7 +246,7 @@ def timeseries_plot(behaviour, env=0, *, target=None, config: Optional[SimConfig
         ax.set_ylabel(unit)
     ax_motor.set_ylim(-1.05, 1.05)
     ax_angle.legend(ncol=4, fontsize=7, loc="upper right")
-    ax_motor.set_xlabel("step")
+    axes[-1].set_xlabel("step")
     ax_motor.set_xlim(0, max(len(steps) - 1, 1))
     for ax in (ax_light, ax_angle, ax_motor):
         ax.grid(True, alpha=0.3)

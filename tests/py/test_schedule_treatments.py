@@ -112,3 +112,18 @@ def test_the_schedule_study_runs_every_program_in_a_study(tmp_path):
     assert not run_study(s, tmp_path, workers=2).failed
     for cell in s.cells():
         assert runio.read_config(tmp_path / "runs" / cell.name).sim.schedule != "linear"
+
+
+def test_the_replay_draws_the_developing_weights_of_the_schedule_that_ran(tmp_path):
+    from devcomp import viz
+    evolution.run("dc-step", 1, 0, 4, 4, config=SHORT, out=tmp_path)
+    developing = [r for r in replay.replay_champion(replay.run_champion(tmp_path)) if r.developmental][0]
+    assert developing.weights.shape == (30, 5, 8)
+    fig = viz.timeseries_plot(developing.evaluation, weights=developing.weights, synapses=4)
+    panel = fig.axes[4]
+    assert panel.get_ylabel() == "weight w(t)" and len(panel.lines) == 4
+    flat = developing.weights.reshape(30, -1)
+    for line in panel.lines:   # each drawn curve is one synapse's w(t), a step at the middle
+        y = line.get_ydata()
+        assert any(np.array_equal(y, flat[:, k]) for k in range(40))
+        assert len(np.unique(y)) <= 2
