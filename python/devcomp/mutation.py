@@ -22,6 +22,7 @@ from typing import Dict, NamedTuple, Tuple
 
 import numpy as np
 
+from .registry import Registry
 from .sim import WEIGHT_SHAPE
 
 
@@ -101,28 +102,8 @@ class SelfAdaptive(Operator):
         return np.clip(old + sigma * rng.standard_normal(len(old)), -1.0, 1.0), {"sigma": sigma}
 
 
-_REGISTRY: Dict[str, Operator] = {}
-
-
-def register(operator: Operator) -> Operator:
-    if not isinstance(operator, Operator):
-        raise ValueError(f"register takes a mutation Operator, got {type(operator).__name__}")
-    if operator.name in _REGISTRY and _REGISTRY[operator.name] != operator:
-        raise ValueError(f"a mutation operator named {operator.name!r} is already registered")
-    _REGISTRY[operator.name] = operator
-    return operator
-
-
-def get(name: str) -> Operator:
-    try:
-        return _REGISTRY[name]
-    except (KeyError, TypeError):
-        raise ValueError(f"mutation must be one of {', '.join(names())}, got {name!r}") from None
-
-
-def names() -> Tuple[str, ...]:
-    return tuple(_REGISTRY)
-
+_REGISTRY = Registry("mutation", Operator)
+register, get, names = _REGISTRY.register, _REGISTRY.get, _REGISTRY.names
 
 DEFAULT = "published"
 register(Operator("published", "one weight, clip(N(w, |w|), -1, 1), on a uniformly chosen sheet"))

@@ -17,13 +17,15 @@ import numpy as np
 from . import replay, stats, viz
 from .analysis import (PAPER_CLAIM, PAPER_MAX, PAPER_MIN, Group, Results, Table, _missing, _p, collect,
                        cost_table, faults_table, fitness_table, tests_table)
-from .runio import RunDirError, atomic_write
+from .runio import atomic_write
 from .sim import SimConfig, evaluate
 from .study import model
-from .study.model import Cell, Study, Variant
+from .study.model import Cell, Variant
 from .treatments import make_treatment
 
-__all__ = ["Figures", "Group", "Results", "analyze", "compare", "stand_still_fitness", "write_report"]
+# the analysis names report offered before the split, still reachable here
+__all__ = ["PAPER_CLAIM", "PAPER_MAX", "PAPER_MIN", "Figures", "Group", "Results", "Table", "analyze", "collect",
+           "compare", "save_figure", "stand_still_fitness", "write_report"]
 
 CURVE_POINTS = 300  # per curve: enough for the eye, and it bounds the bootstrap's cost
 

@@ -18,9 +18,11 @@ Randomness comes only from the run's generator, passed in.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Dict, NamedTuple, Tuple
+from typing import NamedTuple
 
 import numpy as np
+
+from .registry import Registry
 
 
 class Pool(NamedTuple):
@@ -132,28 +134,8 @@ def pareto_fronts(age: np.ndarray, score: np.ndarray) -> list:
     return fronts
 
 
-_REGISTRY: Dict[str, Selection] = {}
-
-
-def register(method: Selection) -> Selection:
-    if not isinstance(method, Selection):
-        raise ValueError(f"register takes a Selection, got {type(method).__name__}")
-    if method.name in _REGISTRY and _REGISTRY[method.name] != method:
-        raise ValueError(f"a selection method named {method.name!r} is already registered")
-    _REGISTRY[method.name] = method
-    return method
-
-
-def get(name: str) -> Selection:
-    try:
-        return _REGISTRY[name]
-    except (KeyError, TypeError):
-        raise ValueError(f"selection must be one of {', '.join(names())}, got {name!r}") from None
-
-
-def names() -> Tuple[str, ...]:
-    return tuple(_REGISTRY)
-
+_REGISTRY = Registry("selection", Selection)
+register, get, names = _REGISTRY.register, _REGISTRY.get, _REGISTRY.names
 
 DEFAULT = "truncation"
 register(Selection("truncation", "(mu + lambda) truncation on the mean score: the published GA"))
