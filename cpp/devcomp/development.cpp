@@ -51,6 +51,11 @@ Development::Development(const double* w0, const double* we, const double* timin
     case Schedule::sigmoid:
     case Schedule::power:
       ramp_ = ramp(config);
+      for (int k = 0; k < kWeights; ++k) {
+        span_[k] = we_[k] - w0_[k];
+        low_[k] = std::min(w0_[k], we_[k]);
+        high_[k] = std::max(w0_[k], we_[k]);
+      }
       break;
   }
 }

@@ -6,6 +6,7 @@
 // weights_at() is then one switch per step and a few operations per synapse.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <vector>
 
@@ -24,18 +25,6 @@ inline LinearCoefficients linear_coefficients(int t, int steps) {
   return {1.0 - t / last, 1.0 - (last - t) / last};
 }
 inline double developed_weight(double w0, double we, LinearCoefficients c) { return c.a * w0 + c.b * we; }
-
-// A weight the fraction s in [0, 1] of the way from w0 to we. Exactly w0 at
-// s = 0 and exactly we at s = 1 (w0 + 1.0 * (we - w0) need not be we); in
-// between it is clamped to the interval of the ends, so it is monotone in s and
-// never overshoots we by a rounding.
-inline double blend(double w0, double we, double s) {
-  if (s == 0.0) return w0;
-  if (s == 1.0) return we;
-  const double w = w0 + s * (we - w0);
-  const double low = w0 < we ? w0 : we, high = w0 < we ? we : w0;
-  return w < low ? low : (w > high ? high : w);
-}
 
 // The sigmoid schedule's logistic in x = t/(T-1): 1 / (1 + exp(-steepness (x - onset))).
 double logistic(double x, double onset, double steepness);
@@ -69,8 +58,18 @@ class Development {
         return;
       case Schedule::sigmoid:
       case Schedule::power: {
+        // The fraction s of the way from w0 to we. The ends are w0 and we
+        // themselves (w0 + 1.0 * (we - w0) need not be we); in between the weight
+        // is clamped to the interval of the ends, so it is monotone in s and a
+        // rounding never takes it past we.
         const double s = ramp_[static_cast<std::size_t>(t)];
-        for (int k = 0; k < kWeights; ++k) w[k] = blend(w0_[k], we_[k], s);
+        if (s == 0.0) {
+          std::copy(w0_.begin(), w0_.end(), w);
+        } else if (s == 1.0) {
+          std::copy(we_.begin(), we_.end(), w);
+        } else {
+          for (int k = 0; k < kWeights; ++k) w[k] = std::min(std::max(w0_[k] + s * span_[k], low_[k]), high_[k]);
+        }
         return;
       }
     }
@@ -82,6 +81,7 @@ class Development {
   std::array<double, kWeights> w0_, we_;
   std::array<int, kWeights> switch_{};  // step, timed
   std::vector<double> ramp_;            // sigmoid, power
+  std::array<double, kWeights> span_{}, low_{}, high_{};  // sigmoid, power: we - w0 and the ends in order
 };
 
 }  // namespace devcomp
