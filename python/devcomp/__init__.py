@@ -15,7 +15,8 @@ except PackageNotFoundError:  # running from a source tree that was never instal
 
 from . import evolution, mutation, selection, treatments
 from .evolution import PRESETS, RunDirError, load_champion, load_table
-from .sim import ENVIRONMENTS, BatchResult, Environment, Evaluation, SimConfig, evaluate, evaluate_batch
+from .sim import (ENVIRONMENTS, BatchResult, Environment, Evaluation, SimConfig, evaluate, evaluate_batch,
+                  weight_schedule)
 from .treatments import TREATMENTS, TreatmentSpec, make_treatment, register as register_treatment
 
 __all__ = [
@@ -38,5 +39,6 @@ __all__ = [
     "register_treatment",
     "selection",
     "treatments",
+    "weight_schedule",
     "__version__",
 ]
