@@ -33,6 +33,9 @@ __all__ = ["TREATMENTS", "PRESETS", "Champion", "Evolution", "RunDirError", "Run
 
 CHECKPOINT_FORMAT = "devcomp-checkpoint-1"
 RUN_FORMAT = "devcomp-run-1"
+#: Checkpoint every this many generations unless told otherwise. config.json records
+#: `checkpoint_every` only when a run uses another value, so default runs keep their bytes.
+CHECKPOINT_EVERY = 10
 
 
 class Preset(NamedTuple):
@@ -287,7 +290,7 @@ class Evolution:
 
 # ---------------------------------------------------------------- run directory contents
 
-def _run_config(evo: Evolution, budget: int) -> dict:
+def _run_config(evo: Evolution, budget: int, checkpoint_every: int = CHECKPOINT_EVERY) -> dict:
     from . import __version__
     t = evo.treatment
     identity = evo.identity()
@@ -309,6 +312,8 @@ def _run_config(evo: Evolution, budget: int) -> dict:
                          "env": t.env_names[s["env"]], "developmental": bool(s["developmental"])}
                         for s in t.simulations],
         "sim": identity["sim"],
+        # how the run is driven, not what it computes: kept across resumes, never part of its identity
+        **({} if checkpoint_every == CHECKPOINT_EVERY else {"checkpoint_every": checkpoint_every}),
     }
 
 
@@ -461,7 +466,7 @@ def _target(treatment: Treatment, budget) -> int:
 def run(treatment: str = "dc", envs: int = 2, seed: int = 0, population: Optional[int] = None,
         generations: Optional[int] = None, *, config: Optional[SimConfig] = None,
         threads: Optional[int] = None, evaluator: Optional[Evaluator] = None, reuse: bool = True,
-        out=None, checkpoint_every: int = 10, progress: Optional[str] = None,
+        out=None, checkpoint_every: Optional[int] = CHECKPOINT_EVERY, progress: Optional[str] = None,
         stop_after: Optional[int] = None) -> RunResult:
     """Run one experiment from generation 0.
 
@@ -470,61 +475,82 @@ def run(treatment: str = "dc", envs: int = 2, seed: int = 0, population: Optiona
     nominal simulations. Defaults: the `quick` preset. Files are written only when
     `out` (a run directory) is given. `progress`: None, "bar" (tqdm) or "log".
     `stop_after`: stop once that many generations are complete (resume later).
+    While it writes `out`, the run holds `out`/.lock: a second writer is refused.
     """
+    checkpoint_every = CHECKPOINT_EVERY if checkpoint_every is None else checkpoint_every
     _check_driving(checkpoint_every, progress, stop_after)
     t = make_treatment(treatment, envs)
     population = PRESETS["quick"].population if population is None else population
     budget = PRESETS["quick"].generations if generations is None else generations
     target = _target(t, budget)
     evo = Evolution(t, population, seed, config, evaluator, threads, reuse)
-    run_config = _run_config(evo, budget)
-    run_dir = None
-    if out is not None:
-        run_dir = Path(out)
-        if run_dir.exists() and not run_dir.is_dir():
-            raise RunDirError(f"{run_dir}: exists and is not a directory")
+    runio.check_memory(evo.population, t.sheets, len(t.simulations), target)
+    run_config = _run_config(evo, budget, checkpoint_every)
+    if out is None:
+        return _drive(evo, target, run_config, None, checkpoint_every, progress, stop_after)
+    run_dir = Path(out)
+    if run_dir.exists() and not run_dir.is_dir():
+        raise RunDirError(f"{run_dir}: exists and is not a directory")
+    with runio.RunLock(run_dir):
         existing = runio.existing_results(run_dir)
         if existing:
             raise RunDirError(f"{run_dir} already holds a run ({', '.join(existing)}): resume it "
-                              f"(--resume {run_dir}) or choose another output directory")
-        run_dir.mkdir(parents=True, exist_ok=True)
+                              f"(--resume {runio.quote(run_dir)}) or choose another output directory")
         runio.atomic_write(run_dir / runio.CONFIG, runio.json_bytes(run_config))
-    return _drive(evo, target, run_config, run_dir, checkpoint_every, progress, stop_after)
+        return _drive(evo, target, run_config, run_dir, checkpoint_every, progress, stop_after)
 
 
 def resume(run_dir, *, generations: Optional[int] = None, threads: Optional[int] = None,
-           evaluator: Optional[Evaluator] = None, checkpoint_every: int = 10,
+           evaluator: Optional[Evaluator] = None, checkpoint_every: Optional[int] = None,
            progress: Optional[str] = None, stop_after: Optional[int] = None) -> RunResult:
     """Continue the run in `run_dir` from its checkpoint; the result equals an uninterrupted run.
 
     `generations` (control-equivalent) may extend the run; default: its config.json.
-    Everything is checked before any file is touched.
+    `checkpoint_every`: default, what the run was started with. Everything is
+    checked, under the run's lock, before any file is touched.
     """
-    _check_driving(checkpoint_every, progress, stop_after)
+    _check_driving(CHECKPOINT_EVERY if checkpoint_every is None else checkpoint_every, progress, stop_after)
     run_dir = Path(run_dir)
     config_path = run_dir / runio.CONFIG
-    saved = runio.read_json(config_path)
-    try:
-        t = make_treatment(saved["treatment"], saved["envs"])
-        evo = Evolution(t, saved["population"], saved["seed"], SimConfig(**saved["sim"]),
-                        evaluator, threads, saved["reuse"])
-        budget = saved["budget_generations"] if generations is None else generations
-    except (KeyError, TypeError, ValueError) as exc:
-        raise RunDirError(f"{config_path}: not a usable devcomp run configuration ({exc!r})") from None
-    if saved.get("format") != RUN_FORMAT:
-        raise RunDirError(f"{config_path}: format {saved.get('format')!r}, expected {RUN_FORMAT!r}")
-    target = _target(t, budget)
-    checkpoint = run_dir / runio.CHECKPOINT
-    if checkpoint.exists():
-        evo = Evolution(t, evo.population, evo.seed, evo.config, evaluator, threads, evo.reuse,
-                        state=_load_state(checkpoint, evo))
-        if evo.completed > target:
-            raise RunDirError(f"{checkpoint}: already at generation {evo.completed - 1}, past the "
-                              f"{target} generations asked for")
-    # else: stopped before its first checkpoint; the run is deterministic, so start again
-    run_config = _run_config(evo, budget)
-    runio.atomic_write(config_path, runio.json_bytes(run_config))
-    return _drive(evo, target, run_config, run_dir, checkpoint_every, progress, stop_after)
+    if not run_dir.is_dir():
+        raise RunDirError(f"{config_path}: no such file")
+    with runio.RunLock(run_dir):
+        saved = runio.read_json(config_path)
+        try:
+            t = make_treatment(saved["treatment"], saved["envs"])
+            evo = Evolution(t, saved["population"], saved["seed"], SimConfig(**saved["sim"]),
+                            evaluator, threads, saved["reuse"])
+            budget = saved["budget_generations"] if generations is None else generations
+            if checkpoint_every is None:
+                checkpoint_every = positive_integer("checkpoint_every",
+                                                    saved.get("checkpoint_every", CHECKPOINT_EVERY))
+        except (KeyError, TypeError, ValueError) as exc:
+            raise RunDirError(f"{config_path}: not a usable devcomp run configuration ({exc!r})") from None
+        if saved.get("format") != RUN_FORMAT:
+            raise RunDirError(f"{config_path}: format {saved.get('format')!r}, expected {RUN_FORMAT!r}")
+        target = _target(t, budget)
+        runio.check_memory(evo.population, t.sheets, len(t.simulations), target)
+        checkpoint = run_dir / runio.CHECKPOINT
+        if checkpoint.exists():
+            evo = Evolution(t, evo.population, evo.seed, evo.config, evaluator, threads, evo.reuse,
+                            state=_load_state(checkpoint, evo))
+            if evo.completed > target:
+                raise RunDirError(f"{checkpoint}: {_past_budget(t, evo.completed, budget)}")
+        # else: stopped before its first checkpoint; the run is deterministic, so start again
+        run_config = _run_config(evo, budget, checkpoint_every)
+        runio.atomic_write(config_path, runio.json_bytes(run_config))
+        return _drive(evo, target, run_config, run_dir, checkpoint_every, progress, stop_after)
+
+
+def _past_budget(t: Treatment, completed: int, budget: int) -> str:
+    """Why a budget is too small for a run, in control-equivalent generations as the user gives them."""
+    per = len(t.simulations) // t.envs  # simulations per environment: 2 for dc and reverse-dc
+    if per == 1:
+        return (f"already at {completed} generations, past --generations {budget}; give at least "
+                f"{completed}, or leave --generations out")
+    return (f"already at {completed} of its generations ({completed * per} control-equivalent), past "
+            f"--generations {budget} ({t.generations(budget)} {t.name} generations); give at least "
+            f"{completed * per}, or leave --generations out")
 
 
 def _drive(evo: Evolution, target: int, run_config: dict, run_dir: Optional[Path],

@@ -324,13 +324,20 @@ def test_resume_can_extend_a_run(tmp_path):
     fast(out=tmp_path / "short", generations=10, **kwargs)
     resume(tmp_path / "short", generations=20, evaluator=fake_evaluator)
     assert files(tmp_path / "long") == files(tmp_path / "short")
-    with pytest.raises(runio.RunDirError, match="past the 5 generations"):
+    # in the user's units: control-equivalent generations, as --generations takes them
+    with pytest.raises(runio.RunDirError, match=r"already at 10 of its generations \(20 control-equivalent\), "
+                                                r"past --generations 10 \(5 dc generations\); give at least 20"):
         resume(tmp_path / "short", generations=10, evaluator=fake_evaluator)
+    fast(out=tmp_path / "control", treatment="control", envs=2, population=4, generations=6)
+    with pytest.raises(runio.RunDirError, match=r"already at 6 generations, past --generations 4; give at least 6"):
+        resume(tmp_path / "control", generations=4, evaluator=fake_evaluator)
 
 
 def test_written_files_load_back(tmp_path):
     result = fast(treatment="reverse-dc", envs=3, seed=2, population=6, generations=10, out=tmp_path)
-    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(runio.RESULT_FILES)
+    # the results, and the empty lock the writer held (hidden, not a result)
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(runio.RESULT_FILES + (runio.LOCK,))
+    assert (tmp_path / runio.LOCK).read_bytes() == b""
     c = evolution.load_champion(tmp_path)
     for field in ("genome", "fitness", "faults", "env_fitness", "dev_fitness", "simulations"):
         np.testing.assert_array_equal(getattr(c, field), getattr(result.champion, field))
