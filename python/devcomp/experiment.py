@@ -3,10 +3,14 @@
     python -m devcomp.experiment --treatment dc --envs 3            # quick preset, about 2 minutes
     python -m devcomp.experiment --treatment control --envs 2 --preset paper --seed 7
     python -m devcomp.experiment --resume runs/dc-E3-seed0          # continue an interrupted run
+
+Every failure is one line on stderr naming the file and the way on (exit code 2;
+130 when interrupted). docs/failures.md says what each failure leaves behind.
 """
 from __future__ import annotations
 
 import argparse
+import errno
 import signal
 import sys
 import time
@@ -18,19 +22,31 @@ from .sim import ENVIRONMENTS, SimConfig, default_threads
 from .treatments import TREATMENTS, make_treatment
 
 PROG = "python -m devcomp.experiment"
+INT_MAX = 2**31 - 1  # the simulator's integers are C ints
 
 
-def _integer(minimum: int, maximum: Optional[int] = None):
+def integer_argument(minimum: int, maximum: Optional[int] = None):
+    """An argparse type: an integer in [minimum, maximum], or a one-line error saying which."""
     def parse(text: str) -> int:
         try:
             value = int(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-        if value < minimum or (maximum is not None and value > maximum):
-            span = f"from {minimum} to {maximum}" if maximum is not None else f"at least {minimum}"
-            raise argparse.ArgumentTypeError(f"must be an integer {span}, got {value}")
+        if maximum is not None and maximum - minimum < 100 and not minimum <= value <= maximum:
+            raise argparse.ArgumentTypeError(f"must be an integer from {minimum} to {maximum}, got {value}")
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"must be an integer at least {minimum}, got {value}")
+        if maximum is not None and value > maximum:
+            raise argparse.ArgumentTypeError(f"must be an integer at most {maximum}, got {value}")
         return value
     return parse
+
+
+def directory(text: str) -> Path:
+    """A path argument: an empty one is an error, not the current directory."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("must not be empty")
+    return Path(text)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -44,34 +60,36 @@ def build_parser() -> argparse.ArgumentParser:
                "generations; dc and reverse-dc simulate twice per environment and run G/2, so every "
                "treatment spends G*P*E nominal simulations.")
     p.add_argument("--treatment", choices=TREATMENTS, help="required unless --resume")
-    p.add_argument("--envs", type=_integer(1, len(ENVIRONMENTS)), metavar="E",
+    p.add_argument("--envs", type=integer_argument(1, len(ENVIRONMENTS)), metavar="E",
                    help=f"number of environments, 1-{len(ENVIRONMENTS)}: uses environments 0..E-1 "
                         f"({', '.join(e.name for e in ENVIRONMENTS)}) (default: 2)")
-    p.add_argument("--seed", type=_integer(0), metavar="S", help="determines the whole run (default: 0)")
-    p.add_argument("--population", type=_integer(1), metavar="P",
+    p.add_argument("--seed", type=integer_argument(0), metavar="S", help="determines the whole run (default: 0)")
+    p.add_argument("--population", type=integer_argument(1), metavar="P",
                    help=f"population size (quick: {quick.population}, paper: {paper.population})")
-    p.add_argument("--generations", type=_integer(1), metavar="G",
+    p.add_argument("--generations", type=integer_argument(1), metavar="G",
                    help=f"control-equivalent budget; dc and reverse-dc run G/2 generations "
                         f"(quick: {quick.generations}, paper: {paper.generations})")
     p.add_argument("--preset", choices=sorted(evolution.PRESETS),
                    help=f"quick (default): P={quick.population}, G={quick.generations}, about two "
                         f"minutes for dc at E=3 on 2 cores; paper: the published P={paper.population}, "
                         f"G={paper.generations} (core-hours)")
-    p.add_argument("--threads", type=_integer(1), metavar="N", help="simulator threads (default: all cores); "
+    p.add_argument("--threads", type=integer_argument(1, INT_MAX), metavar="N", help="simulator threads (default: all cores); "
                    "results are identical whatever N is")
-    p.add_argument("--out", type=Path, metavar="DIR",
+    p.add_argument("--out", type=directory, metavar="DIR",
                    help="run directory (default: runs/{treatment}-E{E}-seed{seed})")
-    p.add_argument("--checkpoint-every", type=_integer(1), default=10, metavar="K",
-                   help="write a checkpoint and the results every K generations (default: 10)")
-    p.add_argument("--resume", type=Path, metavar="DIR",
+    p.add_argument("--checkpoint-every", type=integer_argument(1), metavar="K",
+                   help=f"write a checkpoint and the results every K generations (default: "
+                        f"{evolution.CHECKPOINT_EVERY}; on --resume, what the run was started with)")
+    p.add_argument("--resume", type=directory, metavar="DIR",
                    help="continue the run in DIR from its checkpoint; --generations may extend it")
-    p.add_argument("--steps", type=_integer(1), metavar="T",
+    p.add_argument("--steps", type=integer_argument(2, INT_MAX), metavar="T",
                    help="simulation length in steps (default: 1000). Anything else departs from the "
                         "published robot: for smoke tests only")
     p.add_argument("--no-reuse", action="store_true",
                    help="simulate every simulation, even those a child shares with its parent "
                         "(identical results, slower; for checking)")
-    p.add_argument("--quiet", action="store_true", help="plain log lines instead of a progress bar")
+    p.add_argument("--quiet", action="store_true", help="plain log lines instead of a progress bar "
+                   "(also the default when stderr is not a terminal)")
     return p
 
 
@@ -99,7 +117,7 @@ def _resume_arguments(parser, args) -> None:
 def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    progress = "log" if args.quiet else "bar"
+    progress = "log" if args.quiet or not sys.stderr.isatty() else "bar"
     threads = args.threads or default_threads()
     started = time.monotonic()
     out = args.resume or args.out
@@ -132,14 +150,58 @@ def main(argv=None) -> int:
                                    threads=threads, reuse=not args.no_reuse, out=out,
                                    checkpoint_every=args.checkpoint_every, progress=progress)
     except KeyboardInterrupt:
-        print(f"\ninterrupted: the last completed generation is kept in {out}; continue with\n"
-              f"  {PROG} --resume {out}", file=sys.stderr, flush=True)
+        print(f"\ninterrupted: {_kept(out)}", file=sys.stderr, flush=True)
         return 130
+    except runio.WriteError as exc:
+        print(f"{PROG}: error: {exc}; {_way_on(out, runio.remedy(exc.errno))}", file=sys.stderr)
+        return 2
+    except MemoryError:
+        print(f"{PROG}: error: out of memory; {_way_on(out, 'free memory (or use a smaller --population)')}",
+              file=sys.stderr)
+        return 2
+    except OSError as exc:  # a path the run directory's own checks did not reach
+        print(f"{PROG}: error: {runio.describe_os_error(exc)}; "
+              f"{_way_on(out, runio.remedy(exc.errno))}", file=sys.stderr)
+        return 2
     except (runio.RunDirError, ValueError) as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2
     _summarise(result, time.monotonic() - started)
     return 0
+
+
+def _resume_command(out) -> str:
+    return f"{PROG} --resume {runio.quote(out)}"
+
+
+def _completed(out) -> Optional[int]:
+    """Generations saved in `out`'s table, or None when it has none (or cannot be read)."""
+    try:
+        return len(runio.read_csv(Path(out) / runio.TABLE))
+    except runio.RunDirError:
+        return None
+
+
+def _kept(out) -> str:
+    """What an interrupted command leaves in `out`, and how to go on."""
+    if out is None or not (Path(out) / runio.CONFIG).exists():
+        return "nothing was written; run the command again"
+    completed = _completed(out)
+    if not completed:
+        return (f"no generation was completed, so none is kept in {out}; {_resume_command(out)} "
+                f"starts it again from generation 0")
+    return (f"generations 0 to {completed - 1} are kept in {out}; continue with\n  {_resume_command(out)}")
+
+
+def _way_on(out, remedy: str) -> str:
+    """After a failed write: what is intact, and the command that continues."""
+    if out is None or not (Path(out) / runio.CONFIG).exists():
+        return f"nothing was written; {remedy} and run the command again"
+    if (Path(out) / runio.CHECKPOINT).exists():
+        kept = "the last checkpoint is intact"
+    else:
+        kept = "no checkpoint was written yet (resuming starts from generation 0)"
+    return f"{kept}; {remedy} and run {_resume_command(out)}"
 
 
 def _describe(treatment, population, budget, generations, seed, threads, out, preset_name, steps):
@@ -164,13 +226,14 @@ def _summarise(result, seconds: float) -> None:
     last = result.table[-1]
     c = result.champion
     envs = ", ".join(f"{n} {f:.4f}" for n, f in zip(result.treatment.env_names, c.env_fitness))
-    print(f"done: {len(result.table)} generations, {last['evaluations']:,} evaluations, "
-          f"{last['simulations']:,} simulated ({last['simulations'] / last['evaluations']:.0%}), "
-          f"{seconds:.0f} s")
-    print(f"run champion (born in generation {c.generation}): score {c.score:.4f}, "
-          f"worst environment {c.min_fitness:.4f} ({envs})")
+    print(f"done: {len(result.table)} generations in {seconds:.0f} s; {last['evaluations']:,} nominal "
+          f"simulations (the paper's budget count), {last['simulations']:,} actually simulated "
+          f"({last['simulations'] / last['evaluations']:.0%}: a child re-runs only the simulations its "
+          f"mutation can change)")
+    print(f"run champion (born in generation {c.generation}): score {c.score:.4f} (the mean fitness of "
+          f"its {len(c.fitness)} simulations), worst environment {c.min_fitness:.4f} ({envs})")
     d = result.run_dir
-    print(f"results in {d}/: {', '.join(runio.RESULT_FILES)}")
+    print(f"results in {d}/: {', '.join(runio.RESULT_FILES)} (columns and terms: docs/evolution.md)")
     print(f"load them with devcomp.evolution.load_table({str(d)!r}) and "
           f"devcomp.evolution.load_champion({str(d)!r})")
 
@@ -181,6 +244,9 @@ def _interrupt(signum, frame):
 
 if __name__ == "__main__":
     # A batch scheduler stops a job with SIGTERM: treat it as Ctrl-C, which saves the last
-    # completed generation. Installed here, not in main(), so callers keep their own handlers.
+    # completed generation. SIGINT too, explicitly: a command started in the background by a
+    # script (`cmd &`, nohup) inherits SIGINT ignored. Installed here, not in main(), so
+    # callers keep their own handlers.
+    signal.signal(signal.SIGINT, _interrupt)
     signal.signal(signal.SIGTERM, _interrupt)
     sys.exit(main())

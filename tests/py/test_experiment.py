@@ -1,10 +1,14 @@
 """The experiment command and the engine on the real simulator (short simulations, tiny budgets)."""
 import csv
+import fcntl
 import json
 import os
+import pty
 import signal
+import struct
 import subprocess
 import sys
+import termios
 import time
 
 import numpy as np
@@ -34,8 +38,8 @@ def test_cli_runs_each_treatment(tmp_path, capsys, treatment):
     printed = capsys.readouterr().out
     assert f"results in {out}" in printed and "scaled down from the paper" in printed
     assert "--steps 20" in printed
-    assert sorted(p.name for p in out.iterdir()) == ["champion.npz", "champions.npz", "checkpoint.npz", "config.json",
-                                                     "generations.csv"]
+    assert sorted(p.name for p in out.iterdir()) == [".lock", "champion.npz", "champions.npz", "checkpoint.npz",
+                                                     "config.json", "generations.csv"]
     with open(out / "generations.csv") as f:
         rows = list(csv.DictReader(f))
     assert list(rows[0]) == [
@@ -58,13 +62,34 @@ def test_cli_runs_each_treatment(tmp_path, capsys, treatment):
 
 
 def test_the_module_runs_as_a_command(tmp_path):
+    command = [sys.executable, "-m", "devcomp.experiment", "--treatment", "dc", "--envs", "1",
+               "--population", "3", "--generations", "4", "--steps", "10"]
     out = tmp_path / "run"
-    done = subprocess.run([sys.executable, "-m", "devcomp.experiment", "--treatment", "dc", "--envs", "1",
-                           "--population", "3", "--generations", "4", "--steps", "10", "--out", str(out)],
-                          capture_output=True, text=True, timeout=120)
+    done = subprocess.run(command + ["--out", str(out)], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     assert f"results in {out}" in done.stdout
-    assert "gen" in done.stderr  # the tqdm bar
+    # stderr is not a terminal: plain lines, no bar drawn into a log file
+    assert "generation 2/2" in done.stdout and done.stderr == ""
+    assert "nominal simulations (the paper's budget count)" in done.stdout
+    assert "score" in done.stdout and "(the mean fitness of its 2 simulations)" in done.stdout
+    # on a terminal, the tqdm bar
+    leader, follower = pty.openpty()
+    fcntl.ioctl(follower, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 100, 0, 0))  # a 0x0 terminal draws no bar
+    with os.fdopen(leader, "rb", buffering=0) as terminal:
+        proc = subprocess.Popen(command + ["--out", str(tmp_path / "bar")], stdout=subprocess.DEVNULL,
+                                stderr=follower)
+        os.close(follower)
+        drawn = b""
+        while True:
+            try:
+                chunk = terminal.read(4096)
+            except OSError:  # EIO: the child closed its end
+                break
+            if not chunk:
+                break
+            drawn += chunk
+        assert proc.wait(timeout=120) == 0
+    assert b"gen" in drawn and b"generation 2/2" not in drawn
 
 
 @pytest.mark.parametrize("args,named", [
