@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import fcntl
 import json
+import logging
 import multiprocessing
 import os
 import signal
@@ -33,6 +34,8 @@ from typing import Dict, List, NamedTuple, Optional
 import numpy as np
 
 from . import evolution, runio
+from .experiment import INT_MAX, directory
+from .experiment import integer_argument as _integer
 from .runio import RunDirError
 from .sim import ENVIRONMENTS, SimConfig, default_threads
 from .treatments import TREATMENTS, make_treatment
@@ -192,12 +195,16 @@ def run_status(study: Study, study_dir, cell: Cell) -> RunStatus:
         raise RunDirError(f"{d}: a run of other settings ({diff})")
     if not (d / runio.TABLE).exists():
         return RunStatus("partial", 0, target)
-    table = evolution.load_table(d)
-    if len(table) == target and (d / runio.CHAMPION).exists() and (d / runio.CHAMPIONS).exists() \
-            and len(evolution.load_champion_genomes(d)) == target:
-        champion = evolution.load_champion(d)
-        if champion.score == table["score"][-1] and champion.min_fitness == table["fitness_min"][-1]:
-            return RunStatus("finished", target, target)
+    try:
+        table = evolution.load_table(d)
+        if len(table) == target and (d / runio.CHAMPION).exists() and (d / runio.CHAMPIONS).exists() \
+                and len(evolution.load_champion_genomes(d)) == target:
+            champion = evolution.load_champion(d)
+            if champion.score == table["score"][-1] and champion.min_fitness == table["fitness_min"][-1]:
+                return RunStatus("finished", target, target)
+    except RunDirError as exc:
+        # written from the checkpoint, so resuming rebuilds them (run_one does)
+        raise runio.DamagedFileError(str(exc)) from None
     return RunStatus("partial", len(table), target)
 
 
@@ -215,9 +222,18 @@ def run_one(study_dict: dict, study_dir: str, cell: tuple, threads: int, checkpo
         raise KeyboardInterrupt("interrupted before this run started")
     study, cell = Study.from_dict(study_dict), Cell(*cell)
     d = run_dir(study_dir, cell)
-    status = run_status(study, study_dir, cell)
+    damage = None
+    try:
+        status = run_status(study, study_dir, cell)
+    except runio.DamagedFileError as exc:
+        # a table or champion file is unreadable: the resume below rewrites it from the checkpoint
+        # (byte for byte, as `experiment --resume` does), or fails naming the checkpoint
+        damage = str(exc)
+        status = RunStatus("partial", 0, make_treatment(cell.treatment, cell.envs).generations(study.generations))
     record = {"run": cell.name, "host": socket.gethostname(), "threads": threads,
               "from_generation": status.completed, "generations": status.target}
+    if damage is not None:
+        record["damage"] = damage
     if status.state == "finished":
         return {**record, "action": "skipped", "seconds": 0.0, "simulations": 0}
     before = int(evolution.load_table(d)["simulations"][-1]) if status.completed else 0
@@ -229,7 +245,8 @@ def run_one(study_dict: dict, study_dir: str, cell: tuple, threads: int, checkpo
     else:
         result = evolution.resume(d, threads=threads, checkpoint_every=checkpoint_every)
     seconds = time.monotonic() - started
-    return {**record, "action": "started" if status.state == "new" else "resumed", "seconds": seconds,
+    action = "started" if status.state == "new" else ("repaired" if damage else "resumed")
+    return {**record, "action": action, "seconds": seconds,
             "simulations": int(result.table["simulations"][-1]) - before,
             "evaluations": int(result.table["evaluations"][-1]),
             "champion_min_fitness": result.champion.min_fitness}
@@ -328,7 +345,7 @@ class Summary(NamedTuple):
 
 
 def run_study(study: Study, study_dir, *, workers: Optional[int] = None, threads: Optional[int] = None,
-              dask: Optional[str] = None, checkpoint_every: int = 10,
+              dask: Optional[str] = None, checkpoint_every: Optional[int] = None,
               progress: Optional[str] = None) -> Summary:
     """Run every unfinished cell of `study` into `study_dir`, longest first.
 
@@ -336,11 +353,21 @@ def run_study(study: Study, study_dir, *, workers: Optional[int] = None, threads
     per run), each run's simulations on `threads` threads (default: the cores
     shared out among the workers). `dask`: a scheduler address, or "local" for a
     LocalCluster of `workers` single-threaded processes. `progress`: None, "bar", "log".
+    `checkpoint_every`: default, 10 for a new run and what a resumed run was started with.
     """
     study_dir = Path(study_dir)
-    prepare(study, study_dir)
+    for t in study.treatments:
+        for e in study.envs:
+            tr = make_treatment(t, e)
+            runio.check_memory(study.population, tr.sheets, len(tr.simulations), tr.generations(study.generations))
+    # nothing is written before the lock is held: a refused `study run` leaves no trace
+    try:
+        study_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise runio.WriteError(exc.filename or study_dir, exc, "create") from None
     lock = _Lock(study_dir)
     try:
+        prepare(study, study_dir)
         statuses = {c: _status_or_retry(study, study_dir, c) for c in study.cells()}
         todo = sorted((c for c in study.cells() if statuses[c].state != "finished"),
                       key=lambda c: -cell_cost(study, c))
@@ -440,9 +467,14 @@ class _DaskRunner:
         from dask.distributed import Client, LocalCluster
         self.cluster = None
         if address == "local":
-            # processes, one thread each: the simulator threads inside a run are its own
+            # processes, one thread each: the simulator threads inside a run are its own.
+            # No fixed port (8787 may be taken: a warning, not an error) and no dashboard.
+            # Logs at ERROR: on Ctrl-C a worker busy in a run cannot stop, and its nanny's
+            # "still alive... killing" and the cancelled tasks' warnings are expected, not news
+            # (the run keeps its last checkpoint; every write is atomic).
             self.cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                        dashboard_address=None)
+                                        dashboard_address=":0", scheduler_kwargs={"dashboard": False},
+                                        silence_logs=logging.ERROR)
             self.client = Client(self.cluster)
         elif address.endswith(".json"):
             # `dask scheduler --scheduler-file FILE` on a cluster writes its address there
@@ -467,7 +499,10 @@ class _DaskRunner:
             return set()
 
     def interrupt(self):
-        pass  # close() cancels; a killed task loses at most the generations since its checkpoint
+        # close() cancels; a killed task loses at most the generations since its checkpoint.
+        # Our LocalCluster's shutdown races with its busy workers: nothing it logs then is news.
+        if self.cluster is not None:
+            logging.getLogger("distributed").setLevel(logging.CRITICAL)
 
     def close(self):
         self.client.close()
@@ -585,16 +620,8 @@ def _duration(seconds: float) -> str:
 
 # ---------------------------------------------------------------- the command
 
-def _integer(minimum: int):
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-        if value < minimum:
-            raise argparse.ArgumentTypeError(f"must be an integer at least {minimum}, got {value}")
-        return value
-    return parse
+#: More seeds than any study needs (the paper has 100 per cell); guards against a typo's huge grid.
+MAX_SEEDS = 10_000
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -612,27 +639,28 @@ def build_parser() -> argparse.ArgumentParser:
                    help=f"treatments, from {', '.join(TREATMENTS)}")
     r.add_argument("--envs", nargs="+", type=_integer(1), metavar="E",
                    help=f"values of E, 1-{len(ENVIRONMENTS)}")
-    r.add_argument("--seeds", type=_integer(1), metavar="N", help="seeds 0..N-1 per treatment and E")
+    r.add_argument("--seeds", type=_integer(1, MAX_SEEDS), metavar="N", help="seeds 0..N-1 per treatment and E")
     r.add_argument("--population", type=_integer(1), metavar="P")
     r.add_argument("--generations", type=_integer(1), metavar="G",
                    help="control-equivalent budget; dc and reverse-dc run G/2 generations")
-    r.add_argument("--steps", type=_integer(1), metavar="T",
+    r.add_argument("--steps", type=_integer(2, INT_MAX), metavar="T",
                    help="simulation length (default 1000, the published robot; shorter is for smoke tests)")
-    r.add_argument("--out", type=Path, required=True, metavar="STUDY_DIR")
+    r.add_argument("--out", type=directory, required=True, metavar="STUDY_DIR")
     r.add_argument("--workers", type=_integer(1), metavar="N",
                    help="runs at once (default: one per core; with --dask local, its worker processes)")
-    r.add_argument("--threads", type=_integer(1), metavar="N",
+    r.add_argument("--threads", type=_integer(1, INT_MAX), metavar="N",
                    help="simulator threads per run (default: cores / workers locally, 1 on Dask)")
     r.add_argument("--dask", metavar="ADDRESS",
                    help="run on a Dask scheduler: its address (tcp://host:8786), a scheduler file "
                         "(written by `dask scheduler --scheduler-file FILE.json`), or 'local' for a "
                         "LocalCluster of --workers processes")
-    r.add_argument("--checkpoint-every", type=_integer(1), default=10, metavar="K")
+    r.add_argument("--checkpoint-every", type=_integer(1), metavar="K",
+                   help="checkpoint every K generations (default: 10; a resumed run keeps its own)")
     r.add_argument("--quiet", action="store_true", help="plain log lines instead of a progress bar "
                    "(also the default when stderr is not a terminal)")
     a = sub.add_parser("analyze", help="the paper's table, tests and figures into STUDY_DIR/report/")
-    a.add_argument("study_dir", type=Path, metavar="STUDY_DIR")
-    a.add_argument("--out", type=Path, metavar="DIR", help="default: STUDY_DIR/report")
+    a.add_argument("study_dir", type=directory, metavar="STUDY_DIR")
+    a.add_argument("--out", type=directory, metavar="DIR", help="default: STUDY_DIR/report")
     a.add_argument("--resamples", type=_integer(100), default=10000, metavar="N",
                    help="bootstrap resamples for the table (default: 10000)")
     a.add_argument("--seed", type=_integer(0), default=0, help="bootstrap seed (default: 0)")
@@ -667,7 +695,16 @@ def main(argv=None) -> int:
     try:
         if args.command == "analyze":
             from . import report
-            written = report.analyze(args.study_dir, out=args.out, resamples=args.resamples, seed=args.seed)
+            results = report.collect(args.study_dir)
+            for problem in results.problems:
+                print(f"{PROG}: warning: cannot read a run, left out: {problem}", file=sys.stderr)
+            if not results.states["finished"]:
+                states = ", ".join(f"{n} {k}" for k, n in results.states.items() if n)
+                print(f"{PROG}: error: {args.study_dir}: no finished run to analyze ({states}); finish them "
+                      f"with {PROG} run --out {runio.quote(args.study_dir)}", file=sys.stderr)
+                return 1
+            out = args.out if args.out is not None else args.study_dir / REPORT
+            written = report.write_report(results, out, resamples=args.resamples, seed=args.seed)
             print(f"report in {written}/: report.md, tables (CSV and Markdown), figures (PNG and SVG)")
             return 0
         study = _study_from_args(parser, args)
@@ -675,21 +712,30 @@ def main(argv=None) -> int:
         mode = "log" if args.quiet or not sys.stderr.isatty() else "bar"
         summary = run_study(study, args.out, workers=args.workers, threads=args.threads, dask=args.dask,
                             checkpoint_every=args.checkpoint_every, progress=mode)
-    except (RunDirError, ValueError, OSError) as exc:
+    except OSError as exc:
+        print(f"{PROG}: error: {runio.describe_os_error(exc)}", file=sys.stderr)
+        return 2
+    except (RunDirError, ValueError) as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2
-    counts = {a: sum(r["action"] == a for r in summary.done) for a in ("skipped", "started", "resumed")}
-    print(f"runs: {counts['started']} started, {counts['resumed']} resumed, {counts['skipped']} already "
-          f"finished, {len(summary.failed)} failed", flush=True)
+    actions = ("skipped", "started", "resumed", "repaired")
+    counts = {a: sum(r["action"] == a for r in summary.done) for a in actions}
+    print(f"runs: {counts['started']} started, {counts['resumed']} resumed, "
+          + (f"{counts['repaired']} repaired, " if counts["repaired"] else "")
+          + f"{counts['skipped']} already finished, {len(summary.failed)} failed", flush=True)
+    for r in summary.done:
+        if r["action"] == "repaired":
+            print(f"  {r['run']}: rebuilt from its checkpoint ({r['damage']})")
     for name, error in summary.failed.items():
         print(f"  {name}: {error}", file=sys.stderr)
+    again = f"{PROG} run --out {runio.quote(args.out)}"
     if summary.interrupted:
-        print(f"interrupted: every run keeps its last checkpoint; continue with\n  {PROG} run --out {args.out}",
-              file=sys.stderr)
+        print(f"interrupted: every run keeps its last checkpoint; continue with\n  {again}", file=sys.stderr)
         return 130
     if summary.failed:
+        print(f"after fixing what is named above, continue with\n  {again}", file=sys.stderr)
         return 1
-    print(f"analyse it with\n  {PROG} analyze {args.out}")
+    print(f"analyse it with\n  {PROG} analyze {runio.quote(args.out)}")
     return 0
 
 

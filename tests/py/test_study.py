@@ -150,16 +150,38 @@ def test_other_settings_are_refused(reference, tmp_path):
     assert tree(work / "runs") == before
 
 
-def test_a_damaged_run_is_reported_by_name_and_the_others_go_on(reference, tmp_path):
+def test_a_damaged_run_is_reported_by_name_and_the_others_go_on(reference, tmp_path, capsys):
     work = tmp_path / "s"
     shutil.copytree(reference, work)
     shutil.rmtree(work / "runs" / "dc-E2-seed2")
+    # beyond repair: the checkpoint the other files are rebuilt from is damaged too
     (work / "runs" / "control-E2-seed1" / "champion.npz").write_bytes(b"garbage")
+    (work / "runs" / "control-E2-seed1" / "checkpoint.npz").write_bytes(b"garbage")
     summary = run_study(TINY, work, workers=2)
     assert list(summary.failed) == ["control-E2-seed1"]
-    assert "champion.npz: corrupt or truncated" in summary.failed["control-E2-seed1"]
+    assert "checkpoint.npz: corrupt or truncated" in summary.failed["control-E2-seed1"]
     assert [r["run"] for r in summary.done if r["action"] == "started"] == ["dc-E2-seed2"]
+    capsys.readouterr()
     assert study.main(["run", "--out", str(work), "--quiet"]) == 1
+    err = capsys.readouterr().err
+    assert "control-E2-seed1: RunDirError: " in err and f"run --out {work}" in err
+
+
+@pytest.mark.parametrize("damaged", ["champion.npz", "champions.npz", "generations.csv"])
+def test_a_study_rebuilds_a_damaged_result_file_from_the_checkpoint(reference, tmp_path, capsys, damaged):
+    """What `experiment --resume` does for one run, the study does on its own and says so."""
+    work = tmp_path / "s"
+    shutil.copytree(reference, work)
+    (work / "runs" / "dc-E2-seed1" / damaged).write_bytes(b"generation\nx\n" if damaged.endswith(".csv")
+                                                          else b"garbage")
+    with pytest.raises(runio.DamagedFileError, match=damaged):
+        run_status(TINY, work, Cell("dc", 2, 1))
+    assert study.main(["run", "--out", str(work), "--quiet"]) == 0
+    out = capsys.readouterr().out
+    assert "0 started, 0 resumed, 1 repaired, 5 already finished, 0 failed" in out
+    assert f"dc-E2-seed1: rebuilt from its checkpoint" in out and f"{damaged}: corrupt" in out
+    assert tree(work / "runs") == tree(reference / "runs")
+    assert [r["action"] for r in study.read_log(work) if r["run"] == "dc-E2-seed1"][-1] == "repaired"
 
 
 def test_the_grid_may_grow(reference, tmp_path):
