@@ -11,11 +11,16 @@ configuration or the simulator build changed, and is an error. Then it writes
 trajectories.png, one timeseries-ENV-KIND.png per simulation and an animation
 walk-ENV.gif (and .mp4 where ffmpeg is installed) of the static simulation in
 one environment. See docs/viz.md.
+
+Every argument is checked before anything is simulated; an error is one line
+(exit code 2; 1 when the replay does not reproduce the run; 130 when interrupted).
 """
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import signal
 import sys
 import time
 from dataclasses import dataclass
@@ -25,12 +30,14 @@ from typing import List, Optional, Sequence
 import numpy as np
 
 from . import evolution, runio, viz
+from .experiment import INT_MAX, directory, integer_argument
 from .runio import RunDirError
 from .sim import ENVIRONMENTS, Evaluation, SimConfig, evaluate
 from .treatments import Treatment, make_treatment
 
 PROG = "python -m devcomp.replay"
 SUMMARY = "replay.json"
+MAX_FPS = 100  # a GIF's frame delay is in hundredths of a second
 
 
 class ReplayMismatch(Exception):
@@ -165,13 +172,19 @@ def write_pictures(replayed: Sequence[Replayed], out, animate_env: Optional[int]
                    every: int = 10, fps: int = 10, title: str = "") -> List[Path]:
     """trajectories.png, timeseries-ENV-KIND.png per simulation, walk-ENV.gif/.mp4 of one static one."""
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise runio.WriteError(exc.filename or out, exc, "create") from None
     written = []
     title = f"{title}\n" if title else ""
 
     def save(fig, name):
         path = out / name
-        fig.savefig(path, dpi=100)
+        try:
+            fig.savefig(path, dpi=100)
+        except OSError as exc:
+            raise runio.WriteError(path, exc) from exc
         written.append(path)
 
     save(viz.trajectory_plot([r.evaluation for r in replayed],
@@ -190,8 +203,11 @@ def write_pictures(replayed: Sequence[Replayed], out, animate_env: Optional[int]
         label = f"{r.env_name}, {r.label}: fitness {r.evaluation.fitness:.6f}"
         suffixes = [".gif"] + ([".mp4"] if viz.can_write_mp4() else [])
         for suffix in suffixes:
-            written.append(viz.animate(r.evaluation, out / f"walk-{r.env_name}{suffix}", every=every,
-                                       fps=fps, title=label))
+            path = out / f"walk-{r.env_name}{suffix}"
+            try:
+                written.append(viz.animate(r.evaluation, path, every=every, fps=fps, title=label))
+            except OSError as exc:
+                raise runio.WriteError(path, exc) from exc
     return written
 
 
@@ -212,50 +228,114 @@ def build_parser() -> argparse.ArgumentParser:
         description="Re-simulate a run's champion in each environment, check that it reproduces the "
                     "recorded fitness exactly, and write a top-down trajectory plot, a time series of "
                     "sensors and motors per simulation, and an animation of the robot walking.")
-    p.add_argument("run_dir", type=Path, metavar="RUN_DIR", help="a directory written by devcomp.experiment")
-    p.add_argument("--env", type=int, action="append", metavar="E",
+    env = integer_argument(0, len(ENVIRONMENTS) - 1)
+    p.add_argument("run_dir", type=directory, metavar="RUN_DIR", help="a directory written by devcomp.experiment")
+    p.add_argument("--env", type=env, action="append", metavar="E",
                    help="replay environment E only (repeatable; default: every environment of the run)")
-    p.add_argument("--generation", type=int, metavar="G",
+    p.add_argument("--generation", type=integer_argument(0, INT_MAX), metavar="G",
                    help="replay generation G's champion (from champions.npz) instead of the run champion")
-    p.add_argument("--out", type=Path, metavar="DIR",
+    p.add_argument("--out", type=directory, metavar="DIR",
                    help="where to write (default: RUN_DIR/replay, or RUN_DIR/replay-generation-G)")
-    p.add_argument("--animate", type=int, metavar="E",
+    p.add_argument("--animate", type=env, metavar="E",
                    help="environment to animate (default: the first replayed one)")
     p.add_argument("--no-animation", action="store_true", help="plots only")
-    p.add_argument("--every", type=int, default=10, metavar="N",
+    p.add_argument("--every", type=integer_argument(1, INT_MAX), default=10, metavar="N",
                    help="animate every N-th step (default: 10, so 100 frames for 1000 steps)")
-    p.add_argument("--fps", type=int, default=10, help="animation frames per second (default: 10)")
+    p.add_argument("--fps", type=integer_argument(1, MAX_FPS), default=10,
+                   help=f"animation frames per second, 1 to {MAX_FPS} (default: 10)")
     return p
 
 
-def main(argv=None) -> int:
-    args = build_parser().parse_args(argv)
-    started = time.monotonic()
-    out = args.out or args.run_dir / ("replay" if args.generation is None else f"replay-generation-{args.generation}")
+def _make_out(out: Path) -> List[Path]:
+    """Create the output directory before anything is simulated, so a path that cannot be
+    written is refused at once. Returns the directories created (deepest first)."""
+    if out.exists() and not out.is_dir():
+        raise RunDirError(f"{out}: exists and is not a directory; choose another --out")
+    made = [p for p in [out, *out.parents] if not p.exists()]
     try:
-        _, treatment, _ = load_run(args.run_dir)
-        check_envs(treatment, args.env)
-        champion = run_champion(args.run_dir, args.generation)
-        replayed = replay_champion(champion, args.env)
-        for r in replayed:
-            print(f"{r.env_name:>6}  {r.label:<28} fitness {r.evaluation.fitness:.6f}  "
-                  f"= recorded{'  (fault: ' + r.evaluation.fault + ')' if r.evaluation.fault else ''}")
-        animate_env = None if args.no_animation else (replayed[0].env if args.animate is None else args.animate)
-        who = "run champion" if champion.generation is None else f"generation {champion.generation} champion"
-        title = f"{champion.treatment.name} E={champion.treatment.envs}, {who}"
-        files = write_pictures(replayed, out, animate_env, args.every, args.fps, title)
-        summary = _summary(champion, replayed, files, out)
-        runio.atomic_write(out / SUMMARY, (json.dumps(summary, indent=2) + "\n").encode())
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise runio.WriteError(exc.filename or out, exc, "create") from None
+    if not os.access(out, os.W_OK):
+        _remove_empty(made)
+        raise RunDirError(f"cannot write {out}: not writable; choose another --out")
+    return made
+
+
+def _remove_empty(made: Sequence[Path]) -> None:
+    """Undo `_make_out` where nothing was written, so a failed replay leaves no trace."""
+    for p in made:
+        try:
+            p.rmdir()
+        except OSError:
+            return
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.env is not None and len(set(args.env)) != len(args.env):
+        twice = sorted({e for e in args.env if args.env.count(e) > 1})
+        parser.error(f"argument --env: {', '.join(map(str, twice))} given more than once")
+    out = args.out or args.run_dir / ("replay" if args.generation is None else f"replay-generation-{args.generation}")
+    made: List[Path] = []  # directories this command created, removed again if it fails before writing
+    try:
+        return _replay(args, out, made)
+    except KeyboardInterrupt:
+        _remove_empty(made)
+        print(f"\ninterrupted: the run directory is only read, nothing of it is lost; {out} may hold some "
+              f"of the pictures ({SUMMARY} is written last); run the command again", file=sys.stderr)
+        return 130
     except ReplayMismatch as exc:
+        _remove_empty(made)
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 1
+    except runio.WriteError as exc:
+        _remove_empty(made)
+        print(f"{PROG}: error: {exc}; the run directory is only read, nothing of it is lost; "
+              f"{runio.remedy(exc.errno)} and run the command again", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        _remove_empty(made)
+        print(f"{PROG}: error: {runio.describe_os_error(exc)}", file=sys.stderr)
+        return 2
     except (RunDirError, ValueError, RuntimeError) as exc:
+        _remove_empty(made)
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2
+
+
+def _replay(args, out: Path, made: List[Path]) -> int:
+    """The command once its arguments parsed: every check first, then simulate, then draw."""
+    started = time.monotonic()
+    _, treatment, _ = load_run(args.run_dir)
+    envs = check_envs(treatment, args.env)
+    if args.animate is not None and not args.no_animation and args.animate not in envs:
+        raise ValueError(f"--animate {args.animate}: environment {args.animate} is not replayed; "
+                         f"pick one of {envs}")
+    champion = run_champion(args.run_dir, args.generation)
+    made.extend(_make_out(out))
+    replayed = replay_champion(champion, envs)
+    for r in replayed:
+        print(f"{r.env_name:>6}  {r.label:<28} fitness {r.evaluation.fitness:.6f}  "
+              f"= recorded{'  (fault: ' + r.evaluation.fault + ')' if r.evaluation.fault else ''}")
+    animate_env = None if args.no_animation else (replayed[0].env if args.animate is None else args.animate)
+    who = "run champion" if champion.generation is None else f"generation {champion.generation} champion"
+    title = f"{champion.treatment.name} E={champion.treatment.envs}, {who}"
+    files = write_pictures(replayed, out, animate_env, args.every, args.fps, title)
+    summary = _summary(champion, replayed, files, out)
+    runio.atomic_write(out / SUMMARY, (json.dumps(summary, indent=2) + "\n").encode())
     print(f"wrote {len(files) + 1} files to {out}/ in {time.monotonic() - started:.1f} s: "
           f"{', '.join(p.name for p in files)}, {SUMMARY}")
     return 0
 
 
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt(signal.Signals(signum).name)
+
+
 if __name__ == "__main__":
+    # explicitly: a command started in the background by a script inherits SIGINT ignored
+    signal.signal(signal.SIGINT, _interrupt)
+    signal.signal(signal.SIGTERM, _interrupt)
     sys.exit(main())

@@ -472,9 +472,15 @@ class _DaskRunner:
             # Logs at ERROR: on Ctrl-C a worker busy in a run cannot stop, and its nanny's
             # "still alive... killing" and the cancelled tasks' warnings are expected, not news
             # (the run keeps its last checkpoint; every write is atomic).
-            self.cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                        dashboard_address=":0", scheduler_kwargs={"dashboard": False},
-                                        silence_logs=logging.ERROR)
+            # Its worker processes inherit SIGINT ignored: a terminal's Ctrl-C reaches the whole
+            # process group, and they would die mid-startup with a traceback; this process stops them.
+            previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+            try:
+                self.cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                            dashboard_address=":0", scheduler_kwargs={"dashboard": False},
+                                            silence_logs=logging.ERROR)
+            finally:
+                signal.signal(signal.SIGINT, previous)
             self.client = Client(self.cluster)
         elif address.endswith(".json"):
             # `dask scheduler --scheduler-file FILE` on a cluster writes its address there

@@ -156,3 +156,45 @@ def test_bad_arguments_are_errors_that_say_why(runs, argv, message, capsys):
 def test_a_missing_run_is_an_error(tmp_path, capsys):
     assert replay.main([str(tmp_path / "nothing")]) == 2
     assert "no such file" in capsys.readouterr().err
+
+
+@pytest.fixture
+def no_simulation(monkeypatch):
+    """Fails the test if anything is simulated: bad input must be refused before that."""
+    monkeypatch.setattr(replay, "evaluate", lambda *a, **k: pytest.fail("simulated before refusing"))
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--fps", "0"], "argument --fps: must be an integer from 1 to 100, got 0"),
+    (["--fps", "-3"], "argument --fps: must be an integer from 1 to 100, got -3"),
+    (["--fps", "1e9"], "argument --fps: expected an integer, got '1e9'"),
+    (["--every", "0"], "argument --every: must be an integer at least 1, got 0"),
+    (["--env", "0", "--env", "0"], "argument --env: 0 given more than once"),
+    (["--env", "7"], "argument --env: must be an integer from 0 to 3, got 7"),
+    (["--generation", "-1"], "argument --generation: must be an integer at least 0, got -1"),
+    (["--out", ""], "argument --out: must not be empty"),
+])
+def test_bad_arguments_are_refused_before_simulating(runs, no_simulation, capsys, argv, message):
+    with pytest.raises(SystemExit) as exit_:
+        replay.main([str(runs["dc"]), *argv])
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and message in err.strip().splitlines()[-1]
+
+
+def test_bad_places_and_environments_are_refused_before_simulating(runs, no_simulation, tmp_path, capsys):
+    (tmp_path / "file").write_text("mine")
+    cases = [
+        (["--out", str(tmp_path / "file")], f"{tmp_path / 'file'}: exists and is not a directory"),
+        (["--out", str(tmp_path / "file" / "pictures")], f"cannot create {tmp_path / 'file' / 'pictures'}: "
+                                                         f"Not a directory"),
+        (["--out", "/proc/devcomp-pictures"], "cannot create /proc/devcomp-pictures: No such file or directory"),
+        (["--env", "0", "--animate", "1", "--out", str(tmp_path / "p")], "--animate 1: environment 1 is not replayed"),
+        (["--generation", "99", "--out", str(tmp_path / "p")], "generation 99 is not recorded"),
+    ]
+    for argv, message in cases:
+        assert replay.main([str(runs["dc"]), *argv]) == 2, argv
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and message in err[0], (argv, err)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file"]  # no trace
+    assert (tmp_path / "file").read_text() == "mine"

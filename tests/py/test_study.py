@@ -225,3 +225,22 @@ def test_presets():
     assert set(paper.treatments) == {"dc", "control", "random", "reverse-dc"} and paper.envs == (2, 3, 4)
     # longest expected runs first: control and random simulate about twice what DC does at E = 2
     assert study.cell_cost(TINY, Cell("control", 2, 0)) > study.cell_cost(TINY, Cell("dc", 2, 0))
+
+
+@pytest.mark.slow
+def test_ctrl_c_of_a_dask_local_study_shuts_its_cluster_down_quietly(tmp_path):
+    out = tmp_path / "dask"
+    # a terminal's Ctrl-C: SIGINT to the whole process group
+    proc = subprocess.Popen(cli_study(out, "--dask", "local", "--workers", "2"), stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, start_new_session=True, text=True)
+    deadline = time.monotonic() + 90
+    while not list((out / "runs").glob("*/generations.csv")):
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() < deadline, "no run reached its first checkpoint"
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGINT)
+    output = proc.communicate(timeout=90)[0]
+    assert proc.returncode == 130, output
+    assert "interrupted: every run keeps its last checkpoint" in output
+    # only our own lines: no "Worker process still alive... killing", no cancelled-task warnings
+    assert "distributed" not in output and "WARNING" not in output and "Traceback" not in output, output
