@@ -34,6 +34,9 @@ void bare_world(int env, const SimConfig& config, const std::vector<double>& mot
   }
 }
 
+// Fewer timed (full, bare) pairs than this are a smoke run, not a measurement.
+constexpr size_t kFewestPairs = 20;
+
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   const size_t n = v.size();
@@ -96,7 +99,16 @@ int main(int argc, char** argv) {
               config.steps);
   std::printf("full simulation        %10.1f us/simulation\n", median(full_us));
   std::printf("bare ODE world         %10.1f us/simulation\n", median(bare_us));
-  std::printf("ratio full / bare      %10.4f  (median of paired ratios; goal <= 1.05)\n", median(ratios));
+  // A few pairs (the test suite's smoke run) time too little to say anything about the goal.
+  const double ratio = median(ratios);
+  if (ratios.size() < kFewestPairs) {
+    std::printf("ratio full / bare      %10.4f  (smoke run: %zu timed pair(s) cannot measure it against the "
+                "goal <= 1.05; run devcomp_bench without arguments for that)\n",
+                ratio, ratios.size());
+  } else {
+    std::printf("ratio full / bare      %10.4f  (median of paired ratios; goal <= 1.05: %s)\n", ratio,
+                ratio <= 1.05 ? "met" : "missed");
+  }
   std::printf("same trajectory        %10s\n", same_trajectory ? "yes" : "NO");
   return same_trajectory ? 0 : 1;
 }

@@ -6,4 +6,10 @@ cd "$(dirname "$0")/.."
 apt-get update
 apt-get install -y $(grep -v '^#' scripts/debian-packages.txt)
 bash scripts/bootstrap.sh
-.venv/bin/python -m devcomp.experiment --treatment dc --envs 3
+# A second run of this script reuses (or, if it was interrupted, resumes) the first one's run.
+run=runs/dc-E3-seed0
+if [ -e "$run/config.json" ]; then
+  .venv/bin/python -m devcomp.experiment --resume "$run"
+else
+  .venv/bin/python -m devcomp.experiment --treatment dc --envs 3 --out "$run"
+fi
