@@ -285,12 +285,12 @@ def _holder(path: Path) -> str:
     """' (pid N)' of the process holding the flock on `path`, from /proc/locks where readable."""
     try:
         st = os.stat(path)
+        inode = f"{os.major(st.st_dev):02x}:{os.minor(st.st_dev):02x}:{st.st_ino}"
         with open("/proc/locks") as f:
             for line in f:
                 fields = line.split()
-                # "1: FLOCK  ADVISORY  WRITE 1234 fd:00:5678 0 EOF"
-                if len(fields) >= 6 and fields[1] == "FLOCK" and fields[3] == "WRITE" \
-                        and int(fields[5].rsplit(":", 1)[1]) == st.st_ino:
+                # "1: FLOCK  ADVISORY  WRITE 1234 fd:00:5678 0 EOF" (waiters have "->" in field 1)
+                if len(fields) >= 6 and fields[1] == "FLOCK" and fields[3] == "WRITE" and fields[5] == inode:
                     return f" (pid {fields[4]})"
     except (OSError, ValueError, IndexError):
         pass

@@ -112,7 +112,7 @@ def test_two_writers_started_together_one_proceeds(tmp_path):
     assert not [name for name in os.listdir(out) if name.endswith(".tmp")]
 
 
-def test_temporary_names_cannot_collide_and_a_killed_writers_are_cleaned_up(tmp_path):
+def test_temporaries_cannot_collide_and_those_a_killed_writer_left_are_removed(tmp_path):
     out = tmp_path / "run"
     evolution.run("dc", 1, 0, 4, 6, config=devcomp.SimConfig(steps=20), out=out, stop_after=1)
     before = files(out)

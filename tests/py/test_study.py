@@ -179,7 +179,7 @@ def test_a_study_rebuilds_a_damaged_result_file_from_the_checkpoint(reference, t
     assert study.main(["run", "--out", str(work), "--quiet"]) == 0
     out = capsys.readouterr().out
     assert "0 started, 0 resumed, 1 repaired, 5 already finished, 0 failed" in out
-    assert f"dc-E2-seed1: rebuilt from its checkpoint" in out and f"{damaged}: corrupt" in out
+    assert "dc-E2-seed1: rebuilt from its checkpoint" in out and f"{damaged}: corrupt" in out
     assert tree(work / "runs") == tree(reference / "runs")
     assert [r["action"] for r in study.read_log(work) if r["run"] == "dc-E2-seed1"][-1] == "repaired"
 
