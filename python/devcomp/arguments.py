@@ -2,8 +2,37 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
+from typing import Optional
 
 from .sim import SCHEDULES, SimConfig
+
+
+INT_MAX = 2**31 - 1  # the simulator's integers are C ints
+
+
+def integer_argument(minimum: int, maximum: Optional[int] = None):
+    """An argparse type: an integer in [minimum, maximum], or a one-line error saying which."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+        if maximum is not None and maximum - minimum < 100 and not minimum <= value <= maximum:
+            raise argparse.ArgumentTypeError(f"must be an integer from {minimum} to {maximum}, got {value}")
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"must be an integer at least {minimum}, got {value}")
+        if maximum is not None and value > maximum:
+            raise argparse.ArgumentTypeError(f"must be an integer at most {maximum}, got {value}")
+        return value
+    return parse
+
+
+def directory(text: str) -> Path:
+    """A path argument: an empty one is an error, not the current directory."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("must not be empty")
+    return Path(text)
 
 
 def add_schedule_arguments(p: argparse.ArgumentParser) -> None:

@@ -34,6 +34,8 @@ __all__ = ["TREATMENTS", "PRESETS", "Champion", "Evolution", "RunDirError", "Run
 
 CHECKPOINT_FORMAT = runio.CHECKPOINT_FORMAT
 RUN_FORMAT = runio.RUN_FORMAT
+#: Checkpoint every this many generations unless told otherwise.
+CHECKPOINT_EVERY = runio.DEFAULT_CHECKPOINT_EVERY
 
 
 class Preset(NamedTuple):
@@ -385,7 +387,7 @@ def _target(treatment: Treatment, budget) -> int:
 def run(treatment: str = "dc", envs: int = 2, seed: int = 0, population: Optional[int] = None,
         generations: Optional[int] = None, *, config: Optional[SimConfig] = None,
         threads: Optional[int] = None, evaluator: Optional[Evaluator] = None, reuse: bool = True,
-        out=None, checkpoint_every: int = runio.DEFAULT_CHECKPOINT_EVERY, progress: Optional[str] = None,
+        out=None, checkpoint_every: Optional[int] = CHECKPOINT_EVERY, progress: Optional[str] = None,
         stop_after: Optional[int] = None, selection: Optional[str] = None,
         mutation: Optional[str] = None) -> RunResult:
     """Run one experiment from generation 0.
@@ -397,7 +399,9 @@ def run(treatment: str = "dc", envs: int = 2, seed: int = 0, population: Optiona
     `stop_after`: stop once that many generations are complete (resume later).
     `selection`, `mutation`: by name (devcomp.selection, devcomp.mutation); None: the
     treatment's own (the published truncation and one-weight mutation for the paper's four).
+    While it writes `out`, the run holds `out`/.lock: a second writer is refused.
     """
+    checkpoint_every = CHECKPOINT_EVERY if checkpoint_every is None else checkpoint_every
     _check_driving(checkpoint_every, progress, stop_after)
     t = make_treatment(treatment, envs)
     population = PRESETS["quick"].population if population is None else population
@@ -405,19 +409,20 @@ def run(treatment: str = "dc", envs: int = 2, seed: int = 0, population: Optiona
     target = _target(t, budget)
     evo = Evolution(t, population, seed, config, evaluator, threads, reuse,
                     selection=selection, mutation=mutation)
+    runio.check_memory(evo.population, t.sheets, len(t.simulations), target)
     config_bytes = _run_config_bytes(evo, budget, checkpoint_every)
-    run_dir = None
-    if out is not None:
-        run_dir = Path(out)
-        if run_dir.exists() and not run_dir.is_dir():
-            raise RunDirError(f"{run_dir}: exists and is not a directory")
+    if out is None:
+        return _drive(evo, target, json.loads(config_bytes), None, checkpoint_every, progress, stop_after)
+    run_dir = Path(out)
+    if run_dir.exists() and not run_dir.is_dir():
+        raise RunDirError(f"{run_dir}: exists and is not a directory")
+    with runio.RunLock(run_dir):
         existing = runio.existing_results(run_dir)
         if existing:
             raise RunDirError(f"{run_dir} already holds a run ({', '.join(existing)}): resume it "
-                              f"(--resume {run_dir}) or choose another output directory")
-        run_dir.mkdir(parents=True, exist_ok=True)
+                              f"(--resume {runio.quote(run_dir)}) or choose another output directory")
         runio.atomic_write(run_dir / runio.CONFIG, config_bytes)
-    return _drive(evo, target, json.loads(config_bytes), run_dir, checkpoint_every, progress, stop_after)
+        return _drive(evo, target, json.loads(config_bytes), run_dir, checkpoint_every, progress, stop_after)
 
 
 def resume(run_dir, *, generations: Optional[int] = None, threads: Optional[int] = None,
@@ -427,34 +432,49 @@ def resume(run_dir, *, generations: Optional[int] = None, threads: Optional[int]
     """Continue the run in `run_dir` from its checkpoint; the result equals an uninterrupted run.
 
     `generations` (control-equivalent) may extend the run; default: its config.json.
-    `checkpoint_every`: default the run's own. `selection` and `mutation`, if given,
-    must be the run's (a different one is refused, naming both).
-    Everything is checked before any file is touched.
+    `checkpoint_every`: default, what the run was started with. `selection` and
+    `mutation`, if given, must be the run's (a different one is refused, naming both).
+    Everything is checked, under the run's lock, before any file is touched.
     """
+    _check_driving(CHECKPOINT_EVERY if checkpoint_every is None else checkpoint_every, progress, stop_after)
     run_dir = Path(run_dir)
-    saved = runio.read_config(run_dir)
-    for what, given, theirs in (("selection", selection, saved.selection), ("mutation", mutation, saved.mutation)):
-        if given is not None and given != theirs:
-            raise RunDirError(f"{run_dir / runio.CONFIG}: the run uses {what} {theirs!r}, not {given!r}; "
-                              f"a run keeps its {what} (start a new run for another)")
-    if checkpoint_every is None:
-        checkpoint_every = saved.checkpoint_every or runio.DEFAULT_CHECKPOINT_EVERY
-    _check_driving(checkpoint_every, progress, stop_after)
-    t = saved.treatment
-    evo = Evolution(t, saved.population, saved.seed, saved.sim, evaluator, threads, saved.reuse,
-                    selection=saved.selection, mutation=saved.mutation)
-    budget = saved.budget if generations is None else generations
-    target = _target(t, budget)
-    checkpoint = run_dir / runio.CHECKPOINT
-    if checkpoint.exists():
-        evo.restore(checkpoint)
-        if evo.completed > target:
-            raise RunDirError(f"{checkpoint}: already at generation {evo.completed - 1}, past the "
-                              f"{target} generations asked for")
-    # else: stopped before its first checkpoint; the run is deterministic, so start again
-    config_bytes = _run_config_bytes(evo, budget, checkpoint_every)
-    runio.atomic_write(run_dir / runio.CONFIG, config_bytes)
-    return _drive(evo, target, json.loads(config_bytes), run_dir, checkpoint_every, progress, stop_after)
+    if not run_dir.is_dir():
+        raise RunDirError(f"{run_dir / runio.CONFIG}: no such file")
+    with runio.RunLock(run_dir):
+        saved = runio.read_config(run_dir)
+        for what, given, theirs in (("selection", selection, saved.selection),
+                                    ("mutation", mutation, saved.mutation)):
+            if given is not None and given != theirs:
+                raise RunDirError(f"{run_dir / runio.CONFIG}: the run uses {what} {theirs!r}, not {given!r}; "
+                                  f"a run keeps its {what} (start a new run for another)")
+        if checkpoint_every is None:
+            checkpoint_every = positive_integer("checkpoint_every", saved.checkpoint_every or CHECKPOINT_EVERY)
+        t = saved.treatment
+        evo = Evolution(t, saved.population, saved.seed, saved.sim, evaluator, threads, saved.reuse,
+                        selection=saved.selection, mutation=saved.mutation)
+        budget = saved.budget if generations is None else generations
+        target = _target(t, budget)
+        runio.check_memory(evo.population, t.sheets, len(t.simulations), target)
+        checkpoint = run_dir / runio.CHECKPOINT
+        if checkpoint.exists():
+            evo.restore(checkpoint)
+            if evo.completed > target:
+                raise RunDirError(f"{checkpoint}: {_past_budget(t, evo.completed, budget)}")
+        # else: stopped before its first checkpoint; the run is deterministic, so start again
+        config_bytes = _run_config_bytes(evo, budget, checkpoint_every)
+        runio.atomic_write(run_dir / runio.CONFIG, config_bytes)
+        return _drive(evo, target, json.loads(config_bytes), run_dir, checkpoint_every, progress, stop_after)
+
+
+def _past_budget(t: Treatment, completed: int, budget: int) -> str:
+    """Why a budget is too small for a run, in control-equivalent generations as the user gives them."""
+    per = len(t.simulations) // t.envs  # simulations per environment: 2 for dc and reverse-dc
+    if per == 1:
+        return (f"already at {completed} generations, past --generations {budget}; give at least "
+                f"{completed}, or leave --generations out")
+    return (f"already at {completed} of its generations ({completed * per} control-equivalent), past "
+            f"--generations {budget} ({t.generations(budget)} {t.name} generations); give at least "
+            f"{completed * per}, or leave --generations out")
 
 
 def _drive(evo: Evolution, target: int, run_config: dict, run_dir: Optional[Path],

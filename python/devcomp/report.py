@@ -412,7 +412,7 @@ def compare(study_dirs: Sequence, out, resamples: int = 10000, seed: int = 0) ->
     and best-environment fitness per variant, study by study. Writes into `out`."""
     if len(study_dirs) < 1:
         raise ValueError("compare needs at least one study directory")
-    studies = [collect(d) for d in study_dirs]
+    studies = [d if isinstance(d, Results) else collect(d) for d in study_dirs]
     envs = {r.study_dir.name: tuple(r.study.envs) for r in studies}
     if len(set(envs.values())) > 1:
         raise ValueError("the studies have different E, so their rows would not compare: "

@@ -10,29 +10,21 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
 from .. import mutation as mutation_mod, selection as selection_mod, treatments
+from .. import runio
 from ..runio import RunDirError
 from ..sim import ENVIRONMENTS, SimConfig
-from .model import PRESETS, STUDY_FILE, Study, StudyPreset, load_study
-from ..arguments import add_schedule_arguments, schedule_config
+from .model import PRESETS, REPORT, STUDY_FILE, Study, StudyPreset, load_study
+from ..arguments import INT_MAX, add_schedule_arguments, directory, integer_argument as _integer, schedule_config
 from .runners import interrupt_on_signals, run_study
 
 PROG = "python -m devcomp.study"
 
 # ---------------------------------------------------------------- the command
 
-def _integer(minimum: int):
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-        if value < minimum:
-            raise argparse.ArgumentTypeError(f"must be an integer at least {minimum}, got {value}")
-        return value
-    return parse
+#: More seeds than any study needs (the paper has 100 per cell); guards against a typo's huge grid.
+MAX_SEEDS = 10_000
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -57,28 +49,29 @@ def build_parser() -> argparse.ArgumentParser:
                    help=f"mutation operators, likewise, from {', '.join(mutation_mod.names())}")
     r.add_argument("--envs", nargs="+", type=_integer(1), metavar="E",
                    help=f"values of E, 1-{len(ENVIRONMENTS)}")
-    r.add_argument("--seeds", type=_integer(1), metavar="N", help="seeds 0..N-1 per treatment and E")
+    r.add_argument("--seeds", type=_integer(1, MAX_SEEDS), metavar="N", help="seeds 0..N-1 per treatment and E")
     r.add_argument("--population", type=_integer(1), metavar="P")
     r.add_argument("--generations", type=_integer(1), metavar="G",
                    help="control-equivalent budget; dc and reverse-dc run G/2 generations")
-    r.add_argument("--steps", type=_integer(1), metavar="T",
+    r.add_argument("--steps", type=_integer(2, INT_MAX), metavar="T",
                    help="simulation length (default 1000, the published robot; shorter is for smoke tests)")
     add_schedule_arguments(r)
-    r.add_argument("--out", type=Path, required=True, metavar="STUDY_DIR")
+    r.add_argument("--out", type=directory, required=True, metavar="STUDY_DIR")
     r.add_argument("--workers", type=_integer(1), metavar="N",
                    help="runs at once (default: one per core; with --dask local, its worker processes)")
-    r.add_argument("--threads", type=_integer(1), metavar="N",
+    r.add_argument("--threads", type=_integer(1, INT_MAX), metavar="N",
                    help="simulator threads per run (default: cores / workers locally, 1 on Dask)")
     r.add_argument("--dask", metavar="ADDRESS",
                    help="run on a Dask scheduler: its address (tcp://host:8786), a scheduler file "
                         "(written by `dask scheduler --scheduler-file FILE.json`), or 'local' for a "
                         "LocalCluster of --workers processes")
-    r.add_argument("--checkpoint-every", type=_integer(1), default=10, metavar="K")
+    r.add_argument("--checkpoint-every", type=_integer(1), metavar="K",
+                   help="checkpoint every K generations (default: 10; a resumed run keeps its own)")
     r.add_argument("--quiet", action="store_true", help="plain log lines instead of a progress bar "
                    "(also the default when stderr is not a terminal)")
     a = sub.add_parser("analyze", help="the paper's table, tests and figures into STUDY_DIR/report/")
-    a.add_argument("study_dir", type=Path, metavar="STUDY_DIR")
-    a.add_argument("--out", type=Path, metavar="DIR", help="default: STUDY_DIR/report")
+    a.add_argument("study_dir", type=directory, metavar="STUDY_DIR")
+    a.add_argument("--out", type=directory, metavar="DIR", help="default: STUDY_DIR/report")
     a.add_argument("--resamples", type=_integer(100), default=10000, metavar="N",
                    help="bootstrap resamples for the table (default: 10000)")
     a.add_argument("--seed", type=_integer(0), default=0, help="bootstrap seed (default: 0)")
@@ -86,8 +79,8 @@ def build_parser() -> argparse.ArgumentParser:
                                        "one figure of their run champions",
                        description="Put studies of the same E side by side (for example another P, G or "
                                    "simulator), each row labelled with its study's settings.")
-    c.add_argument("study_dirs", type=Path, nargs="+", metavar="STUDY_DIR")
-    c.add_argument("--out", type=Path, required=True, metavar="DIR")
+    c.add_argument("study_dirs", type=directory, nargs="+", metavar="STUDY_DIR")
+    c.add_argument("--out", type=directory, required=True, metavar="DIR")
     c.add_argument("--resamples", type=_integer(100), default=10000, metavar="N")
     c.add_argument("--seed", type=_integer(0), default=0, help="bootstrap seed (default: 0)")
     return p
@@ -124,33 +117,60 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     try:
         if args.command in ("analyze", "compare"):
-            from .. import report
-            if args.command == "analyze":
-                written = report.analyze(args.study_dir, out=args.out, resamples=args.resamples, seed=args.seed)
-            else:
-                written = report.compare(args.study_dirs, out=args.out, resamples=args.resamples, seed=args.seed)
-            print(f"report in {written}/: report.md, tables (CSV and Markdown), figures (PNG and SVG)")
-            return 0
+            return _analyze(args)
         study = _study_from_args(parser, args)
         interrupt_on_signals()
         mode = "log" if args.quiet or not sys.stderr.isatty() else "bar"
         summary = run_study(study, args.out, workers=args.workers, threads=args.threads, dask=args.dask,
                             checkpoint_every=args.checkpoint_every, progress=mode)
-    except (RunDirError, ValueError, OSError) as exc:
+    except OSError as exc:
+        print(f"{PROG}: error: {runio.describe_os_error(exc)}", file=sys.stderr)
+        return 2
+    except (RunDirError, ValueError) as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2
-    counts = {a: sum(r["action"] == a for r in summary.done) for a in ("skipped", "started", "resumed")}
-    print(f"runs: {counts['started']} started, {counts['resumed']} resumed, {counts['skipped']} already "
-          f"finished, {len(summary.failed)} failed", flush=True)
+    actions = ("skipped", "started", "resumed", "repaired")
+    counts = {a: sum(r["action"] == a for r in summary.done) for a in actions}
+    print(f"runs: {counts['started']} started, {counts['resumed']} resumed, "
+          + (f"{counts['repaired']} repaired, " if counts["repaired"] else "")
+          + f"{counts['skipped']} already finished, {len(summary.failed)} failed", flush=True)
+    for r in summary.done:
+        if r["action"] == "repaired":
+            print(f"  {r['run']}: rebuilt from its checkpoint ({r['damage']})")
     for name, error in summary.failed.items():
         print(f"  {name}: {error}", file=sys.stderr)
+    again = f"{PROG} run --out {runio.quote(args.out)}"
     if summary.interrupted:
-        print(f"interrupted: every run keeps its last checkpoint; continue with\n  {PROG} run --out {args.out}",
-              file=sys.stderr)
+        print(f"interrupted: every run keeps its last checkpoint; continue with\n  {again}", file=sys.stderr)
         return 130
     if summary.failed:
+        print(f"after fixing what is named above, continue with\n  {again}", file=sys.stderr)
         return 1
-    print(f"analyse it with\n  {PROG} analyze {args.out}")
+    print(f"analyse it with\n  {PROG} analyze {runio.quote(args.out)}")
+    return 0
+
+
+def _analyze(args) -> int:
+    """analyze and compare: unreadable runs named on the console, no finished run an error."""
+    from .. import analysis, report
+    dirs = [args.study_dir] if args.command == "analyze" else args.study_dirs
+    studies = []
+    for d in dirs:
+        results = analysis.collect(d)
+        for problem in results.problems:
+            print(f"{PROG}: warning: cannot read a run, left out: {problem}", file=sys.stderr)
+        if not results.states["finished"]:
+            states = ", ".join(f"{n} {k}" for k, n in results.states.items() if n)
+            print(f"{PROG}: error: {d}: no finished run to analyze ({states}); finish them "
+                  f"with {PROG} run --out {runio.quote(d)}", file=sys.stderr)
+            return 1
+        studies.append(results)
+    if args.command == "analyze":
+        out = args.out if args.out is not None else args.study_dir / REPORT
+        written = report.write_report(studies[0], out, resamples=args.resamples, seed=args.seed)
+    else:
+        written = report.compare(studies, out=args.out, resamples=args.resamples, seed=args.seed)
+    print(f"report in {written}/: report.md, tables (CSV and Markdown), figures (PNG and SVG)")
     return 0
 
 

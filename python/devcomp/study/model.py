@@ -283,12 +283,16 @@ def run_status(study: Study, study_dir, cell: Cell) -> RunStatus:
         raise RunDirError(f"{d}: a run of other settings ({diff})")
     if not (d / runio.TABLE).exists():
         return RunStatus("partial", 0, target)
-    table = evolution.load_table(d)
-    if len(table) == target and (d / runio.CHAMPION).exists() and (d / runio.CHAMPIONS).exists() \
-            and len(evolution.load_champion_genomes(d)) == target:
-        champion = evolution.load_champion(d)
-        if champion.score == table["score"][-1] and champion.min_fitness == table["fitness_min"][-1]:
-            return RunStatus("finished", target, target)
+    try:
+        table = evolution.load_table(d)
+        if len(table) == target and (d / runio.CHAMPION).exists() and (d / runio.CHAMPIONS).exists() \
+                and len(evolution.load_champion_genomes(d)) == target:
+            champion = evolution.load_champion(d)
+            if champion.score == table["score"][-1] and champion.min_fitness == table["fitness_min"][-1]:
+                return RunStatus("finished", target, target)
+    except RunDirError as exc:
+        # written from the checkpoint, so resuming rebuilds them (run_one does)
+        raise runio.DamagedFileError(str(exc)) from None
     return RunStatus("partial", len(table), target)
 
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import fcntl
 import json
+import logging
 import multiprocessing
 import os
 import signal
@@ -41,9 +42,18 @@ def run_one(study_dict: dict, study_dir: str, cell: tuple, threads: int, checkpo
         raise KeyboardInterrupt("interrupted before this run started")
     study, cell = Study.from_dict(study_dict), Cell(*cell)
     d = run_dir(study_dir, cell)
-    status = run_status(study, study_dir, cell)
+    damage = None
+    try:
+        status = run_status(study, study_dir, cell)
+    except runio.DamagedFileError as exc:
+        # a table or champion file is unreadable: the resume below rewrites it from the checkpoint
+        # (byte for byte, as `experiment --resume` does), or fails naming the checkpoint
+        damage = str(exc)
+        status = RunStatus("partial", 0, make_treatment(cell.treatment, cell.envs).generations(study.generations))
     record = {"run": cell.name, "host": socket.gethostname(), "threads": threads,
               "from_generation": status.completed, "generations": status.target}
+    if damage is not None:
+        record["damage"] = damage
     if status.state == "finished":
         return {**record, "action": "skipped", "seconds": 0.0, "simulations": 0}
     before = int(evolution.load_table(d)["simulations"][-1]) if status.completed else 0
@@ -56,7 +66,8 @@ def run_one(study_dict: dict, study_dir: str, cell: tuple, threads: int, checkpo
     else:
         result = evolution.resume(d, threads=threads, checkpoint_every=checkpoint_every)
     seconds = time.monotonic() - started
-    return {**record, "action": "started" if status.state == "new" else "resumed", "seconds": seconds,
+    action = "started" if status.state == "new" else ("repaired" if damage else "resumed")
+    return {**record, "action": action, "seconds": seconds,
             "simulations": int(result.table["simulations"][-1]) - before,
             "evaluations": int(result.table["evaluations"][-1]),
             "champion_min_fitness": result.champion.min_fitness}
@@ -143,7 +154,7 @@ class Summary(NamedTuple):
 
 
 def run_study(study: Study, study_dir, *, workers: Optional[int] = None, threads: Optional[int] = None,
-              dask: Optional[str] = None, checkpoint_every: int = 10,
+              dask: Optional[str] = None, checkpoint_every: Optional[int] = None,
               progress: Optional[str] = None) -> Summary:
     """Run every unfinished cell of `study` into `study_dir`, longest first.
 
@@ -151,11 +162,21 @@ def run_study(study: Study, study_dir, *, workers: Optional[int] = None, threads
     per run), each run's simulations on `threads` threads (default: the cores
     shared out among the workers). `dask`: a scheduler address, or "local" for a
     LocalCluster of `workers` single-threaded processes. `progress`: None, "bar", "log".
+    `checkpoint_every`: default, 10 for a new run and what a resumed run was started with.
     """
     study_dir = Path(study_dir)
-    prepare(study, study_dir)
+    for v in study.variants():
+        for e in study.envs:
+            t = make_treatment(v.treatment, e)
+            runio.check_memory(study.population, t.sheets, len(t.simulations), t.generations(study.generations))
+    # nothing is written before the lock is held: a refused `study run` leaves no trace
+    try:
+        study_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise runio.WriteError(exc.filename or study_dir, exc, "create") from None
     lock = _Lock(study_dir)
     try:
+        prepare(study, study_dir)
         statuses = {c: _status_or_retry(study, study_dir, c) for c in study.cells()}
         todo = sorted((c for c in study.cells() if statuses[c].state != "finished"),
                       key=lambda c: -cell_cost(study, c))
@@ -255,9 +276,20 @@ class _DaskRunner:
         from dask.distributed import Client, LocalCluster
         self.cluster = None
         if address == "local":
-            # processes, one thread each: the simulator threads inside a run are its own
-            self.cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                        dashboard_address=None)
+            # processes, one thread each: the simulator threads inside a run are its own.
+            # No fixed port (8787 may be taken: a warning, not an error) and no dashboard.
+            # Logs at ERROR: on Ctrl-C a worker busy in a run cannot stop, and its nanny's
+            # "still alive... killing" and the cancelled tasks' warnings are expected, not news
+            # (the run keeps its last checkpoint; every write is atomic).
+            # Its worker processes inherit SIGINT ignored: a terminal's Ctrl-C reaches the whole
+            # process group, and they would die mid-startup with a traceback; this process stops them.
+            previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+            try:
+                self.cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                            dashboard_address=":0", scheduler_kwargs={"dashboard": False},
+                                            silence_logs=logging.ERROR)
+            finally:
+                signal.signal(signal.SIGINT, previous)
             self.client = Client(self.cluster)
         elif address.endswith(".json"):
             # `dask scheduler --scheduler-file FILE` on a cluster writes its address there
@@ -282,7 +314,10 @@ class _DaskRunner:
             return set()
 
     def interrupt(self):
-        pass  # close() cancels; a killed task loses at most the generations since its checkpoint
+        # close() cancels; a killed task loses at most the generations since its checkpoint.
+        # Our LocalCluster's shutdown races with its busy workers: nothing it logs then is news.
+        if self.cluster is not None:
+            logging.getLogger("distributed").setLevel(logging.CRITICAL)
 
     def close(self):
         self.client.close()
