@@ -21,6 +21,7 @@ A generation's wall time runs from one evaluator call's start to the next; the
 time outside the evaluator is everything else (mutation, selection, bookkeeping,
 files). Goal: under 3%.
 """
+
 import argparse
 import tempfile
 import time
@@ -36,16 +37,24 @@ from devcomp.treatments import TREATMENTS, make_treatment
 
 def reuse_part(args):
     config = devcomp.SimConfig(steps=args.reuse_steps)
-    print(f"## simulations run per nominal evaluation: P={args.reuse_population}, budget "
-          f"{args.reuse_generations} control-equivalent generations, {args.reuse_steps}-step simulations")
+    print(
+        f"## simulations run per nominal evaluation: P={args.reuse_population}, budget "
+        f"{args.reuse_generations} control-equivalent generations, {args.reuse_steps}-step simulations"
+    )
     print("| treatment | E=1 | E=2 | E=3 | E=4 |")
     print("|---|---|---|---|---|")
     for name in TREATMENTS:
         cells = []
         for envs in (1, 2, 3, 4):
-            result = evolution.run(name, envs, seed=1, population=args.reuse_population,
-                                   generations=args.reuse_generations, config=config,
-                                   threads=args.threads)
+            result = evolution.run(
+                name,
+                envs,
+                seed=1,
+                population=args.reuse_population,
+                generations=args.reuse_generations,
+                config=config,
+                threads=args.threads,
+            )
             last = result.table[-1]
             ratio = last["simulations"] / last["evaluations"]
             if make_treatment(name, envs).developmental:
@@ -57,13 +66,16 @@ def reuse_part(args):
 
 def paper_reuse_part(args):
     config = devcomp.SimConfig(steps=args.reuse_steps)
-    print(f"## DC over the paper's budget of 1500 control-equivalent generations (750 generations), "
-          f"P={args.reuse_population}, {args.reuse_steps}-step simulations")
+    print(
+        f"## DC over the paper's budget of 1500 control-equivalent generations (750 generations), "
+        f"P={args.reuse_population}, {args.reuse_steps}-step simulations"
+    )
     print("| E | simulations run / nominal | goal |")
     print("|---|---|---|")
     for envs, goal in ((2, 0.55), (4, 0.35)):
-        result = evolution.run("dc", envs, seed=1, population=args.reuse_population, generations=1500,
-                               config=config, threads=args.threads)
+        result = evolution.run(
+            "dc", envs, seed=1, population=args.reuse_population, generations=1500, config=config, threads=args.threads
+        )
         last = result.table[-1]
         print(f"| {envs} | {last['simulations'] / last['evaluations']:.3f} | <= {goal} |", flush=True)
 
@@ -80,19 +92,30 @@ class TimedEvaluator:
 
 
 def timing_part(args):
-    print(f"## P={args.population}, E={args.envs}, 1000-step simulations, {args.threads} threads, "
-          f"{args.generations} generations each, checkpoint every generation")
-    print("| treatment | generation 0 | later generations (mean) | simulations per later generation "
-          "| generations per minute (later) | time outside the evaluator |")
+    print(
+        f"## P={args.population}, E={args.envs}, 1000-step simulations, {args.threads} threads, "
+        f"{args.generations} generations each, checkpoint every generation"
+    )
+    print(
+        "| treatment | generation 0 | later generations (mean) | simulations per later generation "
+        "| generations per minute (later) | time outside the evaluator |"
+    )
     print("|---|---|---|---|---|---|")
     for name in args.treatments:
         timed = TimedEvaluator(args.threads)
         per = len(make_treatment(name, args.envs).simulations) // args.envs
         with tempfile.TemporaryDirectory() as tmp:
             begin = time.perf_counter()
-            evolution.run(name, args.envs, seed=1, population=args.population,
-                          generations=args.generations * per, evaluator=timed,
-                          out=Path(tmp) / "run", checkpoint_every=1)
+            evolution.run(
+                name,
+                args.envs,
+                seed=1,
+                population=args.population,
+                generations=args.generations * per,
+                evaluator=timed,
+                out=Path(tmp) / "run",
+                checkpoint_every=1,
+            )
             end = time.perf_counter()
         starts = [begin] + [c[0] for c in timed.calls[1:]] + [end]
         walls = np.diff(starts)
@@ -100,8 +123,11 @@ def timing_part(args):
         outside = (walls - inside).sum() / walls.sum()
         later = walls[1:].mean()
         sims = np.mean([c[2] for c in timed.calls[1:]])
-        print(f"| {name} | {walls[0]:.1f} s | {later:.1f} s | {sims:.0f} | {60 / later:.1f} "
-              f"| {outside:.2%} (worst generation {np.max((walls - inside) / walls):.2%}) |", flush=True)
+        print(
+            f"| {name} | {walls[0]:.1f} s | {later:.1f} s | {sims:.0f} | {60 / later:.1f} "
+            f"| {outside:.2%} (worst generation {np.max((walls - inside) / walls):.2%}) |",
+            flush=True,
+        )
 
     # the same bookkeeping with an evaluator that costs nothing: the absolute overhead
     def instant(bases, targets, envs, config=None, threads=None):
@@ -110,19 +136,30 @@ def timing_part(args):
     for name in ("control", "dc"):
         with tempfile.TemporaryDirectory() as tmp:
             start = time.perf_counter()
-            result = evolution.run(name, args.envs, seed=1, population=args.population,
-                                   generations=100, evaluator=instant, out=Path(tmp) / "run",
-                                   checkpoint_every=1)
+            result = evolution.run(
+                name,
+                args.envs,
+                seed=1,
+                population=args.population,
+                generations=100,
+                evaluator=instant,
+                out=Path(tmp) / "run",
+                checkpoint_every=1,
+            )
             seconds = time.perf_counter() - start
-        print(f"{name}: engine alone, {len(result.table)} generations of P={args.population} with a "
-              f"checkpoint each: {1e3 * seconds / len(result.table):.1f} ms per generation", flush=True)
+        print(
+            f"{name}: engine alone, {len(result.table)} generations of P={args.population} with a "
+            f"checkpoint each: {1e3 * seconds / len(result.table):.1f} ms per generation",
+            flush=True,
+        )
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--part", choices=["reuse", "paper-reuse", "timing", "both"], default="both")
-    parser.add_argument("--treatments", nargs="+", choices=TREATMENTS, default=list(TREATMENTS),
-                        help="treatments to time (timing)")
+    parser.add_argument(
+        "--treatments", nargs="+", choices=TREATMENTS, default=list(TREATMENTS), help="treatments to time (timing)"
+    )
     parser.add_argument("--threads", type=int, default=default_threads())
     parser.add_argument("--population", type=int, default=200)
     parser.add_argument("--envs", type=int, default=2)

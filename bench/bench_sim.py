@@ -7,6 +7,7 @@ per-simulation cost plus a few microseconds of Python. The batch call on one
 thread should match it (goal: within 3%); on all cores it should scale
 (goal: 2 threads at least 1.8x one thread on 2 cores).
 """
+
 import argparse
 import time
 

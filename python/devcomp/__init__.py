@@ -6,6 +6,7 @@ and `devcomp.mutation` are the registries a researcher extends (docs/extending.m
 `devcomp.report` analyse them, `devcomp.viz` draws (imported on its own, so that
 `import devcomp` needs no matplotlib).
 """
+
 from importlib.metadata import PackageNotFoundError, version as _version
 
 try:
@@ -15,8 +16,16 @@ except PackageNotFoundError:  # running from a source tree that was never instal
 
 from . import evolution, mutation, selection, treatments
 from .evolution import PRESETS, RunDirError, load_champion, load_table
-from .sim import (ENVIRONMENTS, BatchResult, Environment, Evaluation, SimConfig, evaluate, evaluate_batch,
-                  weight_schedule)
+from .sim import (
+    ENVIRONMENTS,
+    BatchResult,
+    Environment,
+    Evaluation,
+    SimConfig,
+    evaluate,
+    evaluate_batch,
+    weight_schedule,
+)
 from .treatments import TREATMENTS, TreatmentSpec, make_treatment, register as register_treatment
 
 __all__ = [

@@ -3,7 +3,6 @@
 Private: use devcomp.sim, which shapes and checks the inputs. The arrays here
 must already be C-contiguous float64 (int32 for envs) of the shapes given.
 """
-from typing import Optional
 
 import numpy as np
 import numpy.typing as npt
@@ -37,9 +36,9 @@ class SimConfig:
     fault_fitness: float
     # One of SCHEDULES; setting an unknown name raises ValueError.
     schedule: str
-    onset: Optional[float]
-    steepness: Optional[float]
-    exponent: Optional[float]
+    onset: float | None
+    steepness: float | None
+    exponent: float | None
     def __init__(self) -> None: ...
     # Raises ValueError naming the field and value.
     def validate(self) -> None: ...
@@ -51,8 +50,8 @@ def evaluate(
     env: int,
     config: SimConfig,
     record: bool,
-    timing: Optional[npt.NDArray[np.float64]],
-) -> tuple[float, Optional[str], Optional[dict[str, npt.NDArray[np.float64]]]]: ...
+    timing: npt.NDArray[np.float64] | None,
+) -> tuple[float, str | None, dict[str, npt.NDArray[np.float64]] | None]: ...
 
 # (fitness (n,) float64, faults (n,) bool); runs with the GIL released.
 def evaluate_batch(
@@ -61,7 +60,7 @@ def evaluate_batch(
     envs: npt.NDArray[np.int32],
     config: SimConfig,
     threads: int,
-    timings: Optional[npt.NDArray[np.float64]],
+    timings: npt.NDArray[np.float64] | None,
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.bool_]]: ...
 
 # The weights of every step, (config.steps, 5, 8).
@@ -69,5 +68,5 @@ def weight_schedule(
     base: npt.NDArray[np.float64],
     target: npt.NDArray[np.float64],
     config: SimConfig,
-    timing: Optional[npt.NDArray[np.float64]],
+    timing: npt.NDArray[np.float64] | None,
 ) -> npt.NDArray[np.float64]: ...

@@ -10,6 +10,7 @@ environment, as in the paper. Rows are variants (a treatment with a selection
 method and a mutation operator, see devcomp.study.Variant). Figures and
 report.md are devcomp.report.
 """
+
 from __future__ import annotations
 
 import csv
@@ -17,7 +18,6 @@ import io
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Dict, List, Tuple
 
 import numpy as np
 
@@ -31,9 +31,15 @@ from .treatments import make_treatment
 #: Section 4 of the evolution spec: the paper's median minimum fitness of the run champions (+/- spread),
 #: 100 runs per cell. The paper does not say what the spread is; it reads like a standard deviation.
 PAPER_MIN = {
-    ("random", 2): (0.0826, 0.0186), ("control", 2): (0.0781, 0.0372), ("dc", 2): (0.1103, 0.0240),
-    ("random", 3): (0.0870, 0.0188), ("control", 3): (0.0847, 0.0229), ("dc", 3): (0.1094, 0.0188),
-    ("random", 4): (0.0823, 0.0142), ("control", 4): (0.0704, 0.023), ("dc", 4): (0.1016, 0.014),
+    ("random", 2): (0.0826, 0.0186),
+    ("control", 2): (0.0781, 0.0372),
+    ("dc", 2): (0.1103, 0.0240),
+    ("random", 3): (0.0870, 0.0188),
+    ("control", 3): (0.0847, 0.0229),
+    ("dc", 3): (0.1094, 0.0188),
+    ("random", 4): (0.0823, 0.0142),
+    ("control", 4): (0.0704, 0.023),
+    ("dc", 4): (0.1016, 0.014),
 }
 #: The paper's max-fitness figure, DC at E = 2: median 0.19, std 0.202 (of the final generational champions).
 PAPER_MAX = {("dc", 2): (0.19, 0.202)}
@@ -42,6 +48,7 @@ PAPER_CLAIM = "DC beats control and random on the run champions' minimum fitness
 
 # ---------------------------------------------------------------- what a study holds
 
+
 @dataclass
 class Group:
     """The finished runs of one variant at one E."""
@@ -49,10 +56,10 @@ class Group:
     treatment: Variant  # a plain treatment name is read as that treatment with its own methods
     envs: int
     env_names: tuple
-    seeds: List[int] = field(default_factory=list)
-    champion_fitness: List[np.ndarray] = field(default_factory=list)  # (E,) static, per run
-    champion_faulted: List[bool] = field(default_factory=list)
-    tables: List[np.ndarray] = field(default_factory=list)            # generations.csv per run
+    seeds: list[int] = field(default_factory=list)
+    champion_fitness: list[np.ndarray] = field(default_factory=list)  # (E,) static, per run
+    champion_faulted: list[bool] = field(default_factory=list)
+    tables: list[np.ndarray] = field(default_factory=list)  # generations.csv per run
 
     def __post_init__(self):
         if isinstance(self.treatment, str):
@@ -83,16 +90,16 @@ class Group:
 class Results:
     study: Study
     study_dir: Path
-    groups: Dict[Tuple[Variant, int], Group]
-    states: Dict[str, int]            # finished / partial / new: counts over the grid
-    log: List[dict]
-    problems: List[str] = field(default_factory=list)  # runs that could not be read, and why
+    groups: dict[tuple[Variant, int], Group]
+    states: dict[str, int]  # finished / partial / new: counts over the grid
+    log: list[dict]
+    problems: list[str] = field(default_factory=list)  # runs that could not be read, and why
 
     def __post_init__(self):
         self.groups = {(Variant(v) if isinstance(v, str) else v, e): g for (v, e), g in self.groups.items()}
 
     @property
-    def variants(self) -> List[Variant]:
+    def variants(self) -> list[Variant]:
         """The variants in report order (the registry's order, then selection and mutation)."""
         return sorted({v for v, _ in self.groups}, key=Variant.sort_key)
 
@@ -100,7 +107,7 @@ class Results:
     treatments = variants
 
     @property
-    def colours(self) -> Dict[Variant, str]:
+    def colours(self) -> dict[Variant, str]:
         """Each variant's colour: its treatment's, shaded for the second and later variants of it."""
         colours, seen = {}, {}
         for v in self.variants:
@@ -114,6 +121,7 @@ def _shade(colour: str, k: int) -> str:
     if k == 0:
         return colour
     from matplotlib.colors import to_hex, to_rgb
+
     rgb = np.array(to_rgb(colour))
     step = 0.28 * ((k + 1) // 2)
     mixed = rgb * (1 - step) if k % 2 else rgb + (1 - rgb) * step
@@ -152,12 +160,13 @@ def collect(study_dir) -> Results:
 
 # ---------------------------------------------------------------- tables
 
+
 @dataclass
 class Table:
     """Rows of plain values: written as CSV and as Markdown."""
 
-    columns: List[str]
-    rows: List[list]
+    columns: list[str]
+    rows: list[list]
 
     def csv(self) -> bytes:
         out = io.StringIO()
@@ -174,6 +183,7 @@ class Table:
             if isinstance(v, float):
                 return _number(v, digits)
             return str(v)
+
         lines = ["| " + " | ".join(self.columns) + " |", "|" + "---|" * len(self.columns)]
         lines += ["| " + " | ".join(cell(v) for v in row) + " |" for row in self.rows]
         return "\n".join(lines) + "\n"
@@ -196,9 +206,23 @@ def _p(p: float) -> str:
 def fitness_table(results: Results, rng: np.random.Generator, resamples: int) -> Table:
     """The paper's table: per treatment and E, the median over runs of the run champion's worst- (and
     best-) environment static fitness, each with a 95% bootstrap interval; the paper's numbers beside."""
-    columns = ["E", "treatment", "runs", "median_min", "min_ci_low", "min_ci_high", "std_min",
-               "paper_median_min", "paper_spread_min", "median_max", "max_ci_low", "max_ci_high", "std_max",
-               "paper_median_max", "paper_spread_max"]
+    columns = [
+        "E",
+        "treatment",
+        "runs",
+        "median_min",
+        "min_ci_low",
+        "min_ci_high",
+        "std_min",
+        "paper_median_min",
+        "paper_spread_min",
+        "median_max",
+        "max_ci_low",
+        "max_ci_high",
+        "std_max",
+        "paper_median_max",
+        "paper_spread_max",
+    ]
     rows = []
     for e in results.study.envs:
         for v in results.variants:
@@ -207,8 +231,23 @@ def fitness_table(results: Results, rng: np.random.Generator, resamples: int) ->
             hi = stats.median_ci(g.max_fitness, rng, resamples)
             paper_min = PAPER_MIN.get((v.name, e), (math.nan, math.nan))
             paper_max = PAPER_MAX.get((v.name, e), (math.nan, math.nan))
-            rows.append([e, v.name, g.runs, lo.value, lo.low, lo.high, _std(g.min_fitness), *paper_min,
-                         hi.value, hi.low, hi.high, _std(g.max_fitness), *paper_max])
+            rows.append(
+                [
+                    e,
+                    v.name,
+                    g.runs,
+                    lo.value,
+                    lo.low,
+                    lo.high,
+                    _std(g.min_fitness),
+                    *paper_min,
+                    hi.value,
+                    hi.low,
+                    hi.high,
+                    _std(g.max_fitness),
+                    *paper_max,
+                ]
+            )
     return Table(columns, rows)
 
 
@@ -219,42 +258,79 @@ def _std(x: np.ndarray) -> float:
 def tests_table(results: Results) -> Table:
     """Mann-Whitney U on the run champions' minimum fitness, every pair of treatments at each E,
     Bonferroni over the pairs at that E."""
-    columns = ["E", "a", "b", "n_a", "n_b", "median_min_a", "median_min_b", "U", "p", "p_bonferroni",
-               "pairs", "common_language", "rank_biserial"]
+    columns = [
+        "E",
+        "a",
+        "b",
+        "n_a",
+        "n_b",
+        "median_min_a",
+        "median_min_b",
+        "U",
+        "p",
+        "p_bonferroni",
+        "pairs",
+        "common_language",
+        "rank_biserial",
+    ]
     rows = []
     for e in results.study.envs:
         samples = {v.name: results.groups[(v, e)].min_fitness for v in results.variants}
         comparisons = stats.pairwise(samples, list(samples))
         for c in comparisons:
-            rows.append([e, c.a, c.b, c.n_a, c.n_b, c.median_a, c.median_b, c.u, c.p, c.p_bonferroni,
-                         len(comparisons), c.common_language, c.rank_biserial])
+            rows.append(
+                [
+                    e,
+                    c.a,
+                    c.b,
+                    c.n_a,
+                    c.n_b,
+                    c.median_a,
+                    c.median_b,
+                    c.u,
+                    c.p,
+                    c.p_bonferroni,
+                    len(comparisons),
+                    c.common_language,
+                    c.rank_biserial,
+                ]
+            )
     return Table(columns, rows)
 
 
 def faults_table(results: Results) -> Table:
     """Faulted simulations (the simulator stopped a blown-up world and scored it 0) per treatment and E."""
-    columns = ["E", "treatment", "runs", "evaluations", "faulted_evaluations", "runs_with_faults",
-               "champions_with_faults"]
+    columns = [
+        "E",
+        "treatment",
+        "runs",
+        "evaluations",
+        "faulted_evaluations",
+        "runs_with_faults",
+        "champions_with_faults",
+    ]
     rows = []
     for e in results.study.envs:
         for v in results.variants:
             g = results.groups[(v, e)]
             faults = [int(tab["faults"].sum()) for tab in g.tables]
             evaluations = sum(int(tab["evaluations"][-1]) for tab in g.tables)
-            rows.append([e, v.name, g.runs, evaluations, sum(faults), sum(f > 0 for f in faults),
-                         sum(g.champion_faulted)])
+            rows.append(
+                [e, v.name, g.runs, evaluations, sum(faults), sum(f > 0 for f in faults), sum(g.champion_faulted)]
+            )
     return Table(columns, rows)
 
 
 # ---------------------------------------------------------------- cost
 
-def cost_table(results: Results) -> Tuple[Table, dict]:
+
+def cost_table(results: Results) -> tuple[Table, dict]:
     """Measured cost per treatment (from the run log), and what the paper preset would cost.
 
     core ms per simulation = sum(seconds x simulator threads) / simulations run, over the
     attempts that ran something; simulated share = simulations run / nominal ones (reuse).
     """
-    attempts: Dict[str, List[dict]] = {}
+    attempts: dict[str, list[dict]] = {}
     for r in results.log:
         if r.get("simulations", 0) > 0 and r.get("seconds", 0) > 0:
             attempts.setdefault(r["run"], []).append(r)
@@ -264,8 +340,11 @@ def cost_table(results: Results) -> Tuple[Table, dict]:
     for e in results.study.envs:
         for v in results.variants:
             g = results.groups[(v, e)]
-            share = float(np.median([tab["simulations"][-1] / tab["evaluations"][-1] for tab in g.tables])) \
-                if g.tables else math.nan
+            share = (
+                float(np.median([tab["simulations"][-1] / tab["evaluations"][-1] for tab in g.tables]))
+                if g.tables
+                else math.nan
+            )
             seconds = sims = 0
             for seed in g.seeds:
                 for r in attempts.get(Cell(v.treatment, e, seed, v.selection, v.mutation).name, []):
@@ -286,8 +365,12 @@ def cost_table(results: Results) -> Tuple[Table, dict]:
             hours = paper.seeds * paper.generations * paper.population * e * share * ms / 3.6e6
             paper_total += hours
             rows.append(["paper preset (estimate)", e, t, paper.seeds, share, ms, hours])
-    summary = {"overall_core_ms_per_simulation": overall_ms * steps_ratio, "paper_core_hours": paper_total,
-               "measured_simulations": total_sims, "measured_core_seconds": total_seconds}
+    summary = {
+        "overall_core_ms_per_simulation": overall_ms * steps_ratio,
+        "paper_core_hours": paper_total,
+        "measured_simulations": total_sims,
+        "measured_core_seconds": total_seconds,
+    }
     return Table(columns, rows), summary
 
 
@@ -303,5 +386,3 @@ def _share_and_ms(measured, t, e, overall_ms):
         ratio = share0 / model.expected_share(t, e0)
         return model.expected_share(t, e) * ratio, ms0 if not math.isnan(ms0) else overall_ms
     return model.expected_share(t, e), overall_ms
-
-

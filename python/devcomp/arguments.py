@@ -1,18 +1,18 @@
 """Command-line arguments the commands share (experiment, study run)."""
+
 from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import Optional
 
 from .sim import SCHEDULES, SimConfig
-
 
 INT_MAX = 2**31 - 1  # the simulator's integers are C ints
 
 
-def integer_argument(minimum: int, maximum: Optional[int] = None):
+def integer_argument(minimum: int, maximum: int | None = None):
     """An argparse type: an integer in [minimum, maximum], or a one-line error saying which."""
+
     def parse(text: str) -> int:
         try:
             value = int(text)
@@ -25,6 +25,7 @@ def integer_argument(minimum: int, maximum: Optional[int] = None):
         if maximum is not None and value > maximum:
             raise argparse.ArgumentTypeError(f"must be an integer at most {maximum}, got {value}")
         return value
+
     return parse
 
 
@@ -37,13 +38,19 @@ def directory(text: str) -> Path:
 
 def add_schedule_arguments(p: argparse.ArgumentParser) -> None:
     """--schedule and its parameters: how developing weights move from base to target (SimConfig)."""
-    p.add_argument("--schedule", choices=tuple(SCHEDULES), help="developmental schedule of the developing "
-                   "simulations (default: linear, the published one; the static ones always use it)")
+    p.add_argument(
+        "--schedule",
+        choices=tuple(SCHEDULES),
+        help="developmental schedule of the developing "
+        "simulations (default: linear, the published one; the static ones always use it)",
+    )
     p.add_argument("--onset", type=float, metavar="F", help="step and sigmoid: where in the run, 0-1")
     p.add_argument("--steepness", type=float, metavar="K", help="sigmoid: steepness")
     p.add_argument("--exponent", type=float, metavar="K", help="power: exponent (k < 1 early, k > 1 late)")
 
 
 def schedule_config(config: SimConfig, args) -> SimConfig:
-    given = {k: getattr(args, k) for k in ("schedule", "onset", "steepness", "exponent") if getattr(args, k) is not None}
+    given = {
+        k: getattr(args, k) for k in ("schedule", "onset", "steepness", "exponent") if getattr(args, k) is not None
+    }
     return SimConfig(**{**config.to_dict(), **given}) if given else config

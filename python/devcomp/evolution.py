@@ -11,14 +11,16 @@ cannot have changed. One seed determines the whole run (`make_rng`).
 
 See docs/evolution.md for the design and the interpretation choices.
 """
+
 from __future__ import annotations
 
 import json
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Dict, NamedTuple, Optional
+from typing import NamedTuple
 
 import numpy as np
 
@@ -28,9 +30,24 @@ from .runio import Champion, RunDirError
 from .sim import WEIGHT_SHAPE, SimConfig, evaluate_batch
 from .treatments import TREATMENTS, Treatment, make_treatment, static_config
 
-__all__ = ["TREATMENTS", "PRESETS", "Champion", "Evolution", "RunDirError", "RunResult",
-           "initial_genomes", "load_champion", "load_champion_genomes", "load_table", "make_rng", "mutate", "resume",
-           "run", "select", "table_dtype"]
+__all__ = [
+    "TREATMENTS",
+    "PRESETS",
+    "Champion",
+    "Evolution",
+    "RunDirError",
+    "RunResult",
+    "initial_genomes",
+    "load_champion",
+    "load_champion_genomes",
+    "load_table",
+    "make_rng",
+    "mutate",
+    "resume",
+    "run",
+    "select",
+    "table_dtype",
+]
 
 CHECKPOINT_FORMAT = runio.CHECKPOINT_FORMAT
 RUN_FORMAT = runio.RUN_FORMAT
@@ -51,6 +68,7 @@ Evaluator = Callable[..., tuple]
 
 # ---------------------------------------------------------------- randomness
 
+
 def make_rng(seed: int) -> np.random.Generator:
     """The seed contract: one generator, PCG64 over SeedSequence(seed), for the whole run.
 
@@ -70,7 +88,8 @@ def initial_genomes(rng: np.random.Generator, count: int, sheets: int) -> np.nda
 
 # ---------------------------------------------------------------- variation and selection
 
-def mutate(parents: np.ndarray, rng: np.random.Generator, count: Optional[int] = None) -> Mutation:
+
+def mutate(parents: np.ndarray, rng: np.random.Generator, count: int | None = None) -> Mutation:
     """`count` children (default: as many as parents) of the published operator: one mutation each.
 
     A weight at 0 has sigma 0 and a sample clipped back to +/-1 leaves the weight
@@ -93,6 +112,7 @@ def select(parent_scores: np.ndarray, child_scores: np.ndarray, mu: int) -> np.n
 
 # ---------------------------------------------------------------- the per-generation table
 
+
 def table_dtype(treatment: Treatment) -> np.dtype:
     """One row per generation, about the generational champion (the best of the population).
 
@@ -112,42 +132,60 @@ def table_dtype(treatment: Treatment) -> np.dtype:
 def _champion(treatment: Treatment, genome, fitness, faults, birth) -> Champion:
     dev = treatment.developing_simulation
     return Champion(
-        treatment=treatment.name, envs=treatment.envs, sheet_names=treatment.sheet_names,
-        genome=genome, simulations=treatment.simulations, fitness=fitness, faults=faults,
-        score=float(fitness.mean()), env_fitness=fitness[treatment.static_simulation],
+        treatment=treatment.name,
+        envs=treatment.envs,
+        sheet_names=treatment.sheet_names,
+        genome=genome,
+        simulations=treatment.simulations,
+        fitness=fitness,
+        faults=faults,
+        score=float(fitness.mean()),
+        env_fitness=fitness[treatment.static_simulation],
         dev_fitness=np.where(dev >= 0, fitness[dev], np.nan),
-        compression=treatment.compression(genome), generation=int(birth))
+        compression=treatment.compression(genome),
+        generation=int(birth),
+    )
 
 
 # ---------------------------------------------------------------- the algorithm
+
 
 @dataclass(frozen=True, eq=False)
 class State:
     """Everything after a completed generation. Replaced whole, never edited, so an
     interrupt between two statements cannot leave a half-updated run."""
 
-    generation: int           # the last completed generation
-    genomes: np.ndarray       # (P, S, 5, 8), in the order selection left them
-    fitness: np.ndarray       # (P, n) per-simulation results
-    faults: np.ndarray        # (P, n)
-    scores: np.ndarray        # (P,)
-    birth: np.ndarray         # (P,) generation each individual was born in
+    generation: int  # the last completed generation
+    genomes: np.ndarray  # (P, S, 5, 8), in the order selection left them
+    fitness: np.ndarray  # (P, n) per-simulation results
+    faults: np.ndarray  # (P, n)
+    scores: np.ndarray  # (P,)
+    birth: np.ndarray  # (P,) generation each individual was born in
     evaluations: int
     simulations: int
     rng_state: dict
     rows: tuple
-    champions: tuple          # each generation's champion genome, (S, 5, 8)
-    champion: int = 0         # index of the generational champion in the population
-    traits: Dict[str, np.ndarray] = field(default_factory=dict)  # per individual, see _traits
+    champions: tuple  # each generation's champion genome, (S, 5, 8)
+    champion: int = 0  # index of the generational champion in the population
+    traits: dict[str, np.ndarray] = field(default_factory=dict)  # per individual, see _traits
 
 
 class Evolution:
     """One run's algorithm: `step()` completes one generation."""
 
-    def __init__(self, treatment: Treatment, population: int, seed: int,
-                 config: Optional[SimConfig] = None, evaluator: Optional[Evaluator] = None,
-                 threads: Optional[int] = None, reuse: bool = True, state: Optional[State] = None,
-                 selection: Optional[str] = None, mutation: Optional[str] = None):
+    def __init__(
+        self,
+        treatment: Treatment,
+        population: int,
+        seed: int,
+        config: SimConfig | None = None,
+        evaluator: Evaluator | None = None,
+        threads: int | None = None,
+        reuse: bool = True,
+        state: State | None = None,
+        selection: str | None = None,
+        mutation: str | None = None,
+    ):
         self.treatment = treatment
         self.population = positive_integer("population", population)
         self.seed = seed
@@ -160,8 +198,10 @@ class Evolution:
         self.selection = selection_mod.get(treatment.spec.selection if selection is None else selection)
         self.mutation = mutation_mod.get(treatment.spec.mutation if mutation is None else mutation)
         if self.selection.newcomers >= self.population:
-            raise ValueError(f"population must be larger than the {self.selection.newcomers} newcomer(s) "
-                             f"{self.selection.name} adds each generation, got {self.population}")
+            raise ValueError(
+                f"population must be larger than the {self.selection.newcomers} newcomer(s) "
+                f"{self.selection.name} adds each generation, got {self.population}"
+            )
         self.evaluator = evaluate_batch if evaluator is None else evaluator
         self.threads = threads
         self.reuse = bool(reuse)
@@ -182,7 +222,7 @@ class Evolution:
         own = ("origin",) if self.selection.newcomers else ()
         return own + tuple(self.mutation.initial_traits(0))
 
-    def _fresh_traits(self, count: int, generation: int) -> Dict[str, np.ndarray]:
+    def _fresh_traits(self, count: int, generation: int) -> dict[str, np.ndarray]:
         traits = dict(self.mutation.initial_traits(count))
         if "origin" in self.trait_names:
             traits["origin"] = np.full(count, generation, dtype=np.int64)
@@ -223,9 +263,15 @@ class Evolution:
         if previous is not None:
             # old parents first, so that on a tie the parent stays
             genomes, fitness, faults, scores, birth = (
-                np.concatenate([old, new]) for old, new in
-                ((previous.genomes, genomes), (previous.fitness, fitness), (previous.faults, faults),
-                 (previous.scores, scores), (previous.birth, birth)))
+                np.concatenate([old, new])
+                for old, new in (
+                    (previous.genomes, genomes),
+                    (previous.fitness, fitness),
+                    (previous.faults, faults),
+                    (previous.scores, scores),
+                    (previous.birth, birth),
+                )
+            )
             traits = {k: np.concatenate([previous.traits[k], v]) for k, v in traits.items()}
         keep = self.selection.select(self._pool(fitness, scores, traits, generation), p, self.rng)
         genomes, fitness, faults, scores, birth = genomes[keep], fitness[keep], faults[keep], scores[keep], birth[keep]
@@ -235,15 +281,36 @@ class Evolution:
         evaluations = (0 if previous is None else previous.evaluations) + p * n
         simulations = (0 if previous is None else previous.simulations) + ran
         champion = _champion(t, genomes[best], fitness[best], faults[best], birth[best])
-        row = (generation, evaluations, simulations, champion.score,
-               *champion.env_fitness.tolist(), champion.min_fitness, float(champion.env_fitness.max()),
-               *champion.dev_fitness.tolist(), champion.compression, float(np.median(scores)),
-               generation_faults)
+        row = (
+            generation,
+            evaluations,
+            simulations,
+            champion.score,
+            *champion.env_fitness.tolist(),
+            champion.min_fitness,
+            float(champion.env_fitness.max()),
+            *champion.dev_fitness.tolist(),
+            champion.compression,
+            float(np.median(scores)),
+            generation_faults,
+        )
         rows = () if previous is None else previous.rows
         champions = () if previous is None else previous.champions
-        self.state = State(generation, genomes, fitness, faults, scores, birth, evaluations,
-                           simulations, self.rng.bit_generator.state, rows + (row,),
-                           champions + (genomes[best],), best, traits)
+        self.state = State(
+            generation,
+            genomes,
+            fitness,
+            faults,
+            scores,
+            birth,
+            evaluations,
+            simulations,
+            self.rng.bit_generator.state,
+            rows + (row,),
+            champions + (genomes[best],),
+            best,
+            traits,
+        )
 
     def _pool(self, fitness, scores, traits, generation) -> selection_mod.Pool:
         origin = traits.get("origin", np.zeros(len(scores), dtype=np.int64))
@@ -267,12 +334,19 @@ class Evolution:
                 continue
             k, j = individual[chosen], sim[chosen]
             extra = {"timings": t.onsets(genomes, k, j)} if config.schedule == "timed" else {}
-            result = self.evaluator(genomes[k, spec["base"][j]], genomes[k, spec["target"][j]],
-                                    spec["env"][j].astype(np.int32), config=config, threads=self.threads, **extra)
+            result = self.evaluator(
+                genomes[k, spec["base"][j]],
+                genomes[k, spec["target"][j]],
+                spec["env"][j].astype(np.int32),
+                config=config,
+                threads=self.threads,
+                **extra,
+            )
             got_fitness, got_faults = (np.asarray(a) for a in result)
             if got_fitness.shape != k.shape or got_faults.shape != k.shape:
-                raise ValueError(f"evaluator returned shapes {got_fitness.shape} and {got_faults.shape}, "
-                                 f"expected ({len(k)},)")
+                raise ValueError(
+                    f"evaluator returned shapes {got_fitness.shape} and {got_faults.shape}, expected ({len(k)},)"
+                )
             fitness[k, j] = got_fitness
             faults[k, j] = got_faults
         return len(individual)
@@ -293,32 +367,66 @@ class Evolution:
 
     def identity(self) -> dict:
         """What determines the run's trajectory; a checkpoint must match it exactly."""
-        return runio.run_identity(self.treatment.name, self.treatment.envs, self.seed, self.population,
-                                  self.reuse, self.config, self.selection.name, self.mutation.name)
+        return runio.run_identity(
+            self.treatment.name,
+            self.treatment.envs,
+            self.seed,
+            self.population,
+            self.reuse,
+            self.config,
+            self.selection.name,
+            self.mutation.name,
+        )
 
     def checkpoint_bytes(self) -> bytes:
         s = self.state
-        return runio.checkpoint_bytes(self.identity(), s.generation, vars(s), s.evaluations, s.simulations,
-                                      s.rng_state, self.table(), self.champion_genomes(), s.traits)
+        return runio.checkpoint_bytes(
+            self.identity(),
+            s.generation,
+            vars(s),
+            s.evaluations,
+            s.simulations,
+            s.rng_state,
+            self.table(),
+            self.champion_genomes(),
+            s.traits,
+        )
 
     def restore(self, path: Path) -> None:
         """Continue from the checkpoint at `path` (checked to be this run's)."""
-        a = runio.read_checkpoint(path, self.identity(), self.treatment, self.population, self.dtype,
-                                  self.trait_names)
+        a = runio.read_checkpoint(path, self.identity(), self.treatment, self.population, self.dtype, self.trait_names)
         pool = self._pool(a["fitness"], a["scores"], a["traits"], int(a["generation"]))
-        self.state = State(int(a["generation"]), a["genomes"], a["fitness"], a["faults"], a["scores"], a["birth"],
-                           int(a["evaluations"]), int(a["simulations"]), a["rng_state"],
-                           tuple(a["table"].tolist()), tuple(a["champions"]), self.selection.champion(pool),
-                           a["traits"])
+        self.state = State(
+            int(a["generation"]),
+            a["genomes"],
+            a["fitness"],
+            a["faults"],
+            a["scores"],
+            a["birth"],
+            int(a["evaluations"]),
+            int(a["simulations"]),
+            a["rng_state"],
+            tuple(a["table"].tolist()),
+            tuple(a["champions"]),
+            self.selection.champion(pool),
+            a["traits"],
+        )
         self.rng.bit_generator.state = a["rng_state"]
 
 
 # ---------------------------------------------------------------- run directory contents
 
+
 def _run_config_bytes(evo: Evolution, budget: int, checkpoint_every: int) -> bytes:
     from . import __version__
-    return runio.config_bytes(evo.identity(), evo.treatment, budget, checkpoint_every,
-                              {"devcomp_version": __version__, "numpy_version": np.__version__})
+
+    return runio.config_bytes(
+        evo.identity(),
+        evo.treatment,
+        budget,
+        checkpoint_every,
+        {"devcomp_version": __version__, "numpy_version": np.__version__},
+    )
 
 
 def _save(run_dir: Path, evo: Evolution) -> None:
@@ -347,16 +455,17 @@ def load_table(run_dir) -> np.ndarray:
 
 # ---------------------------------------------------------------- driving a run
 
+
 @dataclass(frozen=True, eq=False)
 class RunResult:
     treatment: Treatment
-    table: np.ndarray         # table_dtype(treatment), one row per completed generation
-    champion: Champion        # the run champion
-    genomes: np.ndarray       # the final population, best first
+    table: np.ndarray  # table_dtype(treatment), one row per completed generation
+    champion: Champion  # the run champion
+    genomes: np.ndarray  # the final population, best first
     scores: np.ndarray
-    config: dict              # what config.json holds
-    run_dir: Optional[Path]
-    complete: bool            # False when stopped early by stop_after
+    config: dict  # what config.json holds
+    run_dir: Path | None
+    complete: bool  # False when stopped early by stop_after
 
 
 def positive_integer(name: str, value) -> int:
@@ -379,17 +488,31 @@ def _target(treatment: Treatment, budget) -> int:
     budget = positive_integer("generations", budget)
     target = treatment.generations(budget)
     if target < 1:
-        raise ValueError(f"generations must be at least 2 for {treatment.name} (it runs half the "
-                         f"control-equivalent budget), got {budget}")
+        raise ValueError(
+            f"generations must be at least 2 for {treatment.name} (it runs half the "
+            f"control-equivalent budget), got {budget}"
+        )
     return target
 
 
-def run(treatment: str = "dc", envs: int = 2, seed: int = 0, population: Optional[int] = None,
-        generations: Optional[int] = None, *, config: Optional[SimConfig] = None,
-        threads: Optional[int] = None, evaluator: Optional[Evaluator] = None, reuse: bool = True,
-        out=None, checkpoint_every: Optional[int] = CHECKPOINT_EVERY, progress: Optional[str] = None,
-        stop_after: Optional[int] = None, selection: Optional[str] = None,
-        mutation: Optional[str] = None) -> RunResult:
+def run(
+    treatment: str = "dc",
+    envs: int = 2,
+    seed: int = 0,
+    population: int | None = None,
+    generations: int | None = None,
+    *,
+    config: SimConfig | None = None,
+    threads: int | None = None,
+    evaluator: Evaluator | None = None,
+    reuse: bool = True,
+    out=None,
+    checkpoint_every: int | None = CHECKPOINT_EVERY,
+    progress: str | None = None,
+    stop_after: int | None = None,
+    selection: str | None = None,
+    mutation: str | None = None,
+) -> RunResult:
     """Run one experiment from generation 0.
 
     `generations` is the control-equivalent budget: DC and reverse DC run half as
@@ -407,8 +530,7 @@ def run(treatment: str = "dc", envs: int = 2, seed: int = 0, population: Optiona
     population = PRESETS["quick"].population if population is None else population
     budget = PRESETS["quick"].generations if generations is None else generations
     target = _target(t, budget)
-    evo = Evolution(t, population, seed, config, evaluator, threads, reuse,
-                    selection=selection, mutation=mutation)
+    evo = Evolution(t, population, seed, config, evaluator, threads, reuse, selection=selection, mutation=mutation)
     runio.check_memory(evo.population, t.sheets, len(t.simulations), target)
     config_bytes = _run_config_bytes(evo, budget, checkpoint_every)
     if out is None:
@@ -419,16 +541,26 @@ def run(treatment: str = "dc", envs: int = 2, seed: int = 0, population: Optiona
     with runio.RunLock(run_dir):
         existing = runio.existing_results(run_dir)
         if existing:
-            raise RunDirError(f"{run_dir} already holds a run ({', '.join(existing)}): resume it "
-                              f"(--resume {runio.quote(run_dir)}) or choose another output directory")
+            raise RunDirError(
+                f"{run_dir} already holds a run ({', '.join(existing)}): resume it "
+                f"(--resume {runio.quote(run_dir)}) or choose another output directory"
+            )
         runio.atomic_write(run_dir / runio.CONFIG, config_bytes)
         return _drive(evo, target, json.loads(config_bytes), run_dir, checkpoint_every, progress, stop_after)
 
 
-def resume(run_dir, *, generations: Optional[int] = None, threads: Optional[int] = None,
-           evaluator: Optional[Evaluator] = None, checkpoint_every: Optional[int] = None,
-           progress: Optional[str] = None, stop_after: Optional[int] = None,
-           selection: Optional[str] = None, mutation: Optional[str] = None) -> RunResult:
+def resume(
+    run_dir,
+    *,
+    generations: int | None = None,
+    threads: int | None = None,
+    evaluator: Evaluator | None = None,
+    checkpoint_every: int | None = None,
+    progress: str | None = None,
+    stop_after: int | None = None,
+    selection: str | None = None,
+    mutation: str | None = None,
+) -> RunResult:
     """Continue the run in `run_dir` from its checkpoint; the result equals an uninterrupted run.
 
     `generations` (control-equivalent) may extend the run; default: its config.json.
@@ -442,16 +574,26 @@ def resume(run_dir, *, generations: Optional[int] = None, threads: Optional[int]
         raise RunDirError(f"{run_dir / runio.CONFIG}: no such file")
     with runio.RunLock(run_dir):
         saved = runio.read_config(run_dir)
-        for what, given, theirs in (("selection", selection, saved.selection),
-                                    ("mutation", mutation, saved.mutation)):
+        for what, given, theirs in (("selection", selection, saved.selection), ("mutation", mutation, saved.mutation)):
             if given is not None and given != theirs:
-                raise RunDirError(f"{run_dir / runio.CONFIG}: the run uses {what} {theirs!r}, not {given!r}; "
-                                  f"a run keeps its {what} (start a new run for another)")
+                raise RunDirError(
+                    f"{run_dir / runio.CONFIG}: the run uses {what} {theirs!r}, not {given!r}; "
+                    f"a run keeps its {what} (start a new run for another)"
+                )
         if checkpoint_every is None:
             checkpoint_every = positive_integer("checkpoint_every", saved.checkpoint_every or CHECKPOINT_EVERY)
         t = saved.treatment
-        evo = Evolution(t, saved.population, saved.seed, saved.sim, evaluator, threads, saved.reuse,
-                        selection=saved.selection, mutation=saved.mutation)
+        evo = Evolution(
+            t,
+            saved.population,
+            saved.seed,
+            saved.sim,
+            evaluator,
+            threads,
+            saved.reuse,
+            selection=saved.selection,
+            mutation=saved.mutation,
+        )
         budget = saved.budget if generations is None else generations
         target = _target(t, budget)
         runio.check_memory(evo.population, t.sheets, len(t.simulations), target)
@@ -470,15 +612,26 @@ def _past_budget(t: Treatment, completed: int, budget: int) -> str:
     """Why a budget is too small for a run, in control-equivalent generations as the user gives them."""
     per = len(t.simulations) // t.envs  # simulations per environment: 2 for dc and reverse-dc
     if per == 1:
-        return (f"already at {completed} generations, past --generations {budget}; give at least "
-                f"{completed}, or leave --generations out")
-    return (f"already at {completed} of its generations ({completed * per} control-equivalent), past "
-            f"--generations {budget} ({t.generations(budget)} {t.name} generations); give at least "
-            f"{completed * per}, or leave --generations out")
+        return (
+            f"already at {completed} generations, past --generations {budget}; give at least "
+            f"{completed}, or leave --generations out"
+        )
+    return (
+        f"already at {completed} of its generations ({completed * per} control-equivalent), past "
+        f"--generations {budget} ({t.generations(budget)} {t.name} generations); give at least "
+        f"{completed * per}, or leave --generations out"
+    )
 
 
-def _drive(evo: Evolution, target: int, run_config: dict, run_dir: Optional[Path],
-           checkpoint_every: int, progress: Optional[str], stop_after: Optional[int]) -> RunResult:
+def _drive(
+    evo: Evolution,
+    target: int,
+    run_config: dict,
+    run_dir: Path | None,
+    checkpoint_every: int,
+    progress: str | None,
+    stop_after: int | None,
+) -> RunResult:
     stop = target if stop_after is None else min(target, stop_after)
     report = _Progress(progress, evo, target)
     saved = None  # the generation last written to run_dir in this call
@@ -499,15 +652,22 @@ def _drive(evo: Evolution, target: int, run_config: dict, run_dir: Optional[Path
     if run_dir is not None and saved != evo.completed:
         _save(run_dir, evo)
     s = evo.state
-    return RunResult(treatment=evo.treatment, table=evo.table(), champion=evo.champion(),
-                     genomes=s.genomes, scores=s.scores, config=run_config, run_dir=run_dir,
-                     complete=evo.completed >= target)
+    return RunResult(
+        treatment=evo.treatment,
+        table=evo.table(),
+        champion=evo.champion(),
+        genomes=s.genomes,
+        scores=s.scores,
+        config=run_config,
+        run_dir=run_dir,
+        complete=evo.completed >= target,
+    )
 
 
 class _Progress:
     """A tqdm bar ("bar") or a few plain log lines ("log"), or nothing (None)."""
 
-    def __init__(self, mode: Optional[str], evo: Evolution, target: int):
+    def __init__(self, mode: str | None, evo: Evolution, target: int):
         self.mode, self.target = mode, target
         self.start_time, self.start_evaluations = time.monotonic(), evo.state.evaluations if evo.state else 0
         self.start_completed = evo.completed
@@ -515,8 +675,15 @@ class _Progress:
         self.bar = None
         if mode == "bar":
             from tqdm import tqdm
-            self.bar = tqdm(total=target, initial=evo.completed, unit="gen", file=sys.stderr,
-                            desc=f"{evo.treatment.name} E={evo.treatment.envs}", dynamic_ncols=True)
+
+            self.bar = tqdm(
+                total=target,
+                initial=evo.completed,
+                unit="gen",
+                file=sys.stderr,
+                desc=f"{evo.treatment.name} E={evo.treatment.envs}",
+                dynamic_ncols=True,
+            )
 
     def update(self, evo: Evolution) -> None:
         if self.mode is None:
@@ -530,9 +697,12 @@ class _Progress:
             self.bar.update(1)
         elif evo.completed % self.every == 0 or evo.completed in (1, self.target):
             left = (self.target - evo.completed) * elapsed / (evo.completed - self.start_completed)
-            print(f"generation {s.generation + 1}/{self.target}  evaluations {s.evaluations}"
-                  f" (simulated {s.simulations})  score {s.rows[-1][3]:.4f}  worst env {worst:.4f}"
-                  f"  {rate:,.0f} evals/s  eta {left:.0f} s", flush=True)
+            print(
+                f"generation {s.generation + 1}/{self.target}  evaluations {s.evaluations}"
+                f" (simulated {s.simulations})  score {s.rows[-1][3]:.4f}  worst env {worst:.4f}"
+                f"  {rate:,.0f} evals/s  eta {left:.0f} s",
+                flush=True,
+            )
 
     def close(self) -> None:
         if self.bar is not None:

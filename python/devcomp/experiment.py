@@ -7,6 +7,7 @@
 Every failure is one line on stderr naming the file and the way on (exit code 2;
 130 when interrupted). docs/failures.md says what each failure leaves behind.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -14,61 +15,107 @@ import signal
 import sys
 import time
 from pathlib import Path
-from typing import Optional
 
 from . import evolution, mutation as mutation_mod, runio, selection as selection_mod, treatments
-from .sim import ENVIRONMENTS, SimConfig, default_threads
 from .arguments import INT_MAX, add_schedule_arguments, directory, integer_argument, schedule_config
+from .sim import ENVIRONMENTS, SimConfig, default_threads
 from .study.model import Variant
 from .treatments import make_treatment
 
 PROG = "python -m devcomp.experiment"
+
+
 def build_parser() -> argparse.ArgumentParser:
     quick, paper = evolution.PRESETS["quick"], evolution.PRESETS["paper"]
     p = argparse.ArgumentParser(
         prog=PROG,
         description="Evolve the GECCO 2018 quadruped under one treatment (control, developmental "
-                    "compression, random search or reverse DC) and write a run directory: "
-                    "config.json, generations.csv, champion.npz, champions.npz, checkpoint.npz.",
+        "compression, random search or reverse DC) and write a run directory: "
+        "config.json, generations.csv, champion.npz, champions.npz, checkpoint.npz.",
         epilog="Budgets: --generations is the control-equivalent budget G. Control and random run G "
-               "generations; dc and reverse-dc simulate twice per environment and run G/2, so every "
-               "treatment spends G*P*E nominal simulations.")
+        "generations; dc and reverse-dc simulate twice per environment and run G/2, so every "
+        "treatment spends G*P*E nominal simulations.",
+    )
     p.add_argument("--treatment", choices=treatments.names(), help="required unless --resume")
-    p.add_argument("--selection", choices=selection_mod.names(),
-                   help="selection method (default: the treatment's own; the published one is truncation)")
-    p.add_argument("--mutation", choices=mutation_mod.names(),
-                   help="mutation operator (default: the treatment's own; the published one is 'published')")
-    p.add_argument("--envs", type=integer_argument(1, len(ENVIRONMENTS)), metavar="E",
-                   help=f"number of environments, 1-{len(ENVIRONMENTS)}: uses environments 0..E-1 "
-                        f"({', '.join(e.name for e in ENVIRONMENTS)}) (default: 2)")
+    p.add_argument(
+        "--selection",
+        choices=selection_mod.names(),
+        help="selection method (default: the treatment's own; the published one is truncation)",
+    )
+    p.add_argument(
+        "--mutation",
+        choices=mutation_mod.names(),
+        help="mutation operator (default: the treatment's own; the published one is 'published')",
+    )
+    p.add_argument(
+        "--envs",
+        type=integer_argument(1, len(ENVIRONMENTS)),
+        metavar="E",
+        help=f"number of environments, 1-{len(ENVIRONMENTS)}: uses environments 0..E-1 "
+        f"({', '.join(e.name for e in ENVIRONMENTS)}) (default: 2)",
+    )
     p.add_argument("--seed", type=integer_argument(0), metavar="S", help="determines the whole run (default: 0)")
-    p.add_argument("--population", type=integer_argument(1), metavar="P",
-                   help=f"population size (quick: {quick.population}, paper: {paper.population})")
-    p.add_argument("--generations", type=integer_argument(1), metavar="G",
-                   help=f"control-equivalent budget; dc and reverse-dc run G/2 generations "
-                        f"(quick: {quick.generations}, paper: {paper.generations})")
-    p.add_argument("--preset", choices=sorted(evolution.PRESETS),
-                   help=f"quick (default): P={quick.population}, G={quick.generations}, about two "
-                        f"minutes for dc at E=3 on 2 cores; paper: the published P={paper.population}, "
-                        f"G={paper.generations} (core-hours)")
-    p.add_argument("--threads", type=integer_argument(1, INT_MAX), metavar="N", help="simulator threads (default: all cores); "
-                   "results are identical whatever N is")
-    p.add_argument("--out", type=directory, metavar="DIR",
-                   help="run directory (default: runs/{treatment}-E{E}-seed{seed})")
-    p.add_argument("--checkpoint-every", type=integer_argument(1), metavar="K",
-                   help=f"write a checkpoint and the results every K generations (default: "
-                        f"{evolution.CHECKPOINT_EVERY}; on --resume, what the run was started with)")
-    p.add_argument("--resume", type=directory, metavar="DIR",
-                   help="continue the run in DIR from its checkpoint; --generations may extend it")
-    p.add_argument("--steps", type=integer_argument(2, INT_MAX), metavar="T",
-                   help="simulation length in steps (default: 1000). Anything else departs from the "
-                        "published robot: for smoke tests only")
+    p.add_argument(
+        "--population",
+        type=integer_argument(1),
+        metavar="P",
+        help=f"population size (quick: {quick.population}, paper: {paper.population})",
+    )
+    p.add_argument(
+        "--generations",
+        type=integer_argument(1),
+        metavar="G",
+        help=f"control-equivalent budget; dc and reverse-dc run G/2 generations "
+        f"(quick: {quick.generations}, paper: {paper.generations})",
+    )
+    p.add_argument(
+        "--preset",
+        choices=sorted(evolution.PRESETS),
+        help=f"quick (default): P={quick.population}, G={quick.generations}, about two "
+        f"minutes for dc at E=3 on 2 cores; paper: the published P={paper.population}, "
+        f"G={paper.generations} (core-hours)",
+    )
+    p.add_argument(
+        "--threads",
+        type=integer_argument(1, INT_MAX),
+        metavar="N",
+        help="simulator threads (default: all cores); results are identical whatever N is",
+    )
+    p.add_argument(
+        "--out", type=directory, metavar="DIR", help="run directory (default: runs/{treatment}-E{E}-seed{seed})"
+    )
+    p.add_argument(
+        "--checkpoint-every",
+        type=integer_argument(1),
+        metavar="K",
+        help=f"write a checkpoint and the results every K generations (default: "
+        f"{evolution.CHECKPOINT_EVERY}; on --resume, what the run was started with)",
+    )
+    p.add_argument(
+        "--resume",
+        type=directory,
+        metavar="DIR",
+        help="continue the run in DIR from its checkpoint; --generations may extend it",
+    )
+    p.add_argument(
+        "--steps",
+        type=integer_argument(2, INT_MAX),
+        metavar="T",
+        help="simulation length in steps (default: 1000). Anything else departs from the "
+        "published robot: for smoke tests only",
+    )
     add_schedule_arguments(p)
-    p.add_argument("--no-reuse", action="store_true",
-                   help="simulate every simulation, even those a child shares with its parent "
-                        "(identical results, slower; for checking)")
-    p.add_argument("--quiet", action="store_true", help="plain log lines instead of a progress bar "
-                   "(also the default when stderr is not a terminal)")
+    p.add_argument(
+        "--no-reuse",
+        action="store_true",
+        help="simulate every simulation, even those a child shares with its parent "
+        "(identical results, slower; for checking)",
+    )
+    p.add_argument(
+        "--quiet",
+        action="store_true",
+        help="plain log lines instead of a progress bar (also the default when stderr is not a terminal)",
+    )
     return p
 
 
@@ -79,16 +126,28 @@ def _resume_arguments(parser, args) -> None:
         preset = evolution.PRESETS[args.preset]
         args.population = preset.population if args.population is None else args.population
         args.generations = preset.generations if args.generations is None else args.generations
-    given = {"treatment": args.treatment, "envs": args.envs, "seed": args.seed,
-             "population": args.population, "steps": args.steps,
-             "no-reuse": args.no_reuse or None}
-    have = {"treatment": saved.get("treatment"), "envs": saved.get("envs"), "seed": saved.get("seed"),
-            "population": saved.get("population"), "steps": (saved.get("sim") or {}).get("steps"),
-            "no-reuse": not saved.get("reuse", True)}
+    given = {
+        "treatment": args.treatment,
+        "envs": args.envs,
+        "seed": args.seed,
+        "population": args.population,
+        "steps": args.steps,
+        "no-reuse": args.no_reuse or None,
+    }
+    have = {
+        "treatment": saved.get("treatment"),
+        "envs": saved.get("envs"),
+        "seed": saved.get("seed"),
+        "population": saved.get("population"),
+        "steps": (saved.get("sim") or {}).get("steps"),
+        "no-reuse": not saved.get("reuse", True),
+    }
     for flag, value in given.items():
         if value is not None and value != have[flag]:
-            parser.error(f"argument --{flag}: {value} contradicts the run being resumed "
-                         f"({have[flag]} in {args.resume / runio.CONFIG})")
+            parser.error(
+                f"argument --{flag}: {value} contradicts the run being resumed "
+                f"({have[flag]} in {args.resume / runio.CONFIG})"
+            )
     if args.out is not None and args.out.resolve() != args.resume.resolve():
         parser.error("argument --out: a resumed run writes to its own directory (--resume DIR)")
 
@@ -105,9 +164,15 @@ def main(argv=None) -> int:
             _resume_arguments(parser, args)
             out = args.resume
             print(f"resuming {out}", flush=True)
-            result = evolution.resume(out, generations=args.generations, threads=threads,
-                                      checkpoint_every=args.checkpoint_every, progress=progress,
-                                      selection=args.selection, mutation=args.mutation)
+            result = evolution.resume(
+                out,
+                generations=args.generations,
+                threads=threads,
+                checkpoint_every=args.checkpoint_every,
+                progress=progress,
+                selection=args.selection,
+                mutation=args.mutation,
+            )
         else:
             if args.treatment is None:
                 parser.error("argument --treatment: required (or --resume DIR)")
@@ -120,17 +185,29 @@ def main(argv=None) -> int:
             treatment = make_treatment(args.treatment, envs)
             generations = treatment.generations(budget)
             if generations < 1:
-                parser.error(f"argument --generations: must be at least 2 for {args.treatment}, which "
-                             f"runs half the control-equivalent budget; got {budget}")
+                parser.error(
+                    f"argument --generations: must be at least 2 for {args.treatment}, which "
+                    f"runs half the control-equivalent budget; got {budget}"
+                )
             variant = Variant.make(args.treatment, args.selection, args.mutation)
             out = args.out or Path("runs") / f"{variant.name}-E{envs}-seed{seed}"
             config = schedule_config(SimConfig() if args.steps is None else SimConfig(steps=args.steps), args)
-            _describe(treatment, population, budget, generations, seed, threads, out, preset_name,
-                      args.steps)
-            result = evolution.run(args.treatment, envs, seed, population, budget, config=config,
-                                   threads=threads, reuse=not args.no_reuse, out=out,
-                                   checkpoint_every=args.checkpoint_every or runio.DEFAULT_CHECKPOINT_EVERY,
-                                   progress=progress, selection=args.selection, mutation=args.mutation)
+            _describe(treatment, population, budget, generations, seed, threads, out, preset_name, args.steps)
+            result = evolution.run(
+                args.treatment,
+                envs,
+                seed,
+                population,
+                budget,
+                config=config,
+                threads=threads,
+                reuse=not args.no_reuse,
+                out=out,
+                checkpoint_every=args.checkpoint_every or runio.DEFAULT_CHECKPOINT_EVERY,
+                progress=progress,
+                selection=args.selection,
+                mutation=args.mutation,
+            )
     except KeyboardInterrupt:
         print(f"\ninterrupted: {_kept(out)}", file=sys.stderr, flush=True)
         return 130
@@ -138,12 +215,15 @@ def main(argv=None) -> int:
         print(f"{PROG}: error: {exc}; {_way_on(out, runio.remedy(exc.errno))}", file=sys.stderr)
         return 2
     except MemoryError:
-        print(f"{PROG}: error: out of memory; {_way_on(out, 'free memory (or use a smaller --population)')}",
-              file=sys.stderr)
+        print(
+            f"{PROG}: error: out of memory; {_way_on(out, 'free memory (or use a smaller --population)')}",
+            file=sys.stderr,
+        )
         return 2
     except OSError as exc:  # a path the run directory's own checks did not reach
-        print(f"{PROG}: error: {runio.describe_os_error(exc)}; "
-              f"{_way_on(out, runio.remedy(exc.errno))}", file=sys.stderr)
+        print(
+            f"{PROG}: error: {runio.describe_os_error(exc)}; {_way_on(out, runio.remedy(exc.errno))}", file=sys.stderr
+        )
         return 2
     except (runio.RunDirError, ValueError) as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
@@ -156,7 +236,7 @@ def _resume_command(out) -> str:
     return f"{PROG} --resume {runio.quote(out)}"
 
 
-def _completed(out) -> Optional[int]:
+def _completed(out) -> int | None:
     """Generations saved in `out`'s table, or None when it has none (or cannot be read)."""
     try:
         return len(runio.read_csv(Path(out) / runio.TABLE))
@@ -170,9 +250,11 @@ def _kept(out) -> str:
         return "nothing was written; run the command again"
     completed = _completed(out)
     if not completed:
-        return (f"no generation was completed, so none is kept in {out}; {_resume_command(out)} "
-                f"starts it again from generation 0")
-    return (f"generations 0 to {completed - 1} are kept in {out}; continue with\n  {_resume_command(out)}")
+        return (
+            f"no generation was completed, so none is kept in {out}; {_resume_command(out)} "
+            f"starts it again from generation 0"
+        )
+    return f"generations 0 to {completed - 1} are kept in {out}; continue with\n  {_resume_command(out)}"
 
 
 def _way_on(out, remedy: str) -> str:
@@ -189,18 +271,24 @@ def _way_on(out, remedy: str) -> str:
 def _describe(treatment, population, budget, generations, seed, threads, out, preset_name, steps):
     paper = evolution.PRESETS["paper"]
     per = len(treatment.simulations) // treatment.envs
-    print(f"{treatment.name}, E={treatment.envs} ({', '.join(treatment.env_names)}), seed {seed}: "
-          f"{generations} generations of {population}"
-          + (f" (half of the {budget}-generation control-equivalent budget)" if per == 2 else "")
-          + f", {budget * population * treatment.envs:,} nominal simulations, {threads} threads",
-          flush=True)
+    print(
+        f"{treatment.name}, E={treatment.envs} ({', '.join(treatment.env_names)}), seed {seed}: "
+        f"{generations} generations of {population}"
+        + (f" (half of the {budget}-generation control-equivalent budget)" if per == 2 else "")
+        + f", {budget * population * treatment.envs:,} nominal simulations, {threads} threads",
+        flush=True,
+    )
     if (population, budget) != (paper.population, paper.generations):
-        print(f"scaled down from the paper (preset {preset_name}): population {population} instead of "
-              f"{paper.population}, budget {budget} generations instead of {paper.generations}; "
-              f"--preset paper runs the published budget", flush=True)
+        print(
+            f"scaled down from the paper (preset {preset_name}): population {population} instead of "
+            f"{paper.population}, budget {budget} generations instead of {paper.generations}; "
+            f"--preset paper runs the published budget",
+            flush=True,
+        )
     if steps is not None and steps != SimConfig().steps:
-        print(f"--steps {steps}: simulations of {steps} steps, not the published robot's "
-              f"{SimConfig().steps}", flush=True)
+        print(
+            f"--steps {steps}: simulations of {steps} steps, not the published robot's {SimConfig().steps}", flush=True
+        )
     print(f"writing to {out}", flush=True)
 
 
@@ -208,16 +296,19 @@ def _summarise(result, seconds: float) -> None:
     last = result.table[-1]
     c = result.champion
     envs = ", ".join(f"{n} {f:.4f}" for n, f in zip(result.treatment.env_names, c.env_fitness))
-    print(f"done: {len(result.table)} generations in {seconds:.0f} s; {last['evaluations']:,} nominal "
-          f"simulations (the paper's budget count), {last['simulations']:,} actually simulated "
-          f"({last['simulations'] / last['evaluations']:.0%}: a child re-runs only the simulations its "
-          f"mutation can change)")
-    print(f"run champion (born in generation {c.generation}): score {c.score:.4f} (the mean fitness of "
-          f"its {len(c.fitness)} simulations), worst environment {c.min_fitness:.4f} ({envs})")
+    print(
+        f"done: {len(result.table)} generations in {seconds:.0f} s; {last['evaluations']:,} nominal "
+        f"simulations (the paper's budget count), {last['simulations']:,} actually simulated "
+        f"({last['simulations'] / last['evaluations']:.0%}: a child re-runs only the simulations its "
+        f"mutation can change)"
+    )
+    print(
+        f"run champion (born in generation {c.generation}): score {c.score:.4f} (the mean fitness of "
+        f"its {len(c.fitness)} simulations), worst environment {c.min_fitness:.4f} ({envs})"
+    )
     d = result.run_dir
     print(f"results in {d}/: {', '.join(runio.RESULT_FILES)} (columns and terms: docs/evolution.md)")
-    print(f"load them with devcomp.evolution.load_table({str(d)!r}) and "
-          f"devcomp.evolution.load_champion({str(d)!r})")
+    print(f"load them with devcomp.evolution.load_table({str(d)!r}) and devcomp.evolution.load_champion({str(d)!r})")
 
 
 def _interrupt(signum, frame):

@@ -15,10 +15,11 @@ individual *traits* that children inherit (the adaptive operator's step size).
 
 See docs/extending.md for how to add one.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Dict, NamedTuple, Tuple
+from typing import NamedTuple
 
 import numpy as np
 
@@ -28,12 +29,12 @@ from .sim import WEIGHT_SHAPE
 
 class Mutation(NamedTuple):
     children: np.ndarray  # (n, S, 5, 8)
-    parent: np.ndarray    # (n,) index of each child's parent
-    sheet: np.ndarray     # (n,) where the one mutation landed (for one-weight operators)
+    parent: np.ndarray  # (n,) index of each child's parent
+    sheet: np.ndarray  # (n,) where the one mutation landed (for one-weight operators)
     row: np.ndarray
     col: np.ndarray
-    changed: np.ndarray   # (n, S) bool: which sheets differ from the parent's (none: a clone)
-    traits: Dict[str, np.ndarray]  # the operator's per-individual traits of the children
+    changed: np.ndarray  # (n, S) bool: which sheets differ from the parent's (none: a clone)
+    traits: dict[str, np.ndarray]  # the operator's per-individual traits of the children
 
 
 @dataclass(frozen=True)
@@ -43,7 +44,7 @@ class Operator:
     name: str
     description: str = ""
 
-    def initial_traits(self, count: int) -> Dict[str, np.ndarray]:
+    def initial_traits(self, count: int) -> dict[str, np.ndarray]:
         """Traits of `count` fresh individuals (drawn from the initial distribution)."""
         return {}
 
@@ -54,12 +55,13 @@ class Operator:
     def _sheets(self, rng: np.random.Generator, sheets: int, count: int) -> np.ndarray:
         return rng.integers(sheets, size=count)
 
-    def _step(self, old: np.ndarray, traits, parent, rng, weights: int) -> Tuple[np.ndarray, Dict[str, np.ndarray]]:
+    def _step(self, old: np.ndarray, traits, parent, rng, weights: int) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         """New values of the chosen weights and the children's traits (`weights`: genome size)."""
         return np.clip(rng.normal(old, np.abs(old)), -1.0, 1.0), {}
 
-    def mutate(self, parents: np.ndarray, traits: Dict[str, np.ndarray], rng: np.random.Generator,
-               count: int) -> Mutation:
+    def mutate(
+        self, parents: np.ndarray, traits: dict[str, np.ndarray], rng: np.random.Generator, count: int
+    ) -> Mutation:
         n_parents, sheets = parents.shape[:2]
         # the draws, in this order, are part of the seed contract (docs/evolution.md)
         parent = rng.integers(n_parents, size=count)
@@ -90,15 +92,14 @@ class BaseOnly(Operator):
 @dataclass(frozen=True)
 class SelfAdaptive(Operator):
     initial_sigma: float = 0.5
-    sigma_bounds: Tuple[float, float] = (0.01, 1.0)
+    sigma_bounds: tuple[float, float] = (0.01, 1.0)
 
-    def initial_traits(self, count: int) -> Dict[str, np.ndarray]:
+    def initial_traits(self, count: int) -> dict[str, np.ndarray]:
         return {"sigma": np.full(count, self.initial_sigma)}
 
     def _step(self, old, traits, parent, rng, weights):
         tau = 1.0 / np.sqrt(weights)
-        sigma = np.clip(traits["sigma"][parent] * np.exp(tau * rng.standard_normal(len(old))),
-                        *self.sigma_bounds)
+        sigma = np.clip(traits["sigma"][parent] * np.exp(tau * rng.standard_normal(len(old))), *self.sigma_bounds)
         return np.clip(old + sigma * rng.standard_normal(len(old)), -1.0, 1.0), {"sigma": sigma}
 
 

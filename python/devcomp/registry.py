@@ -1,7 +1,8 @@
 """A registry of named plug-ins (selection methods, mutation operators): one per kind, looked up by name."""
+
 from __future__ import annotations
 
-from typing import Dict, Generic, Tuple, Type, TypeVar
+from typing import Generic, TypeVar
 
 T = TypeVar("T")
 
@@ -9,9 +10,9 @@ T = TypeVar("T")
 class Registry(Generic[T]):
     """Named objects of one type. `what` names the kind in errors ("selection", "mutation")."""
 
-    def __init__(self, what: str, kind: Type[T]):
+    def __init__(self, what: str, kind: type[T]):
         self.what, self.kind = what, kind
-        self._items: Dict[str, T] = {}
+        self._items: dict[str, T] = {}
 
     def register(self, item: T) -> T:
         """Add `item` under `item.name`; the same name again must be an equal object."""
@@ -29,5 +30,5 @@ class Registry(Generic[T]):
         except (KeyError, TypeError):
             raise ValueError(f"{self.what} must be one of {', '.join(self.names())}, got {name!r}") from None
 
-    def names(self) -> Tuple[str, ...]:
+    def names(self) -> tuple[str, ...]:
         return tuple(self._items)

@@ -5,18 +5,32 @@ paper's figures and written up as report.md.
 
 Colours, labels and order come from the treatment registry; see docs/study.md.
 """
+
 from __future__ import annotations
 
 import io
 import math
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
 from . import replay, stats, viz
-from .analysis import (PAPER_CLAIM, PAPER_MAX, PAPER_MIN, Group, Results, Table, _missing, _p, collect,
-                       cost_table, faults_table, fitness_table, tests_table)
+from .analysis import (
+    PAPER_CLAIM,
+    PAPER_MAX,
+    PAPER_MIN,
+    Group,
+    Results,
+    Table,
+    _missing,
+    _p,
+    collect,
+    cost_table,
+    faults_table,
+    fitness_table,
+    tests_table,
+)
 from .runio import atomic_write
 from .sim import SimConfig, evaluate
 from .study import model
@@ -24,21 +38,37 @@ from .study.model import Cell, Variant
 from .treatments import make_treatment
 
 # the analysis names report offered before the split, still reachable here
-__all__ = ["PAPER_CLAIM", "PAPER_MAX", "PAPER_MIN", "Figures", "Group", "Results", "Table", "analyze", "collect",
-           "compare", "save_figure", "stand_still_fitness", "write_report"]
+__all__ = [
+    "PAPER_CLAIM",
+    "PAPER_MAX",
+    "PAPER_MIN",
+    "Figures",
+    "Group",
+    "Results",
+    "Table",
+    "analyze",
+    "collect",
+    "compare",
+    "save_figure",
+    "stand_still_fitness",
+    "write_report",
+]
 
 CURVE_POINTS = 300  # per curve: enough for the eye, and it bounds the bootstrap's cost
 
 # ---------------------------------------------------------------- figures
 
+
 def _pyplot():
     import matplotlib
+
     matplotlib.use("Agg")  # files only, never a display
     import matplotlib.pyplot as plt
+
     return plt
 
 
-def save_figure(fig, out: Path, name: str) -> List[str]:
+def save_figure(fig, out: Path, name: str) -> list[str]:
     """`out/name.png` and `.svg`, byte-reproducible; closes the figure. Returns the file names."""
     plt = _pyplot()
     files = []
@@ -66,8 +96,8 @@ class Figures:
     def __init__(self, results: Results, out: Path, rng: np.random.Generator, resamples: int):
         self.results, self.out, self.rng, self.resamples = results, out, rng, resamples
         self.plt = _pyplot()
-        self.notes: List[str] = []
-        self.files: List[str] = []
+        self.notes: list[str] = []
+        self.files: list[str] = []
         self.stand_still = stand_still_fitness(results.study.sim, max(results.study.envs))
 
     def save(self, fig, name: str) -> None:
@@ -111,8 +141,7 @@ class Figures:
     def fitness(self) -> str:
         r = self.results
         envs = r.study.envs
-        fig, axes = self.plt.subplots(2, len(envs), figsize=(1.5 + 4.6 * len(envs), 7.5), squeeze=False,
-                                      sharex="col")
+        fig, axes = self.plt.subplots(2, len(envs), figsize=(1.5 + 4.6 * len(envs), 7.5), squeeze=False, sharex="col")
         for j, e in enumerate(envs):
             groups = [r.groups[(v, e)] for v in r.variants]
             for i, (column, what) in enumerate((("fitness_max", "best"), ("fitness_min", "worst"))):
@@ -132,7 +161,7 @@ class Figures:
         self.save(fig, "fitness")
         return "fitness"
 
-    def compression(self) -> Optional[str]:
+    def compression(self) -> str | None:
         r = self.results
         developmental = [v for v in r.variants if make_treatment(v.treatment, 1).developmental]
         if not developmental:
@@ -154,7 +183,7 @@ class Figures:
         self.save(fig, "compression")
         return "compression"
 
-    def dc_vs_reverse(self) -> Optional[str]:
+    def dc_vs_reverse(self) -> str | None:
         r = self.results
         # the paper's own comparison of its two developmental treatments
         dc, reverse = Variant("dc"), Variant("reverse-dc")
@@ -174,7 +203,7 @@ class Figures:
         self.save(fig, "dc-vs-reverse-dc")
         return "dc-vs-reverse-dc"
 
-    def best_runs(self) -> List[Tuple[str, str, int, int]]:
+    def best_runs(self) -> list[tuple[str, str, int, int]]:
         """Each treatment's best run at each E (highest worst-environment fitness of its champion),
         replayed from its run directory (checked against what the run recorded) and drawn top down.
         Returns (figure name, treatment, E, seed) of each."""
@@ -188,10 +217,11 @@ class Figures:
             if not run_dir.is_dir():
                 continue  # results assembled in memory: nothing to replay
             replayed = replay.replay_champion(replay.run_champion(run_dir))
-            fig = viz.trajectory_plot([r.evaluation for r in replayed],
-                                      labels=[f"{r.env_name}, {r.label}" for r in replayed],
-                                      title=f"{v.label}, E = {e}: the best run's champion (seed {seed}), "
-                                            f"torso paths, top down")
+            fig = viz.trajectory_plot(
+                [r.evaluation for r in replayed],
+                labels=[f"{r.env_name}, {r.label}" for r in replayed],
+                title=f"{v.label}, E = {e}: the best run's champion (seed {seed}), torso paths, top down",
+            )
             name = f"best-{v.name}-E{e}"
             self.save(fig, name)
             drawn.append((name, v.name, e, seed))
@@ -201,8 +231,9 @@ class Figures:
         r = self.results
         envs = r.study.envs
         width = 1.0 + sum(1.2 + 0.45 * len(r.variants) * (e + 1) for e in envs)
-        fig, axes = self.plt.subplots(1, len(envs), figsize=(width, 4.4), squeeze=False,
-                                      gridspec_kw={"width_ratios": [e + 1 for e in envs]})
+        fig, axes = self.plt.subplots(
+            1, len(envs), figsize=(width, 4.4), squeeze=False, gridspec_kw={"width_ratios": [e + 1 for e in envs]}
+        )
         for j, e in enumerate(envs):
             ax = axes[0, j]
             data, positions, colours, ticks, labels = [], [], [], [], []
@@ -219,8 +250,14 @@ class Figures:
             # boxes of the positive values (a log axis); every run is also drawn as a point
             boxed = [(d[d > 0], pos, c) for d, pos, c in zip(data, positions, colours) if np.any(d > 0)]
             if boxed:
-                box = ax.boxplot([b[0] for b in boxed], positions=[b[1] for b in boxed], widths=0.7,
-                                 patch_artist=True, showfliers=False, medianprops={"color": "black"})
+                box = ax.boxplot(
+                    [b[0] for b in boxed],
+                    positions=[b[1] for b in boxed],
+                    widths=0.7,
+                    patch_artist=True,
+                    showfliers=False,
+                    medianprops={"color": "black"},
+                )
                 for patch, (_, _, c) in zip(box["boxes"], boxed):
                     patch.set_facecolor(c)
                     patch.set_alpha(0.35)
@@ -243,6 +280,7 @@ def _plain_log_ticks(ax) -> None:
     """Fitness often spans less than a decade, where a log axis gets one tick or none:
     put evenly spaced plain ticks (0.105, not 1.05 x 10^-1) on such a narrow log axis."""
     from matplotlib.ticker import FuncFormatter, MaxNLocator, NullLocator
+
     plain = FuncFormatter(lambda v, _: f"{v:.3g}")
     low, high = ax.get_ylim()
     if high / low < 20:
@@ -259,6 +297,7 @@ def stand_still_fitness(config: SimConfig, envs: int) -> float:
 
 # ---------------------------------------------------------------- the report
 
+
 def analyze(study_dir, out=None, resamples: int = 10000, seed: int = 0) -> Path:
     """Write the report of the study in `study_dir` into `out` (default STUDY_DIR/report)."""
     out = Path(out) if out is not None else Path(study_dir) / model.REPORT
@@ -271,8 +310,11 @@ def write_report(results: Results, out: Path, resamples: int = 10000, seed: int 
     out.mkdir(parents=True, exist_ok=True)
     # one stream per purpose, so adding a figure does not move the table's intervals
     table_rng, figure_rng = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
-    tables = {"table": fitness_table(results, table_rng, resamples), "tests": tests_table(results),
-              "faults": faults_table(results)}
+    tables = {
+        "table": fitness_table(results, table_rng, resamples),
+        "tests": tests_table(results),
+        "faults": faults_table(results),
+    }
     cost, cost_summary = cost_table(results)
     tables["cost"] = cost
     for name, t in tables.items():
@@ -280,131 +322,193 @@ def write_report(results: Results, out: Path, resamples: int = 10000, seed: int 
         atomic_write(out / f"{name}.md", t.markdown().encode())
     figures = Figures(results, out, figure_rng, resamples)
     drawn = [figures.fitness(), figures.compression(), figures.dc_vs_reverse(), figures.champions()]
-    text = report_markdown(results, tables, cost_summary, [d for d in drawn if d], figures, resamples, seed,
-                           figures.best_runs())
+    text = report_markdown(
+        results, tables, cost_summary, [d for d in drawn if d], figures, resamples, seed, figures.best_runs()
+    )
     atomic_write(out / "report.md", text.encode())
     return out
 
 
-def report_markdown(results: Results, tables: Dict[str, Table], cost: dict, figures: Sequence[str],
-                    drawn: Figures, resamples: int, seed: int,
-                    best_runs: Sequence[Tuple[str, str, int, int]] = ()) -> str:
+def report_markdown(
+    results: Results,
+    tables: dict[str, Table],
+    cost: dict,
+    figures: Sequence[str],
+    drawn: Figures,
+    resamples: int,
+    seed: int,
+    best_runs: Sequence[tuple[str, str, int, int]] = (),
+) -> str:
     s = results.study
     paper = model.PRESETS["paper"]
     labels = {v.name: v.label for v in results.variants}
     total = sum(results.states.values())
     lines = [f"# Study report: `{results.study_dir.name}`", ""]
-    lines += ["## Settings", "",
-              f"- Treatments: {', '.join(v.label for v in results.variants)}; E = "
-              f"{', '.join(map(str, s.envs))}; seeds {min(s.seeds)}..{max(s.seeds)} ({len(s.seeds)} per cell).",
-              f"- Population P = {s.population}, control-equivalent budget G = {s.generations} generations "
-              f"({_generations_text(results)}); every run spends G x P x E nominal simulations.",
-              f"- Simulations of {s.sim.steps} steps"
-              + (" (the published robot)." if s.sim == SimConfig() else f"; simulator settings {s.sim.to_dict()}."),
-              f"- The paper: P = {paper.population}, G = {paper.generations}, {paper.seeds} runs per cell. This "
-              f"study's budget per run is {s.population * s.generations / (paper.population * paper.generations):.2%}"
-              f" of the paper's.",
-              f"- Runs: **{results.states['finished']} of {total} finished** ({results.states['partial']} partial, "
-              f"{results.states['new']} not started). Only finished runs are analysed.", ""]
+    lines += [
+        "## Settings",
+        "",
+        f"- Treatments: {', '.join(v.label for v in results.variants)}; E = "
+        f"{', '.join(map(str, s.envs))}; seeds {min(s.seeds)}..{max(s.seeds)} ({len(s.seeds)} per cell).",
+        f"- Population P = {s.population}, control-equivalent budget G = {s.generations} generations "
+        f"({_generations_text(results)}); every run spends G x P x E nominal simulations.",
+        f"- Simulations of {s.sim.steps} steps"
+        + (" (the published robot)." if s.sim == SimConfig() else f"; simulator settings {s.sim.to_dict()}."),
+        f"- The paper: P = {paper.population}, G = {paper.generations}, {paper.seeds} runs per cell. This "
+        f"study's budget per run is {s.population * s.generations / (paper.population * paper.generations):.2%}"
+        f" of the paper's.",
+        f"- Runs: **{results.states['finished']} of {total} finished** ({results.states['partial']} partial, "
+        f"{results.states['new']} not started). Only finished runs are analysed.",
+        "",
+    ]
     if results.problems:
         lines += ["Runs that could not be read (counted as partial):", ""]
         lines += [f"- {p}" for p in results.problems] + [""]
-    lines += ["## The paper's table: run champions' minimum (and maximum) fitness", "",
-              "Median over runs of the run champion's non-developmental fitness in its worst environment, with a "
-              f"95% percentile-bootstrap interval ({resamples} resamples, seed {seed}); `std` is the standard "
-              "deviation over runs, what the paper's +/- appears to be. The paper's value is beside ours. A robot "
-              f"that stands still scores {drawn.stand_still:.4f} here.", ""]
+    lines += [
+        "## The paper's table: run champions' minimum (and maximum) fitness",
+        "",
+        "Median over runs of the run champion's non-developmental fitness in its worst environment, with a "
+        f"95% percentile-bootstrap interval ({resamples} resamples, seed {seed}); `std` is the standard "
+        "deviation over runs, what the paper's +/- appears to be. The paper's value is beside ours. A robot "
+        f"that stands still scores {drawn.stand_still:.4f} here.",
+        "",
+    ]
     lines += [_paper_table(tables["table"], labels), ""]
     lines += ["Full table with the maximum: [table.csv](table.csv), [table.md](table.md).", ""]
-    lines += ["## Mann-Whitney U on the run champions' minimum fitness", "",
-              "Two-sided, every pair of treatments at each E, Bonferroni-corrected over the pairs at that E. "
-              "Common-language effect size CL = U / (n_a n_b), the chance that a run of `a` beats one of `b` "
-              f"(ties count half); rank-biserial r = 2 CL - 1. The paper: {PAPER_CLAIM}.", ""]
+    lines += [
+        "## Mann-Whitney U on the run champions' minimum fitness",
+        "",
+        "Two-sided, every pair of treatments at each E, Bonferroni-corrected over the pairs at that E. "
+        "Common-language effect size CL = U / (n_a n_b), the chance that a run of `a` beats one of `b` "
+        f"(ties count half); rank-biserial r = 2 CL - 1. The paper: {PAPER_CLAIM}.",
+        "",
+    ]
     lines += [_tests_text(tables["tests"], labels), ""]
-    lines += ["## Faults", "", "Simulations the core stopped because a body left the arena or went "
-              "non-finite; each scores 0 (docs/simulation.md). Evaluations count reused results too.", "",
-              tables["faults"].markdown(), ""]
+    lines += [
+        "## Faults",
+        "",
+        "Simulations the core stopped because a body left the arena or went "
+        "non-finite; each scores 0 (docs/simulation.md). Evaluations count reused results too.",
+        "",
+        tables["faults"].markdown(),
+        "",
+    ]
     lines += ["## Figures", ""]
-    captions = {"fitness": "Median max (top) and min (bottom) static fitness of the generational champions, "
-                           "95% bootstrap bands, over the nominal-simulation budget; dotted: standing still.",
-                "compression": "Compression: the champion's mean distance between base and targets (DC: W0 "
-                               "to each We; reverse DC: each Be to T), mean over runs with a 95% band.",
-                "dc-vs-reverse-dc": "DC against reverse DC at E = 2: median min fitness with 95% bands.",
-                "champions": "Run champions' static fitness in each environment, log scale; points are runs."}
+    captions = {
+        "fitness": "Median max (top) and min (bottom) static fitness of the generational champions, "
+        "95% bootstrap bands, over the nominal-simulation budget; dotted: standing still.",
+        "compression": "Compression: the champion's mean distance between base and targets (DC: W0 "
+        "to each We; reverse DC: each Be to T), mean over runs with a 95% band.",
+        "dc-vs-reverse-dc": "DC against reverse DC at E = 2: median min fitness with 95% bands.",
+        "champions": "Run champions' static fitness in each environment, log scale; points are runs.",
+    }
     for name in figures:
         lines += [f"![{name}]({name}.png)", "", captions[name] + f" ([SVG]({name}.svg))", ""]
     if "dc-vs-reverse-dc" not in figures:
         lines += ["(No DC against reverse DC figure: the study lacks reverse DC or E = 2.)", ""]
     if drawn.notes:
-        lines += ["Axes are set from the data robustly, so that one blown-up run cannot flatten a panel; "
-                  "what was clipped:", ""] + [f"- {n}" for n in drawn.notes] + [""]
+        lines += (
+            [
+                "Axes are set from the data robustly, so that one blown-up run cannot flatten a panel; "
+                "what was clipped:",
+                "",
+            ]
+            + [f"- {n}" for n in drawn.notes]
+            + [""]
+        )
     else:
         lines += ["No axis was clipped: every median and band is inside its panel.", ""]
     if best_runs:
-        lines += ["## What the best runs do", "",
-                  "Per treatment and E, the run whose champion has the highest worst-environment fitness, "
-                  "re-simulated from its run directory (every fitness equal to the recorded one) and drawn top "
-                  "down: static simulations solid, developing ones dashed. `python -m devcomp.replay RUN_DIR` "
-                  "draws any run, with time series and an animation.", ""]
+        lines += [
+            "## What the best runs do",
+            "",
+            "Per treatment and E, the run whose champion has the highest worst-environment fitness, "
+            "re-simulated from its run directory (every fitness equal to the recorded one) and drawn top "
+            "down: static simulations solid, developing ones dashed. `python -m devcomp.replay RUN_DIR` "
+            "draws any run, with time series and an animation.",
+            "",
+        ]
         for name, t, e, seed in best_runs:
             lines += [f"![{labels[t]}, E = {e}, seed {seed}]({name}.png)", ""]
-    lines += ["## Cost", "",
-              f"Measured over this study's run log: {cost['measured_simulations']:,} simulations in "
-              f"{cost['measured_core_seconds'] / 3600:.2f} core-hours, "
-              f"{cost['overall_core_ms_per_simulation']:.1f} ms per {SimConfig().steps}-step simulation on one core. "
-              f"At the measured shares of simulations actually run (reuse), the paper preset "
-              f"(`--preset paper`: {paper.seeds} seeds x {', '.join(paper.treatments)} x E = "
-              f"{', '.join(map(str, paper.envs))}, P = {paper.population}, G = {paper.generations}) would take "
-              f"about **{cost['paper_core_hours']:,.0f} core-hours**. Shares for an E this study did not run are "
-              "the expected ones (docs/evolution.md) scaled by what was measured at another E; see "
-              "[cost.md](cost.md).", ""]
+    lines += [
+        "## Cost",
+        "",
+        f"Measured over this study's run log: {cost['measured_simulations']:,} simulations in "
+        f"{cost['measured_core_seconds'] / 3600:.2f} core-hours, "
+        f"{cost['overall_core_ms_per_simulation']:.1f} ms per {SimConfig().steps}-step simulation on one core. "
+        f"At the measured shares of simulations actually run (reuse), the paper preset "
+        f"(`--preset paper`: {paper.seeds} seeds x {', '.join(paper.treatments)} x E = "
+        f"{', '.join(map(str, paper.envs))}, P = {paper.population}, G = {paper.generations}) would take "
+        f"about **{cost['paper_core_hours']:,.0f} core-hours**. Shares for an E this study did not run are "
+        "the expected ones (docs/evolution.md) scaled by what was measured at another E; see "
+        "[cost.md](cost.md).",
+        "",
+    ]
     return "\n".join(lines)
 
 
 def _generations_text(results: Results) -> str:
     """What each variant's budget rule makes of G, e.g. "DC and reverse DC run 60, control 120"."""
-    by_count: Dict[int, List[str]] = {}
+    by_count: dict[int, list[str]] = {}
     for v in results.variants:
         g = make_treatment(v.treatment, 1).generations(results.study.generations)
         by_count.setdefault(g, []).append(v.label)
-    return "; ".join(f"{' and '.join(names)} run{'s' if len(names) == 1 else ''} {g} generations"
-                     for g, names in by_count.items())
+    return "; ".join(
+        f"{' and '.join(names)} run{'s' if len(names) == 1 else ''} {g} generations" for g, names in by_count.items()
+    )
 
 
-def _paper_table(t: Table, labels: Dict[str, str]) -> str:
+def _paper_table(t: Table, labels: dict[str, str]) -> str:
     i = {c: k for k, c in enumerate(t.columns)}
-    rows = ["| E | treatment | runs | median min fitness [95% CI] | std | paper: median min +/- spread |"
-            " median max fitness [95% CI] | paper: median max +/- std |", "|---|---|---|---|---|---|---|---|"]
+    rows = [
+        "| E | treatment | runs | median min fitness [95% CI] | std | paper: median min +/- spread |"
+        " median max fitness [95% CI] | paper: median max +/- std |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for r in t.rows:
-        def ci(prefix):
+
+        def ci(prefix, r=r):
             v, lo, hi = r[i[f"median_{prefix}"]], r[i[f"{prefix}_ci_low"]], r[i[f"{prefix}_ci_high"]]
             if _missing(v):
                 return "-"
             return f"{v:.4f} [{lo:.4f}, {hi:.4f}]" if not _missing(lo) else f"{v:.4f}"
-        paper = "-" if _missing(r[i["paper_median_min"]]) else \
-            f"{r[i['paper_median_min']]:.4f} +/- {r[i['paper_spread_min']]:.4f}"
+
+        paper = (
+            "-"
+            if _missing(r[i["paper_median_min"]])
+            else f"{r[i['paper_median_min']]:.4f} +/- {r[i['paper_spread_min']]:.4f}"
+        )
         std = "-" if _missing(r[i["std_min"]]) else f"{r[i['std_min']]:.4f}"
-        paper_max = "-" if _missing(r[i["paper_median_max"]]) else \
-            f"{r[i['paper_median_max']]:.2f} +/- {r[i['paper_spread_max']]:.3f}"
-        rows.append(f"| {r[i['E']]} | {labels[r[i['treatment']]]} | {r[i['runs']]} | {ci('min')} | {std} | "
-                    f"{paper} | {ci('max')} | {paper_max} |")
+        paper_max = (
+            "-"
+            if _missing(r[i["paper_median_max"]])
+            else f"{r[i['paper_median_max']]:.2f} +/- {r[i['paper_spread_max']]:.3f}"
+        )
+        rows.append(
+            f"| {r[i['E']]} | {labels[r[i['treatment']]]} | {r[i['runs']]} | {ci('min')} | {std} | "
+            f"{paper} | {ci('max')} | {paper_max} |"
+        )
     return "\n".join(rows)
 
 
-def _tests_text(t: Table, labels: Dict[str, str]) -> str:
+def _tests_text(t: Table, labels: dict[str, str]) -> str:
     if not t.rows:
         return "(No test: fewer than two treatments with at least two finished runs.)"
     i = {c: k for k, c in enumerate(t.columns)}
-    rows = ["| E | a vs b | n | median min a, b | U | p | p Bonferroni | CL | r |",
-            "|---|---|---|---|---|---|---|---|---|"]
+    rows = [
+        "| E | a vs b | n | median min a, b | U | p | p Bonferroni | CL | r |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
     for r in t.rows:
-        rows.append(f"| {r[i['E']]} | {labels[r[i['a']]]} vs {labels[r[i['b']]]} | {r[i['n_a']]}, {r[i['n_b']]} | "
-                    f"{r[i['median_min_a']]:.4f}, {r[i['median_min_b']]:.4f} | {r[i['U']]:g} | {_p(r[i['p']])} | "
-                    f"{_p(r[i['p_bonferroni']])} | {r[i['common_language']]:.2f} | {r[i['rank_biserial']]:+.2f} |")
+        rows.append(
+            f"| {r[i['E']]} | {labels[r[i['a']]]} vs {labels[r[i['b']]]} | {r[i['n_a']]}, {r[i['n_b']]} | "
+            f"{r[i['median_min_a']]:.4f}, {r[i['median_min_b']]:.4f} | {r[i['U']]:g} | {_p(r[i['p']])} | "
+            f"{_p(r[i['p_bonferroni']])} | {r[i['common_language']]:.2f} | {r[i['rank_biserial']]:+.2f} |"
+        )
     return "\n".join(rows)
 
 
 # ---------------------------------------------------------------- several studies side by side
+
 
 def compare(study_dirs: Sequence, out, resamples: int = 10000, seed: int = 0) -> Path:
     """Studies of the same E side by side (another P, G or simulator): the paper's table and the tests
@@ -415,8 +519,10 @@ def compare(study_dirs: Sequence, out, resamples: int = 10000, seed: int = 0) ->
     studies = [d if isinstance(d, Results) else collect(d) for d in study_dirs]
     envs = {r.study_dir.name: tuple(r.study.envs) for r in studies}
     if len(set(envs.values())) > 1:
-        raise ValueError("the studies have different E, so their rows would not compare: "
-                         + "; ".join(f"{name}: E = {', '.join(map(str, e))}" for name, e in envs.items()))
+        raise ValueError(
+            "the studies have different E, so their rows would not compare: "
+            + "; ".join(f"{name}: E = {', '.join(map(str, e))}" for name, e in envs.items())
+        )
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     table_rng, figure_rng = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
@@ -430,43 +536,64 @@ def compare(study_dirs: Sequence, out, resamples: int = 10000, seed: int = 0) ->
         atomic_write(out / f"{name}.csv", t.csv())
         atomic_write(out / f"{name}.md", t.markdown().encode())
     figure = _compare_figure(studies, out)
-    lines = ["# Studies side by side", "",
-             "Each study's run champions (finished runs only), with its population P, control-equivalent "
-             "budget G and simulator settings. Median of the worst- (min) and best-environment (max) static "
-             f"fitness with 95% percentile-bootstrap intervals ({resamples} resamples, seed {seed}); Mann-Whitney "
-             "U on the minimum fitness, every pair of variants within a study, Bonferroni over that study's "
-             "pairs.", ""]
+    lines = [
+        "# Studies side by side",
+        "",
+        "Each study's run champions (finished runs only), with its population P, control-equivalent "
+        "budget G and simulator settings. Median of the worst- (min) and best-environment (max) static "
+        f"fitness with 95% percentile-bootstrap intervals ({resamples} resamples, seed {seed}); Mann-Whitney "
+        "U on the minimum fitness, every pair of variants within a study, Bonferroni over that study's "
+        "pairs.",
+        "",
+    ]
     for r in studies:
         labels = {v.name: v.label for v in r.variants}
         rows = [row[2:] for row in combined["table"].rows if row[0] == r.study_dir.name]
         tests = [row[2:] for row in combined["tests"].rows if row[0] == r.study_dir.name]
         finished, total = r.states["finished"], sum(r.states.values())
-        lines += [f"## `{r.study_dir.name}`: {r.study.describe()}", "",
-                  f"{finished} of {total} runs finished.", "",
-                  _paper_table(Table(combined["table"].columns[2:], rows), labels), "",
-                  _tests_text(Table(combined["tests"].columns[2:], tests), labels), ""]
-    lines += [f"![run champions]({figure}.png)", "",
-              "Run champions' worst (left box of each pair) and best environment, study by study; points are runs; "
-              "dotted: standing still.", ""]
+        lines += [
+            f"## `{r.study_dir.name}`: {r.study.describe()}",
+            "",
+            f"{finished} of {total} runs finished.",
+            "",
+            _paper_table(Table(combined["table"].columns[2:], rows), labels),
+            "",
+            _tests_text(Table(combined["tests"].columns[2:], tests), labels),
+            "",
+        ]
+    lines += [
+        f"![run champions]({figure}.png)",
+        "",
+        "Run champions' worst (left box of each pair) and best environment, study by study; points are runs; "
+        "dotted: standing still.",
+        "",
+    ]
     atomic_write(out / "report.md", "\n".join(lines).encode())
     return out
 
 
 def _compare_figure(studies: Sequence[Results], out: Path) -> str:
-    fig, axes = _pyplot().subplots(1, len(studies), figsize=(1.5 + 3.2 * len(studies), 4.6), squeeze=False,
-                                 sharey=True)
+    fig, axes = _pyplot().subplots(1, len(studies), figsize=(1.5 + 3.2 * len(studies), 4.6), squeeze=False, sharey=True)
     stand_still = stand_still_fitness(studies[0].study.sim, max(studies[0].study.envs))
     everything = []
     for ax, r in zip(axes[0], studies):
         ticks, labels = [], []
         for k, v in enumerate(r.variants):
-            values = [np.concatenate([r.groups[(v, e)].min_fitness for e in r.study.envs]),
-                      np.concatenate([r.groups[(v, e)].max_fitness for e in r.study.envs])]
+            values = [
+                np.concatenate([r.groups[(v, e)].min_fitness for e in r.study.envs]),
+                np.concatenate([r.groups[(v, e)].max_fitness for e in r.study.envs]),
+            ]
             for j, d in enumerate(values):
                 pos = 3 * k + j
                 if len(d):
-                    box = ax.boxplot([d], positions=[pos], widths=0.7, patch_artist=True, showfliers=False,
-                                     medianprops={"color": "black"})
+                    box = ax.boxplot(
+                        [d],
+                        positions=[pos],
+                        widths=0.7,
+                        patch_artist=True,
+                        showfliers=False,
+                        medianprops={"color": "black"},
+                    )
                     box["boxes"][0].set_facecolor(r.colours[v])
                     box["boxes"][0].set_alpha(0.6 if j == 0 else 0.25)
                     ax.plot(pos + np.linspace(-0.15, 0.15, len(d)), d, "o", ms=3, color=r.colours[v])

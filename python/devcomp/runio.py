@@ -12,6 +12,7 @@ key order, so the same run gives the same bytes. One process at a time writes a
 run directory (`RunLock`), and a failed write is a `WriteError` naming the file.
 See docs/failures.md for what each failure leaves behind.
 """
+
 from __future__ import annotations
 
 import errno
@@ -22,9 +23,9 @@ import os
 import secrets
 import shlex
 import zipfile
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Dict, Iterable, Optional, Tuple
 
 import numpy as np
 
@@ -74,7 +75,7 @@ def describe_os_error(exc: OSError) -> str:
     return f"cannot write {where}: {exc.strerror or exc}"
 
 
-def remedy(error_number: Optional[int]) -> str:
+def remedy(error_number: int | None) -> str:
     """What the user can do about a failed write, by its errno."""
     if error_number in (errno.ENOSPC, errno.EDQUOT):
         return "free space"
@@ -117,7 +118,7 @@ def atomic_write(path: Path, data: bytes) -> None:
         raise
 
 
-def npz_bytes(arrays: Dict[str, np.ndarray]) -> bytes:
+def npz_bytes(arrays: dict[str, np.ndarray]) -> bytes:
     """An .npz archive (readable by numpy.load) whose bytes depend only on the arrays."""
     buffer = io.BytesIO()
     with zipfile.ZipFile(buffer, "w", zipfile.ZIP_STORED) as archive:
@@ -130,7 +131,7 @@ def npz_bytes(arrays: Dict[str, np.ndarray]) -> bytes:
     return buffer.getvalue()
 
 
-def read_npz(path: Path, required: Iterable[str]) -> Dict[str, np.ndarray]:
+def read_npz(path: Path, required: Iterable[str]) -> dict[str, np.ndarray]:
     """Every array of the archive, checked: a damaged or incomplete file is a RunDirError."""
     path = Path(path)
     if not path.is_file():
@@ -194,8 +195,9 @@ def read_csv(path: Path) -> np.ndarray:
             cells = row.split(",")
             if len(cells) != len(names):
                 raise ValueError(f"line {line} has {len(cells)} cells, the header {len(names)}")
-            parsed.append(tuple(int(c) if n in integer else (float(c) if c else float("nan"))
-                                for n, c in zip(names, cells)))
+            parsed.append(
+                tuple(int(c) if n in integer else (float(c) if c else float("nan")) for n, c in zip(names, cells))
+            )
         return np.array(parsed, dtype=dtype)
     except ValueError as exc:
         raise RunDirError(f"{path}: corrupt ({exc})") from None
@@ -211,12 +213,20 @@ RUN_FORMAT = "devcomp-run-1"
 CHECKPOINT_FORMAT = "devcomp-checkpoint-1"
 
 
-def run_identity(treatment: str, envs: int, seed: int, population: int, reuse: bool, sim: SimConfig,
-                 selection: str, mutation: str) -> dict:
+def run_identity(
+    treatment: str, envs: int, seed: int, population: int, reuse: bool, sim: SimConfig, selection: str, mutation: str
+) -> dict:
     """What determines a run's trajectory; a checkpoint must match it exactly. The published
     selection and mutation are left out, so runs made before they were choices keep their identity."""
-    identity = {"format": RUN_FORMAT, "treatment": treatment, "envs": int(envs), "seed": int(seed),
-                "population": int(population), "reuse": bool(reuse), "sim": sim.to_dict()}
+    identity = {
+        "format": RUN_FORMAT,
+        "treatment": treatment,
+        "envs": int(envs),
+        "seed": int(seed),
+        "population": int(population),
+        "reuse": bool(reuse),
+        "sim": sim.to_dict(),
+    }
     if selection != selection_mod.DEFAULT:
         identity["selection"] = selection
     if mutation != mutation_mod.DEFAULT:
@@ -224,7 +234,7 @@ def run_identity(treatment: str, envs: int, seed: int, population: int, reuse: b
     return identity
 
 
-def method_names(d: dict) -> Tuple[str, str]:
+def method_names(d: dict) -> tuple[str, str]:
     """(selection, mutation) of an identity or config dict: absent means the published ones."""
     return d.get("selection", selection_mod.DEFAULT), d.get("mutation", mutation_mod.DEFAULT)
 
@@ -236,12 +246,12 @@ class RunConfig:
     treatment: Treatment
     seed: int
     population: int
-    budget: int              # control-equivalent generations
+    budget: int  # control-equivalent generations
     reuse: bool
     sim: SimConfig
     selection: str
     mutation: str
-    checkpoint_every: Optional[int]
+    checkpoint_every: int | None
     raw: dict
 
     @property
@@ -249,22 +259,44 @@ class RunConfig:
         return self.treatment.generations(self.budget)
 
     def identity(self) -> dict:
-        return run_identity(self.treatment.name, self.treatment.envs, self.seed, self.population, self.reuse,
-                            self.sim, self.selection, self.mutation)
+        return run_identity(
+            self.treatment.name,
+            self.treatment.envs,
+            self.seed,
+            self.population,
+            self.reuse,
+            self.sim,
+            self.selection,
+            self.mutation,
+        )
 
 
-def config_bytes(identity: dict, treatment: Treatment, budget: int, checkpoint_every: int,
-                 versions: Dict[str, str]) -> bytes:
+def config_bytes(
+    identity: dict, treatment: Treatment, budget: int, checkpoint_every: int, versions: dict[str, str]
+) -> bytes:
     t = treatment
     d = {
-        "format": RUN_FORMAT, **versions,
-        "treatment": t.name, "envs": t.envs, "environments": list(t.env_names), "seed": identity["seed"],
-        "population": identity["population"], "budget_generations": budget, "generations": t.generations(budget),
-        "evaluations_per_generation": identity["population"] * len(t.simulations), "reuse": identity["reuse"],
+        "format": RUN_FORMAT,
+        **versions,
+        "treatment": t.name,
+        "envs": t.envs,
+        "environments": list(t.env_names),
+        "seed": identity["seed"],
+        "population": identity["population"],
+        "budget_generations": budget,
+        "generations": t.generations(budget),
+        "evaluations_per_generation": identity["population"] * len(t.simulations),
+        "reuse": identity["reuse"],
         "sheets": list(t.sheet_names),
-        "simulations": [{"base": t.sheet_names[s["base"]], "target": t.sheet_names[s["target"]],
-                         "env": t.env_names[s["env"]], "developmental": bool(s["developmental"])}
-                        for s in t.simulations],
+        "simulations": [
+            {
+                "base": t.sheet_names[s["base"]],
+                "target": t.sheet_names[s["target"]],
+                "env": t.env_names[s["env"]],
+                "developmental": bool(s["developmental"]),
+            }
+            for s in t.simulations
+        ],
         "sim": identity["sim"],
     }
     # written only when they are not the defaults, so a default run's files stay as they always were
@@ -293,38 +325,72 @@ def read_config(run_dir: Path) -> RunConfig:
         selection_mod.get(selection)
         mutation_mod.get(mutation)
         every = d.get("checkpoint_every")
-        return RunConfig(treatment=treatments.make_treatment(d["treatment"], d["envs"]), seed=d["seed"],
-                         population=d["population"], budget=d["budget_generations"], reuse=d["reuse"],
-                         sim=SimConfig(**d["sim"]), selection=selection, mutation=mutation,
-                         checkpoint_every=None if every is None else int(every), raw=d)
+        return RunConfig(
+            treatment=treatments.make_treatment(d["treatment"], d["envs"]),
+            seed=d["seed"],
+            population=d["population"],
+            budget=d["budget_generations"],
+            reuse=d["reuse"],
+            sim=SimConfig(**d["sim"]),
+            selection=selection,
+            mutation=mutation,
+            checkpoint_every=None if every is None else int(every),
+            raw=d,
+        )
     except (KeyError, TypeError, ValueError) as exc:
         raise RunDirError(f"{path}: not a usable devcomp run configuration ({exc!r})") from None
 
 
 # ---------------------------------------------------------------- checkpoint.npz
 
-_CHECKPOINT_ARRAYS = ("format", "identity", "generation", "genomes", "fitness", "faults", "scores", "birth",
-                      "evaluations", "simulations", "rng_state", "table", "champions")
+_CHECKPOINT_ARRAYS = (
+    "format",
+    "identity",
+    "generation",
+    "genomes",
+    "fitness",
+    "faults",
+    "scores",
+    "birth",
+    "evaluations",
+    "simulations",
+    "rng_state",
+    "table",
+    "champions",
+)
 TRAIT_PREFIX = "trait_"  # per-individual arrays a selection method or mutation operator carries
 
 
-def checkpoint_bytes(identity: dict, generation: int, arrays: Dict[str, np.ndarray], evaluations: int,
-                     simulations: int, rng_state: dict, table: np.ndarray, champions: np.ndarray,
-                     traits: Dict[str, np.ndarray]) -> bytes:
-    return npz_bytes({
-        "format": np.array(CHECKPOINT_FORMAT),
-        "identity": np.array(json.dumps(identity, sort_keys=True)),
-        "generation": np.int64(generation),
-        **{k: arrays[k] for k in ("genomes", "fitness", "faults", "scores", "birth")},
-        "evaluations": np.int64(evaluations), "simulations": np.int64(simulations),
-        "rng_state": np.array(json.dumps(rng_state, sort_keys=True)),
-        "table": table, "champions": champions,
-        **{TRAIT_PREFIX + k: v for k, v in sorted(traits.items())},
-    })
+def checkpoint_bytes(
+    identity: dict,
+    generation: int,
+    arrays: dict[str, np.ndarray],
+    evaluations: int,
+    simulations: int,
+    rng_state: dict,
+    table: np.ndarray,
+    champions: np.ndarray,
+    traits: dict[str, np.ndarray],
+) -> bytes:
+    return npz_bytes(
+        {
+            "format": np.array(CHECKPOINT_FORMAT),
+            "identity": np.array(json.dumps(identity, sort_keys=True)),
+            "generation": np.int64(generation),
+            **{k: arrays[k] for k in ("genomes", "fitness", "faults", "scores", "birth")},
+            "evaluations": np.int64(evaluations),
+            "simulations": np.int64(simulations),
+            "rng_state": np.array(json.dumps(rng_state, sort_keys=True)),
+            "table": table,
+            "champions": champions,
+            **{TRAIT_PREFIX + k: v for k, v in sorted(traits.items())},
+        }
+    )
 
 
-def read_checkpoint(path: Path, identity: dict, treatment: Treatment, population: int, table_dtype: np.dtype,
-                    trait_names: Iterable[str]) -> dict:
+def read_checkpoint(
+    path: Path, identity: dict, treatment: Treatment, population: int, table_dtype: np.dtype, trait_names: Iterable[str]
+) -> dict:
     """The checkpoint's arrays, after checking it belongs to the run of `identity` and is whole."""
     a = read_npz(path, _CHECKPOINT_ARRAYS)
 
@@ -343,18 +409,25 @@ def read_checkpoint(path: Path, identity: dict, treatment: Treatment, population
         theirs_named = dict(zip(("selection", "mutation"), method_names(theirs)), **theirs)
         ours_named = dict(zip(("selection", "mutation"), method_names(identity)), **identity)
         keys = sorted(set(theirs_named) | set(ours_named), key=str)
-        diff = "; ".join(f"{k}: {theirs_named.get(k)!r} in the checkpoint, {ours_named.get(k)!r} in this run"
-                         for k in keys if theirs_named.get(k) != ours_named.get(k))
+        diff = "; ".join(
+            f"{k}: {theirs_named.get(k)!r} in the checkpoint, {ours_named.get(k)!r} in this run"
+            for k in keys
+            if theirs_named.get(k) != ours_named.get(k)
+        )
         raise bad(f"made by a different run ({diff})")
 
     t, p = treatment, population
     n = len(t.simulations)
-    expected = {"genomes": ((p,) + t.genome_shape, "f8"), "fitness": ((p, n), "f8"),
-                "faults": ((p, n), "?"), "scores": ((p,), "f8"), "birth": ((p,), "i8")}
+    expected = {
+        "genomes": ((p,) + t.genome_shape, "f8"),
+        "fitness": ((p, n), "f8"),
+        "faults": ((p, n), "?"),
+        "scores": ((p,), "f8"),
+        "birth": ((p,), "i8"),
+    }
     for name, (shape, kind) in expected.items():
         if a[name].shape != shape or a[name].dtype != np.dtype(kind):
-            raise bad(f"{name} has shape {a[name].shape} and dtype {a[name].dtype}, "
-                      f"expected {shape} {np.dtype(kind)}")
+            raise bad(f"{name} has shape {a[name].shape} and dtype {a[name].dtype}, expected {shape} {np.dtype(kind)}")
     for name in trait_names:
         if TRAIT_PREFIX + name not in a:
             raise bad(f"no trait {name}, which this run's methods carry")
@@ -381,6 +454,7 @@ def read_checkpoint(path: Path, identity: dict, treatment: Treatment, population
 
 # ---------------------------------------------------------------- champion.npz and champions.npz
 
+
 @dataclass(frozen=True, eq=False)
 class Champion:
     """One individual with all its simulation results (what champion.npz holds)."""
@@ -388,15 +462,15 @@ class Champion:
     treatment: str
     envs: int
     sheet_names: tuple
-    genome: np.ndarray        # (S, 5, 8)
-    simulations: np.ndarray   # SIMULATION_DTYPE: what fitness[j] is
-    fitness: np.ndarray       # (n,) per simulation
-    faults: np.ndarray        # (n,) bool
-    score: float              # mean of fitness
-    env_fitness: np.ndarray   # (E,) non-developmental fitness per environment
-    dev_fitness: np.ndarray   # (E,) developing simulation per environment, NaN without development
+    genome: np.ndarray  # (S, 5, 8)
+    simulations: np.ndarray  # SIMULATION_DTYPE: what fitness[j] is
+    fitness: np.ndarray  # (n,) per simulation
+    faults: np.ndarray  # (n,) bool
+    score: float  # mean of fitness
+    env_fitness: np.ndarray  # (E,) non-developmental fitness per environment
+    dev_fitness: np.ndarray  # (E,) developing simulation per environment, NaN without development
     compression: float
-    generation: int           # the generation it was born in
+    generation: int  # the generation it was born in
 
     @property
     def min_fitness(self) -> float:
@@ -404,16 +478,39 @@ class Champion:
         return float(self.env_fitness.min())
 
 
-_CHAMPION_ARRAYS = ("treatment", "envs", "sheet_names", "genome", "simulations", "fitness", "faults", "score",
-                    "env_fitness", "dev_fitness", "compression", "generation")
+_CHAMPION_ARRAYS = (
+    "treatment",
+    "envs",
+    "sheet_names",
+    "genome",
+    "simulations",
+    "fitness",
+    "faults",
+    "score",
+    "env_fitness",
+    "dev_fitness",
+    "compression",
+    "generation",
+)
 
 
 def champion_bytes(c: Champion) -> bytes:
-    return npz_bytes({"treatment": np.array(c.treatment), "envs": np.int64(c.envs),
-                      "sheet_names": np.array(c.sheet_names), "genome": c.genome, "simulations": c.simulations,
-                      "fitness": c.fitness, "faults": c.faults, "score": np.float64(c.score),
-                      "env_fitness": c.env_fitness, "dev_fitness": c.dev_fitness,
-                      "compression": np.float64(c.compression), "generation": np.int64(c.generation)})
+    return npz_bytes(
+        {
+            "treatment": np.array(c.treatment),
+            "envs": np.int64(c.envs),
+            "sheet_names": np.array(c.sheet_names),
+            "genome": c.genome,
+            "simulations": c.simulations,
+            "fitness": c.fitness,
+            "faults": c.faults,
+            "score": np.float64(c.score),
+            "env_fitness": c.env_fitness,
+            "dev_fitness": c.dev_fitness,
+            "compression": np.float64(c.compression),
+            "generation": np.int64(c.generation),
+        }
+    )
 
 
 def read_champion(run_dir) -> Champion:
@@ -422,11 +519,20 @@ def read_champion(run_dir) -> Champion:
     a = read_npz(path, _CHAMPION_ARRAYS)
     if a["simulations"].dtype != SIMULATION_DTYPE:
         raise RunDirError(f"{path}: simulations have dtype {a['simulations'].dtype}")
-    return Champion(treatment=str(a["treatment"]), envs=int(a["envs"]),
-                    sheet_names=tuple(str(s) for s in a["sheet_names"]), genome=a["genome"],
-                    simulations=a["simulations"], fitness=a["fitness"], faults=a["faults"],
-                    score=float(a["score"]), env_fitness=a["env_fitness"], dev_fitness=a["dev_fitness"],
-                    compression=float(a["compression"]), generation=int(a["generation"]))
+    return Champion(
+        treatment=str(a["treatment"]),
+        envs=int(a["envs"]),
+        sheet_names=tuple(str(s) for s in a["sheet_names"]),
+        genome=a["genome"],
+        simulations=a["simulations"],
+        fitness=a["fitness"],
+        faults=a["faults"],
+        score=float(a["score"]),
+        env_fitness=a["env_fitness"],
+        dev_fitness=a["dev_fitness"],
+        compression=float(a["compression"]),
+        generation=int(a["generation"]),
+    )
 
 
 def champions_bytes(genomes: np.ndarray) -> bytes:
@@ -437,7 +543,9 @@ def read_champions(run_dir) -> np.ndarray:
     """(generations, S, 5, 8): every generation's champion genome (champions.npz)."""
     return read_npz(Path(run_dir) / CHAMPIONS, ["genomes"])["genomes"]
 
+
 # ---------------------------------------------------------------- one writer per run directory
+
 
 def _temporaries(run_dir: Path) -> list:
     """Temporaries of result files left by a killed writer (any pid, and the old fixed names)."""
@@ -457,9 +565,9 @@ class RunLock:
 
     def __init__(self, run_dir):
         self.run_dir = Path(run_dir)
-        self.fd: Optional[int] = None
+        self.fd: int | None = None
 
-    def __enter__(self) -> "RunLock":
+    def __enter__(self) -> RunLock:
         d, path = self.run_dir, self.run_dir / LOCK
         self.made_dirs = [p for p in [d, *d.parents] if not p.exists()]  # deepest first
         for _ in range(100):
@@ -485,8 +593,9 @@ class RunLock:
             except OSError as exc:
                 os.close(fd)
                 if exc.errno in (errno.EWOULDBLOCK, errno.EAGAIN):
-                    raise RunDirError(f"another process{_holder(path)} is writing {d}: wait for it to "
-                                      f"end, or stop it, and try again") from None
+                    raise RunDirError(
+                        f"another process{_holder(path)} is writing {d}: wait for it to end, or stop it, and try again"
+                    ) from None
                 raise WriteError(path, exc, "lock") from None
             # the previous holder may have removed the file after we opened it: then ours is no lock
             try:
@@ -541,7 +650,8 @@ def _holder(path: Path) -> str:
 
 # ---------------------------------------------------------------- memory
 
-def physical_memory() -> Optional[int]:
+
+def physical_memory() -> int | None:
     try:
         return os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
     except (ValueError, OSError):
@@ -574,5 +684,7 @@ def check_memory(population: int, sheets: int, simulations: int, generations: in
     """ValueError when the run could not fit in this machine's memory at all."""
     needed, total = memory_needed(population, sheets, simulations, generations), physical_memory()
     if total is not None and needed > total:
-        raise ValueError(f"population {population} over {generations} generations needs about "
-                         f"{_size(needed)} of memory, more than this machine's {_size(total)}")
+        raise ValueError(
+            f"population {population} over {generations} generations needs about "
+            f"{_size(needed)} of memory, more than this machine's {_size(total)}"
+        )

@@ -15,6 +15,7 @@ published method is `truncation`; the others test what the paper left open
 
 Randomness comes only from the run's generator, passed in.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -28,10 +29,10 @@ from .registry import Registry
 class Pool(NamedTuple):
     """The individuals selection chooses among (old parents first, then children)."""
 
-    scores: np.ndarray      # (n,) mean over all the individual's simulations
+    scores: np.ndarray  # (n,) mean over all the individual's simulations
     env_scores: np.ndarray  # (n, E) mean of its simulations in each environment
-    origin: np.ndarray      # (n,) generation its lineage began (a fresh draw starts one)
-    generation: int         # the generation being completed
+    origin: np.ndarray  # (n,) generation its lineage began (a fresh draw starts one)
+    generation: int  # the generation being completed
 
     @property
     def age(self) -> np.ndarray:
@@ -49,7 +50,7 @@ class Selection:
 
     name: str
     description: str = ""
-    newcomers: int = 0     # fresh random individuals added to each generation's children
+    newcomers: int = 0  # fresh random individuals added to each generation's children
     uses_rng: bool = False
 
     def objective(self, pool: Pool) -> np.ndarray:
@@ -111,7 +112,7 @@ class AgeFitnessPareto(Selection):
             if len(order) + len(front) <= mu:
                 order.extend(front)
             else:
-                order.extend(front[_descending(pool.scores[front])][:mu - len(order)])
+                order.extend(front[_descending(pool.scores[front])][: mu - len(order)])
             if len(order) == mu:
                 break
         return np.array(order, dtype=np.int64)
@@ -123,7 +124,7 @@ def pareto_fronts(age: np.ndarray, score: np.ndarray) -> list:
     older_or_equal = age[:, None] <= age[None, :]
     not_worse = score[:, None] >= score[None, :]
     strictly = (age[:, None] < age[None, :]) | (score[:, None] > score[None, :])
-    dominates = older_or_equal & not_worse & strictly       # [a, b]: a dominates b
+    dominates = older_or_equal & not_worse & strictly  # [a, b]: a dominates b
     dominated_by = dominates.sum(axis=0)
     fronts, left = [], np.ones(len(age), dtype=bool)
     while left.any():
@@ -141,5 +142,6 @@ DEFAULT = "truncation"
 register(Selection("truncation", "(mu + lambda) truncation on the mean score: the published GA"))
 register(WorstEnvironment("worst-env", "truncation on the worst environment's score"))
 register(Lexicase("lexicase", "epsilon-lexicase survival over environments (La Cava et al. 2016)"))
-register(AgeFitnessPareto("afpo", "age-fitness Pareto optimisation, one newcomer per generation "
-                                  "(Schmidt and Lipson 2011)"))
+register(
+    AgeFitnessPareto("afpo", "age-fitness Pareto optimisation, one newcomer per generation (Schmidt and Lipson 2011)")
+)

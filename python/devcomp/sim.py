@@ -9,13 +9,14 @@ float16/32/64, any memory order); anything else (complex, bool, strings, an
 environment or thread count beyond the core's range) is a ValueError naming the
 argument, and for arrays the index and value.
 """
+
 from __future__ import annotations
 
 import dataclasses
 import math
 import os
 from dataclasses import dataclass
-from typing import NamedTuple, Optional
+from typing import NamedTuple
 
 import numpy as np
 
@@ -56,8 +57,7 @@ class Environment(NamedTuple):
 
 #: The four light environments, in the order E = 1..4 uses them.
 ENVIRONMENTS = tuple(
-    Environment(i, name, tuple(centre), tuple(size))
-    for i, (name, centre, size) in enumerate(_core.ENVIRONMENTS)
+    Environment(i, name, tuple(centre), tuple(size)) for i, (name, centre, size) in enumerate(_core.ENVIRONMENTS)
 )
 
 
@@ -104,15 +104,15 @@ class SimConfig:
     motor_speed: float = _NATIVE_DEFAULTS.motor_speed
     motor_force: float = _NATIVE_DEFAULTS.motor_force
     touch: str = "binary"
-    light_clip: Optional[float] = None
+    light_clip: float | None = None
     slip: float = _NATIVE_DEFAULTS.slip
     max_contacts: int = _NATIVE_DEFAULTS.max_contacts
     max_extent: float = _NATIVE_DEFAULTS.max_extent
     fault_fitness: float = _NATIVE_DEFAULTS.fault_fitness
     schedule: str = "linear"
-    onset: Optional[float] = None
-    steepness: Optional[float] = None
-    exponent: Optional[float] = None
+    onset: float | None = None
+    steepness: float | None = None
+    exponent: float | None = None
 
     def __post_init__(self):
         if self.touch not in _TOUCH_ENCODINGS:
@@ -134,7 +134,7 @@ class SimConfig:
         # Everything else is checked by the core, which names the field.
         self._native()
 
-    def _native(self) -> "_core.SimConfig":
+    def _native(self) -> _core.SimConfig:
         native = _core.SimConfig()
         for field in dataclasses.fields(self):
             value = getattr(self, field.name)
@@ -168,25 +168,25 @@ class Evaluation(NamedTuple):
     """One simulation's outcome. The per-step arrays are None unless record=True."""
 
     fitness: float
-    fault: Optional[str]
-    light: Optional[np.ndarray] = None          # (T,)
-    touch: Optional[np.ndarray] = None          # (T, 4)
-    position: Optional[np.ndarray] = None       # (T, 3) torso centre at sensing time
-    joint_angles: Optional[np.ndarray] = None   # (T, 8)
-    motors: Optional[np.ndarray] = None         # (T, 8)
-    body_positions: Optional[np.ndarray] = None     # (T, 10, 3) bodies 0-8 and the light box
-    body_quaternions: Optional[np.ndarray] = None   # (T, 10, 4) (w, x, y, z), ODE's order
+    fault: str | None
+    light: np.ndarray | None = None  # (T,)
+    touch: np.ndarray | None = None  # (T, 4)
+    position: np.ndarray | None = None  # (T, 3) torso centre at sensing time
+    joint_angles: np.ndarray | None = None  # (T, 8)
+    motors: np.ndarray | None = None  # (T, 8)
+    body_positions: np.ndarray | None = None  # (T, 10, 3) bodies 0-8 and the light box
+    body_quaternions: np.ndarray | None = None  # (T, 10, 4) (w, x, y, z), ODE's order
 
 
 class BatchResult(NamedTuple):
     fitness: np.ndarray  # (N,) float64
-    faults: np.ndarray   # (N,) bool
+    faults: np.ndarray  # (N,) bool
 
 
 _DEFAULT_CONFIG = SimConfig()
 
 
-def _native_config(config: Optional[SimConfig]) -> "_core.SimConfig":
+def _native_config(config: SimConfig | None) -> _core.SimConfig:
     if config is None:
         config = _DEFAULT_CONFIG
     if not isinstance(config, SimConfig):
@@ -234,7 +234,7 @@ def _matrix(name: str, value) -> np.ndarray:
     return array
 
 
-def _stack(name: str, value, n: Optional[int] = None) -> np.ndarray:
+def _stack(name: str, value, n: int | None = None) -> np.ndarray:
     """A stack of weight matrices, (N, 5, 8); `n` fixes N when given."""
     expected = f"({'N' if n is None else n}, {WEIGHT_SHAPE[0]}, {WEIGHT_SHAPE[1]})"
     array = _as_float64(name, value, expected)
@@ -300,8 +300,9 @@ def default_threads() -> int:
         return os.cpu_count() or 1
 
 
-def evaluate(base, target=None, env: int = 0, config: Optional[SimConfig] = None,
-             record: bool = False, timing=None) -> Evaluation:
+def evaluate(
+    base, target=None, env: int = 0, config: SimConfig | None = None, record: bool = False, timing=None
+) -> Evaluation:
     """Simulate one robot for `config.steps` steps in environment `env`.
 
     `base` and `target` are 5x8 weight matrices, W[i, o] from sensor neuron i to
@@ -313,13 +314,15 @@ def evaluate(base, target=None, env: int = 0, config: Optional[SimConfig] = None
     base = _matrix("base", base)
     target = base if target is None else _matrix("target", target)
     timing = None if timing is None else _matrix("timing", timing)
-    fitness, fault, arrays = _core.evaluate(base, target, _env_index(env), _native_config(config),
-                                            _flag("record", record), timing)
+    fitness, fault, arrays = _core.evaluate(
+        base, target, _env_index(env), _native_config(config), _flag("record", record), timing
+    )
     return Evaluation(fitness, fault, **(arrays or {}))
 
 
-def evaluate_batch(bases, targets=None, envs=0, config: Optional[SimConfig] = None,
-                   threads: Optional[int] = None, timings=None) -> BatchResult:
+def evaluate_batch(
+    bases, targets=None, envs=0, config: SimConfig | None = None, threads: int | None = None, timings=None
+) -> BatchResult:
     """Run N simulations in one native call on `threads` threads (None: every core).
 
     `bases`, `targets`: (N, 5, 8); `envs`: an int or (N,) ints; `timings`: (N, 5, 8)
@@ -331,12 +334,13 @@ def evaluate_batch(bases, targets=None, envs=0, config: Optional[SimConfig] = No
     targets = bases if targets is None else _stack("targets", targets, n)
     timings = None if timings is None else _stack("timings", timings, n)
     envs = _env_indices(envs, n)
-    fitness, faults = _core.evaluate_batch(bases, targets, envs, _native_config(config), _thread_count(threads),
-                                           timings)
+    fitness, faults = _core.evaluate_batch(
+        bases, targets, envs, _native_config(config), _thread_count(threads), timings
+    )
     return BatchResult(fitness, faults)
 
 
-def weight_schedule(base, target=None, config: Optional[SimConfig] = None, timing=None) -> np.ndarray:
+def weight_schedule(base, target=None, config: SimConfig | None = None, timing=None) -> np.ndarray:
     """The weights of every step, (T, 5, 8), as the core computes them in a simulation.
 
     Arguments as for `evaluate`. Row t is W(t): row 0 equals `base` and row T-1

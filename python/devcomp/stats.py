@@ -4,11 +4,13 @@ Fitness is heavy tailed (1/d^2 is unbounded), so everything here is built on
 medians and ranks; means appear only where the paper used them (compression).
 Every bootstrap takes an explicit numpy Generator, so a report is deterministic.
 """
+
 from __future__ import annotations
 
 import itertools
 import warnings
-from typing import Dict, List, NamedTuple, Sequence
+from collections.abc import Sequence
+from typing import NamedTuple
 
 import numpy as np
 from scipy import stats as _scipy
@@ -18,7 +20,7 @@ CONFIDENCE = 0.95
 
 class Estimate(NamedTuple):
     value: float
-    low: float    # 95% bootstrap percentile interval; NaN with fewer than 2 values
+    low: float  # 95% bootstrap percentile interval; NaN with fewer than 2 values
     high: float
     n: int
 
@@ -33,9 +35,17 @@ def _bootstrap(data: np.ndarray, statistic, rng: np.random.Generator, resamples:
     with warnings.catch_warnings():
         # a constant sample gives a degenerate (zero-width) interval; that is the right answer
         warnings.simplefilter("ignore", getattr(_scipy, "DegenerateDataWarning", RuntimeWarning))
-        result = _scipy.bootstrap((data,), statistic, n_resamples=resamples, axis=0, vectorized=True,
-                                  confidence_level=CONFIDENCE, method="percentile", rng=rng,
-                                  batch=max(1, min(resamples, 2_000_000 // max(1, data.size))))
+        result = _scipy.bootstrap(
+            (data,),
+            statistic,
+            n_resamples=resamples,
+            axis=0,
+            vectorized=True,
+            confidence_level=CONFIDENCE,
+            method="percentile",
+            rng=rng,
+            batch=max(1, min(resamples, 2_000_000 // max(1, data.size))),
+        )
     return result.confidence_interval.low, result.confidence_interval.high
 
 
@@ -62,13 +72,12 @@ def median_ci(values: Sequence[float], rng: np.random.Generator, resamples: int 
 
 
 class Band(NamedTuple):
-    centre: np.ndarray   # (points,)
+    centre: np.ndarray  # (points,)
     low: np.ndarray
     high: np.ndarray
 
 
-def band(curves: np.ndarray, rng: np.random.Generator, statistic: str = "median",
-         resamples: int = 2000) -> Band:
+def band(curves: np.ndarray, rng: np.random.Generator, statistic: str = "median", resamples: int = 2000) -> Band:
     """Per point, the median (or mean) over runs of `curves` (runs, points) with a 95% bootstrap band."""
     curves = np.asarray(curves, dtype=float)
     fn = {"median": _median, "mean": _mean}[statistic]
@@ -93,11 +102,11 @@ class Comparison(NamedTuple):
     n_b: int
     median_a: float
     median_b: float
-    u: float               # U of a: pairs (x in a, y in b) with x > y, ties counting 1/2
-    p: float               # two-sided, uncorrected
-    p_bonferroni: float    # p times the number of comparisons in its family, at most 1
+    u: float  # U of a: pairs (x in a, y in b) with x > y, ties counting 1/2
+    p: float  # two-sided, uncorrected
+    p_bonferroni: float  # p times the number of comparisons in its family, at most 1
     common_language: float  # U / (n_a n_b): the chance a value of a beats one of b (ties 1/2)
-    rank_biserial: float   # 2 CL - 1, in [-1, 1]; positive when a tends to be larger
+    rank_biserial: float  # 2 CL - 1, in [-1, 1]; positive when a tends to be larger
 
 
 def mann_whitney(a: Sequence[float], b: Sequence[float]) -> tuple:
@@ -106,7 +115,7 @@ def mann_whitney(a: Sequence[float], b: Sequence[float]) -> tuple:
     return float(result.statistic), float(result.pvalue)
 
 
-def pairwise(samples: Dict[str, Sequence[float]], order: Sequence[str]) -> List[Comparison]:
+def pairwise(samples: dict[str, Sequence[float]], order: Sequence[str]) -> list[Comparison]:
     """Every pair of the samples (in `order`), Bonferroni-corrected over the pairs compared.
 
     Samples with fewer than 2 values are left out of the family (no test is possible).
@@ -119,16 +128,29 @@ def pairwise(samples: Dict[str, Sequence[float]], order: Sequence[str]) -> List[
         x, y = np.asarray(samples[a], float), np.asarray(samples[b], float)
         u, p = mann_whitney(x, y)
         cl = u / (len(x) * len(y))
-        out.append(Comparison(a, b, len(x), len(y), float(np.median(x)), float(np.median(y)), u, p,
-                              min(1.0, p * family), cl, 2 * cl - 1))
+        out.append(
+            Comparison(
+                a,
+                b,
+                len(x),
+                len(y),
+                float(np.median(x)),
+                float(np.median(y)),
+                u,
+                p,
+                min(1.0, p * family),
+                cl,
+                2 * cl - 1,
+            )
+        )
     return out
 
 
 class Limits(NamedTuple):
     low: float
     high: float
-    below: int   # values under `low` (including non-positive values on a log axis)
-    above: int   # values over `high`
+    below: int  # values under `low` (including non-positive values on a log axis)
+    above: int  # values over `high`
     largest: float
 
 
@@ -157,5 +179,5 @@ def robust_limits(values, log: bool = True, fence: float = 3.0) -> Limits:
     above = int(np.sum(t > high))
     low, high = low - pad, high + pad
     if log:
-        low, high = 10 ** low, 10 ** high
+        low, high = 10**low, 10**high
     return Limits(float(low), float(high), below, above, float(v.max()))

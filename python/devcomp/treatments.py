@@ -15,23 +15,23 @@ each simulation reads.
 
 See docs/extending.md, docs/evolution.md and shared/spec/evolution.md sections 1-3.
 """
+
 from __future__ import annotations
 
 import importlib
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field, replace
-from functools import cached_property, lru_cache
-from typing import Callable, Dict, Iterable, List, Sequence, Tuple
+from functools import cache, cached_property
 
 import numpy as np
 
 from .sim import ENVIRONMENTS, WEIGHT_SHAPE, SimConfig
 
 #: numpy dtype of one row of a treatment's simulation table.
-SIMULATION_DTYPE = np.dtype([("base", np.int64), ("target", np.int64), ("env", np.int64),
-                             ("developmental", np.bool_)])
+SIMULATION_DTYPE = np.dtype([("base", np.int64), ("target", np.int64), ("env", np.int64), ("developmental", np.bool_)])
 
 #: layout(env_names) -> (sheet names, rows of (base, target, env, developmental[, timing sheet]))
-Layout = Callable[[Tuple[str, ...]], Tuple[Sequence[str], Sequence[tuple]]]
+Layout = Callable[[tuple[str, ...]], tuple[Sequence[str], Sequence[tuple]]]
 
 
 @dataclass(frozen=True)
@@ -41,12 +41,12 @@ class TreatmentSpec:
     name: str
     layout: Layout
     label: str
-    colour: str                      # matplotlib colour of its curves, boxes and table rows
-    order: int = 100                 # reports list treatments by (order, name)
-    heredity: bool = True            # False: each generation's children are fresh draws (random search)
-    selection: str = "truncation"    # default selection method (devcomp.selection)
-    mutation: str = "published"      # default mutation operator (devcomp.mutation)
-    sim: Dict[str, object] = field(default_factory=dict)  # SimConfig fields it fixes (a schedule)
+    colour: str  # matplotlib colour of its curves, boxes and table rows
+    order: int = 100  # reports list treatments by (order, name)
+    heredity: bool = True  # False: each generation's children are fresh draws (random search)
+    selection: str = "truncation"  # default selection method (devcomp.selection)
+    mutation: str = "published"  # default mutation operator (devcomp.mutation)
+    sim: dict[str, object] = field(default_factory=dict)  # SimConfig fields it fixes (a schedule)
     description: str = ""
 
     @property
@@ -55,7 +55,7 @@ class TreatmentSpec:
         return self.layout.__module__
 
 
-_REGISTRY: Dict[str, TreatmentSpec] = {}
+_REGISTRY: dict[str, TreatmentSpec] = {}
 
 
 def register(spec: TreatmentSpec) -> TreatmentSpec:
@@ -67,6 +67,7 @@ def register(spec: TreatmentSpec) -> TreatmentSpec:
     if old is not None and (old.module, old.layout.__qualname__) != (spec.module, spec.layout.__qualname__):
         raise ValueError(f"a treatment named {spec.name!r} is already registered (from {old.module})")
     from . import mutation, selection
+
     selection.get(spec.selection)
     mutation.get(spec.mutation)
     _REGISTRY[spec.name] = spec
@@ -80,7 +81,7 @@ def unregister(name: str) -> None:
     _build.cache_clear()
 
 
-def names() -> Tuple[str, ...]:
+def names() -> tuple[str, ...]:
     """Registered treatment names in report order."""
     return tuple(s.name for s in sorted(_REGISTRY.values(), key=lambda s: (s.order, s.name)))
 
@@ -101,7 +102,7 @@ def import_modules(modules: Iterable[str]) -> None:
             raise ValueError(f"cannot import {module!r}, which defines a treatment of this run: {exc}") from None
 
 
-def plugin_modules(treatment_names: Iterable[str]) -> List[str]:
+def plugin_modules(treatment_names: Iterable[str]) -> list[str]:
     """The modules outside devcomp that the named treatments come from (none for the built-ins)."""
     found = {spec(n).module for n in treatment_names}
     return sorted(m for m in found if m != __name__ and not m.startswith("devcomp."))
@@ -118,7 +119,7 @@ class Treatment:
 
     name: str
     envs: int
-    sheet_names: Tuple[str, ...]
+    sheet_names: tuple[str, ...]
     simulations: np.ndarray  # SIMULATION_DTYPE, one row per simulation of one individual
     spec: TreatmentSpec
     timing_sheet: np.ndarray  # (n_simulations,) the sheet of per-synapse onsets each reads, -1 none
@@ -144,7 +145,7 @@ class Treatment:
         return bool(self.simulations["developmental"].any())
 
     @property
-    def env_names(self) -> Tuple[str, ...]:
+    def env_names(self) -> tuple[str, ...]:
         return tuple(ENVIRONMENTS[e].name for e in range(self.envs))
 
     @cached_property
@@ -199,8 +200,12 @@ class Treatment:
         """What `devcomp.evaluate` takes to re-run simulation j of `genome` exactly as the run did."""
         sim = self.simulations[j]
         developing = bool(sim["developmental"])
-        args = {"base": genome[sim["base"]], "target": genome[sim["target"]], "env": int(sim["env"]),
-                "config": config if developing else static_config(config)}
+        args = {
+            "base": genome[sim["base"]],
+            "target": genome[sim["target"]],
+            "env": int(sim["env"]),
+            "config": config if developing else static_config(config),
+        }
         if developing and self.timing_sheet[j] >= 0:
             args["timing"] = self.onsets(genome[None], 0, j)
         return args
@@ -244,13 +249,19 @@ class Treatment:
 def static_config(config: SimConfig) -> SimConfig:
     """The simulator of a treatment's static simulations: the published linear schedule (a*w + b*w),
     so the fitness every treatment reports is computed the same way whatever its developing ones use."""
-    return config if config.schedule == "linear" else \
-        replace(config, schedule="linear", onset=None, steepness=None, exponent=None)
+    return (
+        config
+        if config.schedule == "linear"
+        else replace(config, schedule="linear", onset=None, steepness=None, exponent=None)
+    )
 
 
 def check_envs(envs) -> int:
-    if isinstance(envs, (bool, np.bool_)) or not isinstance(envs, (int, np.integer)) \
-            or not 1 <= envs <= len(ENVIRONMENTS):
+    if (
+        isinstance(envs, (bool, np.bool_))
+        or not isinstance(envs, (int, np.integer))
+        or not 1 <= envs <= len(ENVIRONMENTS)
+    ):
         raise ValueError(f"envs must be an integer from 1 to {len(ENVIRONMENTS)}, got {envs!r}")
     return int(envs)
 
@@ -260,7 +271,7 @@ def make_treatment(name: str, envs: int) -> Treatment:
     return _build(spec(name).name, check_envs(envs))
 
 
-@lru_cache(maxsize=None)
+@cache
 def _build(name: str, envs: int) -> Treatment:
     s = spec(name)
     env_names = tuple(ENVIRONMENTS[e].name for e in range(envs))
@@ -273,18 +284,32 @@ def _build(name: str, envs: int) -> Treatment:
     timed = SimConfig(**s.sim).schedule == "timed" if s.sim else False
     developing = simulations["developmental"]
     has_timing = timing[developing] >= 0
-    if timed != bool(has_timing.any()) or not (has_timing.all() or not has_timing.any()) \
-            or np.any(timing[~developing] >= 0) or np.any(timing >= len(sheet_names)):
-        raise ValueError(f"treatment {name!r} at E={envs}: a treatment with schedule 'timed' gives every "
-                         "developing simulation a timing sheet, and only then")
-    return Treatment(name=name, envs=envs, sheet_names=sheet_names, simulations=_readonly(simulations), spec=s,
-                     timing_sheet=_readonly(timing))
+    if (
+        timed != bool(has_timing.any())
+        or not (has_timing.all() or not has_timing.any())
+        or np.any(timing[~developing] >= 0)
+        or np.any(timing >= len(sheet_names))
+    ):
+        raise ValueError(
+            f"treatment {name!r} at E={envs}: a treatment with schedule 'timed' gives every "
+            "developing simulation a timing sheet, and only then"
+        )
+    return Treatment(
+        name=name,
+        envs=envs,
+        sheet_names=sheet_names,
+        simulations=_readonly(simulations),
+        spec=s,
+        timing_sheet=_readonly(timing),
+    )
 
 
 def _check_layout(name: str, envs: int, sheet_names: tuple, simulations: np.ndarray) -> None:
     """A layout must give every environment one static simulation and the same number of simulations."""
+
     def bad(problem: str):
         return ValueError(f"treatment {name!r} at E={envs}: {problem}")
+
     if not sheet_names or len(set(sheet_names)) != len(sheet_names):
         raise bad(f"sheet names must be distinct and non-empty, got {sheet_names}")
     if len(simulations) == 0:
@@ -304,35 +329,82 @@ def _check_layout(name: str, envs: int, sheet_names: tuple, simulations: np.ndar
 
 # ---------------------------------------------------------------- the paper's four
 
+
 def _single(env_names):
     return ("W",), [(0, 0, e, False) for e in range(len(env_names))]
 
 
 def _dc(env_names):
     # sheet 0 = base W0, sheet 1+e = target We
-    return (("W0",) + tuple(f"W_{n}" for n in env_names),
-            [row for e in range(len(env_names)) for row in ((0, 1 + e, e, True), (0, 0, e, False))])
+    return (
+        ("W0",) + tuple(f"W_{n}" for n in env_names),
+        [row for e in range(len(env_names)) for row in ((0, 1 + e, e, True), (0, 0, e, False))],
+    )
 
 
 def _reverse_dc(env_names):
     # sheets 0..E-1 = bases Be, sheet E = the shared target T (the final network)
     E = len(env_names)
-    return (tuple(f"B_{n}" for n in env_names) + ("T",),
-            [row for e in range(E) for row in ((e, E, e, True), (E, E, e, False))])
+    return (
+        tuple(f"B_{n}" for n in env_names) + ("T",),
+        [row for e in range(E) for row in ((e, E, e, True), (E, E, e, False))],
+    )
 
 
-register(TreatmentSpec("dc", _dc, "DC", "#1b6ac9", order=10,
-                       description="developmental compression: base W0 develops toward a target We per environment"))
-register(TreatmentSpec("reverse-dc", _reverse_dc, "reverse DC", "#8a3ab9", order=20,
-                       description="one base per environment develops toward one shared target T"))
-register(TreatmentSpec("control", _single, "control", "#d9541e", order=30,
-                       description="one weight matrix, one static simulation per environment"))
-register(TreatmentSpec("random", _single, "random", "#6f6f6f", order=40, heredity=False,
-                       description="control without heredity: every generation's children are fresh draws"))
-register(TreatmentSpec("dc-base-mutation", _dc, "DC, base-only mutation", "#4fa3e0", order=15,
-                       mutation="base-only",
-                       description="DC as the published code at its last commit ran it: mutation changes "
-                                   "only W0, the targets keep their random initial values"))
+register(
+    TreatmentSpec(
+        "dc",
+        _dc,
+        "DC",
+        "#1b6ac9",
+        order=10,
+        description="developmental compression: base W0 develops toward a target We per environment",
+    )
+)
+register(
+    TreatmentSpec(
+        "reverse-dc",
+        _reverse_dc,
+        "reverse DC",
+        "#8a3ab9",
+        order=20,
+        description="one base per environment develops toward one shared target T",
+    )
+)
+register(
+    TreatmentSpec(
+        "control",
+        _single,
+        "control",
+        "#d9541e",
+        order=30,
+        description="one weight matrix, one static simulation per environment",
+    )
+)
+register(
+    TreatmentSpec(
+        "random",
+        _single,
+        "random",
+        "#6f6f6f",
+        order=40,
+        heredity=False,
+        description="control without heredity: every generation's children are fresh draws",
+    )
+)
+register(
+    TreatmentSpec(
+        "dc-base-mutation",
+        _dc,
+        "DC, base-only mutation",
+        "#4fa3e0",
+        order=15,
+        mutation="base-only",
+        description="DC as the published code at its last commit ran it: mutation changes "
+        "only W0, the targets keep their random initial values",
+    )
+)
+
 
 def _dc_timed(env_names):
     # sheets: W0, a target We and an onset sheet O_e per environment (docs/evolution.md)
@@ -342,17 +414,50 @@ def _dc_timed(env_names):
 
 
 # Developmental programs beyond the straight line (the paper's Discussion; docs/results/schedules.md)
-register(TreatmentSpec("dc-step", _dc, "DC, step at 1/2", "#0b3d91", order=11, sim={"schedule": "step", "onset": 0.5},
-                       description="DC whose weights switch from W0 to We halfway through"))
-register(TreatmentSpec("dc-sigmoid", _dc, "DC, sigmoid", "#2f8fd8", order=12,
-                       sim={"schedule": "sigmoid", "onset": 0.5, "steepness": 10.0},
-                       description="DC along a logistic ramp centred halfway, steepness 10"))
-register(TreatmentSpec("dc-power", _dc, "DC, late (power 2)", "#5b5bd6", order=13,
-                       sim={"schedule": "power", "exponent": 2.0},
-                       description="DC along w0 + (we - w0) (t / (T-1))^2: late development"))
-register(TreatmentSpec("dc-timed", _dc_timed, "DC, evolved per-synapse timing", "#00a6a6", order=14,
-                       sim={"schedule": "timed"},
-                       description="DC where each synapse steps from W0 to We at its own evolved onset"))
+register(
+    TreatmentSpec(
+        "dc-step",
+        _dc,
+        "DC, step at 1/2",
+        "#0b3d91",
+        order=11,
+        sim={"schedule": "step", "onset": 0.5},
+        description="DC whose weights switch from W0 to We halfway through",
+    )
+)
+register(
+    TreatmentSpec(
+        "dc-sigmoid",
+        _dc,
+        "DC, sigmoid",
+        "#2f8fd8",
+        order=12,
+        sim={"schedule": "sigmoid", "onset": 0.5, "steepness": 10.0},
+        description="DC along a logistic ramp centred halfway, steepness 10",
+    )
+)
+register(
+    TreatmentSpec(
+        "dc-power",
+        _dc,
+        "DC, late (power 2)",
+        "#5b5bd6",
+        order=13,
+        sim={"schedule": "power", "exponent": 2.0},
+        description="DC along w0 + (we - w0) (t / (T-1))^2: late development",
+    )
+)
+register(
+    TreatmentSpec(
+        "dc-timed",
+        _dc_timed,
+        "DC, evolved per-synapse timing",
+        "#00a6a6",
+        order=14,
+        sim={"schedule": "timed"},
+        description="DC where each synapse steps from W0 to We at its own evolved onset",
+    )
+)
 
 #: The paper's four treatments (every registered one: `names()`).
 TREATMENTS = ("control", "dc", "random", "reverse-dc")

@@ -10,11 +10,11 @@ display and a loop of plots leaks no global state. In a notebook:
     viz.trajectory_plot(w, env=[0, 1])        # both environments, top down
     viz.timeseries_plot(w, env=0); viz.animate(w, "walk.gif", env=0)
 """
+
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 from matplotlib import animation
@@ -23,18 +23,44 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-from .sim import (CAPSULE_LENGTH, CAPSULE_RADIUS, ENVIRONMENTS, HINGE_BODIES, TORSO_SIZE, TOUCH_BODIES,
-                  Environment, Evaluation, SimConfig, evaluate)
+from .sim import (
+    CAPSULE_LENGTH,
+    CAPSULE_RADIUS,
+    ENVIRONMENTS,
+    HINGE_BODIES,
+    TORSO_SIZE,
+    TOUCH_BODIES,
+    Environment,
+    Evaluation,
+    SimConfig,
+    evaluate,
+)
 
-__all__ = ["TORSO_SIZE", "CAPSULE_RADIUS", "CAPSULE_LENGTH", "LEGS", "JOINT_NAMES", "TOUCH_NAMES",
-           "rotation_matrices", "capsule_ends", "environment_of", "record", "trajectory_plot",
-           "timeseries_plot", "pose_plot", "animate", "animation_frames", "can_write_mp4"]
+__all__ = [
+    "TORSO_SIZE",
+    "CAPSULE_RADIUS",
+    "CAPSULE_LENGTH",
+    "LEGS",
+    "JOINT_NAMES",
+    "TOUCH_NAMES",
+    "rotation_matrices",
+    "capsule_ends",
+    "environment_of",
+    "record",
+    "trajectory_plot",
+    "timeseries_plot",
+    "pose_plot",
+    "animate",
+    "animation_frames",
+    "can_write_mp4",
+]
 
 #: The four legs in sensor order: (name, upper-leg body, lower-leg body). Leg k
 #: carries touch sensor k and the hinges 2k (hip) and 2k+1 (knee); the bodies
 #: come from the core's hinge table.
-LEGS = tuple((name, HINGE_BODIES[2 * k][1], HINGE_BODIES[2 * k + 1][1])
-             for k, name in enumerate(("+y", "-y", "+x", "-x")))
+LEGS = tuple(
+    (name, HINGE_BODIES[2 * k][1], HINGE_BODIES[2 * k + 1][1]) for k, name in enumerate(("+y", "-y", "+x", "-x"))
+)
 assert tuple(lower for _, _, lower in LEGS) == TOUCH_BODIES, "leg order must be the touch sensor order"
 TOUCH_NAMES = tuple(f"foot {name}" for name, _, _ in LEGS)
 JOINT_NAMES = tuple(f"{part} {name}" for name, _, _ in LEGS for part in ("hip", "knee"))
@@ -50,15 +76,19 @@ LINESTYLES = ("-", "--", ":", "-.")
 
 # ---------------------------------------------------------------- poses
 
+
 def rotation_matrices(quaternions) -> np.ndarray:
     """(..., 4) unit quaternions (w, x, y, z), ODE's order, to (..., 3, 3) rotation matrices."""
     q = np.asarray(quaternions, dtype=float)
     w, x, y, z = np.moveaxis(q, -1, 0)
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
-        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
-        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
-    ], -2)
+    return np.stack(
+        [
+            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
+            np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
+            np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
+        ],
+        -2,
+    )
 
 
 def capsule_ends(evaluation: Evaluation) -> np.ndarray:
@@ -70,7 +100,7 @@ def capsule_ends(evaluation: Evaluation) -> np.ndarray:
     return np.stack([centre - half, centre + half], axis=2)
 
 
-def environment_of(evaluation: Evaluation) -> Optional[Environment]:
+def environment_of(evaluation: Evaluation) -> Environment | None:
     """The environment a recording ran in, read from the light box's first recorded position."""
     _require_record(evaluation)
     start = evaluation.body_positions[0, 9]
@@ -82,17 +112,18 @@ def environment_of(evaluation: Evaluation) -> Optional[Environment]:
 
 # ---------------------------------------------------------------- inputs
 
+
 def _require_record(evaluation: Evaluation) -> None:
     if evaluation.light is None:
         raise ValueError("this evaluation holds no per-step record: evaluate it with record=True")
 
 
-def record(base, target=None, env=0, config: Optional[SimConfig] = None) -> List[Evaluation]:
+def record(base, target=None, env=0, config: SimConfig | None = None) -> list[Evaluation]:
     """Simulate a genome with record=True in each environment of `env` (an int or a list)."""
     return [evaluate(base, target, env=int(e), config=config, record=True) for e in np.atleast_1d(env)]
 
 
-def _labelled(behaviour, env, target, config, labels) -> List[Tuple[str, Evaluation]]:
+def _labelled(behaviour, env, target, config, labels) -> list[tuple[str, Evaluation]]:
     """(label, evaluation) pairs from an Evaluation, a sequence or mapping of them, or weights."""
     if isinstance(behaviour, Evaluation):
         evaluations = [behaviour]
@@ -131,8 +162,16 @@ def _fitness_text(evaluation: Evaluation) -> str:
 
 # ---------------------------------------------------------------- static figures
 
-def trajectory_plot(behaviour, env=0, *, target=None, config: Optional[SimConfig] = None,
-                    labels: Optional[Sequence[str]] = None, title: Optional[str] = None) -> Figure:
+
+def trajectory_plot(
+    behaviour,
+    env=0,
+    *,
+    target=None,
+    config: SimConfig | None = None,
+    labels: Sequence[str] | None = None,
+    title: str | None = None,
+) -> Figure:
     """Top-down torso paths with the lights, start and end points, and each fitness in the legend.
 
     Left: the arena with the lights, at true scale. Right: the same paths
@@ -155,8 +194,14 @@ def trajectory_plot(behaviour, env=0, *, target=None, config: Optional[SimConfig
             lights[key] = (environment, colour, evaluation.position[0, :2])
         path = evaluation.position[:, :2]
         for ax in (arena, zoom):
-            ax.plot(path[:, 0], path[:, 1], linestyle=style, color=colour, linewidth=1.5,
-                    label=f"{label}: {_fitness_text(evaluation)}")
+            ax.plot(
+                path[:, 0],
+                path[:, 1],
+                linestyle=style,
+                color=colour,
+                linewidth=1.5,
+                label=f"{label}: {_fitness_text(evaluation)}",
+            )
             ax.plot(*path[0], "o", color=colour, markersize=6, markerfacecolor="white")
             ax.plot(*path[-1], "s", color=colour, markersize=6)
 
@@ -168,10 +213,12 @@ def trajectory_plot(behaviour, env=0, *, target=None, config: Optional[SimConfig
     zoom.set_ylim(centre[1] - half, centre[1] + half)
     for environment, colour, start in lights.values():
         (x, y, _), (sx, sy, _) = environment.light_position, environment.light_size
-        arena.add_patch(Rectangle((x - sx / 2, y - sy / 2), sx, sy, facecolor=LIGHT_COLOUR,
-                                  edgecolor=colour, linewidth=2, zorder=3))
-        arena.annotate(f"light ({environment.name})", (x, y), textcoords="offset points",
-                       xytext=(0, 10), ha="center", fontsize=8)
+        arena.add_patch(
+            Rectangle((x - sx / 2, y - sy / 2), sx, sy, facecolor=LIGHT_COLOUR, edgecolor=colour, linewidth=2, zorder=3)
+        )
+        arena.annotate(
+            f"light ({environment.name})", (x, y), textcoords="offset points", xytext=(0, 10), ha="center", fontsize=8
+        )
         towards = np.array([x, y]) - start
         tip = start + towards / max(np.linalg.norm(towards), 1e-12) * 0.5 * half
         zoom.annotate("", tip, start, arrowprops=dict(arrowstyle="->", color=colour, linestyle=":"))
@@ -204,20 +251,26 @@ def _weights_panel(ax, weights: np.ndarray, synapses: int) -> None:
     ax.set_ylabel("weight w(t)")
     ax.set_ylim(-1.05, 1.05)
     ax.grid(True, alpha=0.3)
-    ax.legend(ncol=3, fontsize=7, loc="upper right", title="developing synapses that move most",
-              title_fontsize=7)
+    ax.legend(ncol=3, fontsize=7, loc="upper right", title="developing synapses that move most", title_fontsize=7)
 
 
-def _touch_runs(column: np.ndarray) -> List[Tuple[int, int]]:
+def _touch_runs(column: np.ndarray) -> list[tuple[int, int]]:
     """(start, length) of each stretch of steps with the foot touching (value > 0)."""
     touching = np.concatenate([[False], column > 0, [False]])
     edges = np.flatnonzero(np.diff(touching.astype(np.int8)))
     return [(int(a), int(b - a)) for a, b in zip(edges[::2], edges[1::2])]
 
 
-def timeseries_plot(behaviour, env=0, *, target=None, config: Optional[SimConfig] = None,
-                    title: Optional[str] = None, weights: Optional[np.ndarray] = None,
-                    synapses: int = 6) -> Figure:
+def timeseries_plot(
+    behaviour,
+    env=0,
+    *,
+    target=None,
+    config: SimConfig | None = None,
+    title: str | None = None,
+    weights: np.ndarray | None = None,
+    synapses: int = 6,
+) -> Figure:
     """Light, the four feet as a gait diagram, the eight joint angles and the eight motor outputs;
     with `weights` ((T, 5, 8), `devcomp.sim.weight_schedule`), a panel of the developing weights:
     the `synapses` that move most, so the program that ran can be seen."""
@@ -232,17 +285,20 @@ def timeseries_plot(behaviour, env=0, *, target=None, config: Optional[SimConfig
     ax_light.plot(steps, evaluation.light, color="black", linewidth=1)
     ax_light.set_ylabel("light 1/d²")
 
-    for k, name in enumerate(TOUCH_NAMES):
+    for k in range(len(TOUCH_NAMES)):
         ax_gait.broken_barh(_touch_runs(evaluation.touch[:, k]), (k - 0.4, 0.8), color=LEG_COLOURS[k])
     ax_gait.set_yticks(range(len(TOUCH_NAMES)), TOUCH_NAMES)
     ax_gait.set_ylim(len(TOUCH_NAMES) - 0.5, -0.5)
     ax_gait.set_ylabel("touching")
 
-    for ax, values, unit in ((ax_angle, np.degrees(evaluation.joint_angles), "joint angle (°)"),
-                             (ax_motor, evaluation.motors, "motor output")):
+    for ax, values, unit in (
+        (ax_angle, np.degrees(evaluation.joint_angles), "joint angle (°)"),
+        (ax_motor, evaluation.motors, "motor output"),
+    ):
         for o, name in enumerate(JOINT_NAMES):
-            ax.plot(steps, values[:, o], color=LEG_COLOURS[o // 2], linestyle=LINESTYLES[o % 2],
-                    linewidth=1, label=name)
+            ax.plot(
+                steps, values[:, o], color=LEG_COLOURS[o // 2], linestyle=LINESTYLES[o % 2], linewidth=1, label=name
+            )
         ax.set_ylabel(unit)
     ax_motor.set_ylim(-1.05, 1.05)
     ax_angle.legend(ncol=4, fontsize=7, loc="upper right")
@@ -255,6 +311,7 @@ def timeseries_plot(behaviour, env=0, *, target=None, config: Optional[SimConfig
 
 
 # ---------------------------------------------------------------- the 3-D scene
+
 
 def _box_faces(size) -> np.ndarray:
     """(6, 4, 3) faces of a box centred at the origin, in its body frame."""
@@ -272,11 +329,19 @@ def _capsule_faces(segments: int = 10, rings: int = 3) -> np.ndarray:
     polar = np.concatenate([top, np.pi - top[::-1]])
     shift = np.where(polar <= np.pi / 2, CAPSULE_LENGTH / 2, -CAPSULE_LENGTH / 2)
     r = CAPSULE_RADIUS
-    grid = np.stack([r * np.sin(polar)[:, None] * np.cos(around)[None],
-                     r * np.sin(polar)[:, None] * np.sin(around)[None],
-                     np.broadcast_to((r * np.cos(polar) + shift)[:, None], (len(polar), len(around)))], -1)
-    quads = [np.stack([grid[i, j], grid[i, j + 1], grid[i + 1, j + 1], grid[i + 1, j]])
-             for i in range(len(polar) - 1) for j in range(segments)]
+    grid = np.stack(
+        [
+            r * np.sin(polar)[:, None] * np.cos(around)[None],
+            r * np.sin(polar)[:, None] * np.sin(around)[None],
+            np.broadcast_to((r * np.cos(polar) + shift)[:, None], (len(polar), len(around))),
+        ],
+        -1,
+    )
+    quads = [
+        np.stack([grid[i, j], grid[i, j + 1], grid[i + 1, j + 1], grid[i + 1, j]])
+        for i in range(len(polar) - 1)
+        for j in range(segments)
+    ]
     return np.array(quads)
 
 
@@ -360,8 +425,15 @@ class _Scene:
         x0, x1 = np.clip(gx * tile, cx - v, cx + v), np.clip((gx + 1) * tile, cx - v, cx + v)
         y0, y1 = np.clip(gy * tile, cy - v, cy + v), np.clip((gy + 1) * tile, cy - v, cy + v)
         zero = np.zeros_like(x0)
-        quads = np.stack([np.stack([x0, y0, zero], -1), np.stack([x1, y0, zero], -1),
-                          np.stack([x1, y1, zero], -1), np.stack([x0, y1, zero], -1)], 1)
+        quads = np.stack(
+            [
+                np.stack([x0, y0, zero], -1),
+                np.stack([x1, y0, zero], -1),
+                np.stack([x1, y1, zero], -1),
+                np.stack([x0, y1, zero], -1),
+            ],
+            1,
+        )
         dark = (gx + gy).astype(int) % 2 == 0
         self.ground.set_verts(list(quads))
         self.ground.set_facecolor(np.where(dark[:, None], [0.72, 0.72, 0.70, 1], [0.86, 0.86, 0.84, 1]))
@@ -373,8 +445,18 @@ def _scene(behaviour, env, target, config, size, dpi, view, title) -> _Scene:
     return _Scene(evaluation, size, dpi, view, title)
 
 
-def pose_plot(behaviour, step: int = -1, env=0, *, target=None, config: Optional[SimConfig] = None,
-              size: float = 5.0, dpi: int = 100, view: float = 0.3, title: Optional[str] = None) -> Figure:
+def pose_plot(
+    behaviour,
+    step: int = -1,
+    env=0,
+    *,
+    target=None,
+    config: SimConfig | None = None,
+    size: float = 5.0,
+    dpi: int = 100,
+    view: float = 0.3,
+    title: str | None = None,
+) -> Figure:
     """The robot in 3-D at one recorded step (default: the last), as the animation draws it."""
     scene = _scene(behaviour, env, target, config, size, dpi, view, title)
     scene.show(range(len(scene.evaluation.light))[step])
@@ -393,9 +475,20 @@ def can_write_mp4() -> bool:
     return animation.FFMpegWriter.isAvailable()
 
 
-def animate(behaviour, path, env=0, *, target=None, config: Optional[SimConfig] = None,
-            every: int = 10, fps: int = 10, size: float = 4.0, dpi: int = 80, view: float = 0.3,
-            title: Optional[str] = None) -> Path:
+def animate(
+    behaviour,
+    path,
+    env=0,
+    *,
+    target=None,
+    config: SimConfig | None = None,
+    every: int = 10,
+    fps: int = 10,
+    size: float = 4.0,
+    dpi: int = 80,
+    view: float = 0.3,
+    title: str | None = None,
+) -> Path:
     """Render the robot walking to `path` (.gif with Pillow, .mp4 with ffmpeg), offscreen.
 
     One frame every `every` steps (defaults: 100 frames of 320x320 pixels for a

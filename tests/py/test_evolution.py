@@ -4,13 +4,13 @@ The fake stands in for devcomp.evaluate_batch: a deterministic function of each
 simulation's weights and environment, so selection and reuse behave as with the
 real simulator, in microseconds.
 """
+
 import json
 import zipfile
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
+from hypothesis import given, settings, strategies as st
 from hypothesis.extra import numpy as hnp
 
 from devcomp import evolution, runio
@@ -79,8 +79,8 @@ def test_generation_zero_issues_exactly_the_spec_simulations(name, envs):
     issued = set()
     for b, t, e in zip(bases, targets, env):
         # find which individual and sheets these weights are
-        (k_b, s_b), = np.argwhere(np.all(evo.state.genomes == b, axis=(2, 3)))
-        (k_t, s_t), = np.argwhere(np.all(evo.state.genomes == t, axis=(2, 3)))
+        ((k_b, s_b),) = np.argwhere(np.all(evo.state.genomes == b, axis=(2, 3)))
+        ((k_t, s_t),) = np.argwhere(np.all(evo.state.genomes == t, axis=(2, 3)))
         assert k_b == k_t
         issued.add((int(k_b), int(s_b), int(s_t), int(e)))
     expected = {(k, b, t, e) for k in range(5) for b, t, e, _ in spec_rows(name, envs)}
@@ -114,8 +114,7 @@ def test_selection_keeps_the_best_and_ties_keep_the_parent():
 
 
 @settings(max_examples=200, deadline=None)
-@given(st.lists(st.integers(0, 5), min_size=1, max_size=8),
-       st.lists(st.integers(0, 5), min_size=1, max_size=8))
+@given(st.lists(st.integers(0, 5), min_size=1, max_size=8), st.lists(st.integers(0, 5), min_size=1, max_size=8))
 def test_selection_property(parent_levels, child_levels):
     parents = np.array(parent_levels, dtype=float)
     children = np.array(child_levels, dtype=float)
@@ -131,9 +130,11 @@ def test_selection_property(parent_levels, child_levels):
             assert all(both[p] < both[i] for p in unkept_parents)
 
 
-weights = hnp.arrays(np.float64, st.tuples(st.integers(1, 4), st.integers(1, 5), st.just(5), st.just(8)),
-                     elements=st.one_of(st.sampled_from([0.0, 1.0, -1.0, 0.5]),
-                                        st.floats(-1, 1, allow_nan=False)))
+weights = hnp.arrays(
+    np.float64,
+    st.tuples(st.integers(1, 4), st.integers(1, 5), st.just(5), st.just(8)),
+    elements=st.one_of(st.sampled_from([0.0, 1.0, -1.0, 0.5]), st.floats(-1, 1, allow_nan=False)),
+)
 
 
 @settings(max_examples=200, deadline=None)
@@ -183,9 +184,13 @@ def test_children_issue_only_the_simulations_of_their_mutated_sheet(name, envs):
         m = mutate(parents, rng)
         evo.step()
         bases, targets, env = rec.calls[-1]
-        expected = [(m.children[k, b], m.children[k, tg], e)
-                    for k in range(12) if m.changed[k].any()
-                    for b, tg, e, _ in spec_rows(name, envs) if m.sheet[k] in (b, tg)]
+        expected = [
+            (m.children[k, b], m.children[k, tg], e)
+            for k in range(12)
+            if m.changed[k].any()
+            for b, tg, e, _ in spec_rows(name, envs)
+            if m.sheet[k] in (b, tg)
+        ]
         assert len(expected) == len(bases)
         for (b, tg, e), (b2, t2, e2) in zip(expected, zip(bases, targets, env)):
             np.testing.assert_array_equal(b, b2)
@@ -201,8 +206,7 @@ def test_budgets_match_between_treatments(envs):
     totals = {}
     for name in TREATMENTS:
         rec = Recorder()
-        result = fast(treatment=name, envs=envs, population=population, generations=budget,
-                      evaluator=rec, reuse=False)
+        result = fast(treatment=name, envs=envs, population=population, generations=budget, evaluator=rec, reuse=False)
         rows = budget if name in ("control", "random") else budget // 2
         assert len(result.table) == rows == len(rec.calls)
         assert result.table["generation"].tolist() == list(range(rows))
@@ -287,8 +291,7 @@ def test_table_describes_the_generational_champion():
 
 def test_faults_are_counted_over_each_generations_evaluations():
     rec = Recorder()
-    result = fast(treatment="control", envs=4, seed=0, population=30, generations=20,
-                  evaluator=rec, reuse=False)
+    result = fast(treatment="control", envs=4, seed=0, population=30, generations=20, evaluator=rec, reuse=False)
     per_call = [int(fake_evaluator(*c)[1].sum()) for c in rec.calls]
     assert result.table["faults"].tolist() == per_call
     assert sum(per_call) > 0
@@ -302,6 +305,7 @@ def test_no_files_without_out(tmp_path, monkeypatch):
 
 
 # ---------------------------------------------------------------- run directories
+
 
 def files(run_dir):
     return {p.name: p.read_bytes() for p in sorted(run_dir.iterdir())}
@@ -326,8 +330,11 @@ def test_resume_can_extend_a_run(tmp_path):
     resume(tmp_path / "short", generations=20, evaluator=fake_evaluator)
     assert files(tmp_path / "long") == files(tmp_path / "short")
     # in the user's units: control-equivalent generations, as --generations takes them
-    with pytest.raises(runio.RunDirError, match=r"already at 10 of its generations \(20 control-equivalent\), "
-                                                r"past --generations 10 \(5 dc generations\); give at least 20"):
+    with pytest.raises(
+        runio.RunDirError,
+        match=r"already at 10 of its generations \(20 control-equivalent\), "
+        r"past --generations 10 \(5 dc generations\); give at least 20",
+    ):
         resume(tmp_path / "short", generations=10, evaluator=fake_evaluator)
     fast(out=tmp_path / "control", treatment="control", envs=2, population=4, generations=6)
     with pytest.raises(runio.RunDirError, match=r"already at 6 generations, past --generations 4; give at least 6"):
@@ -343,26 +350,38 @@ def test_written_files_load_back(tmp_path):
     for field in ("genome", "fitness", "faults", "env_fitness", "dev_fitness", "simulations"):
         np.testing.assert_array_equal(getattr(c, field), getattr(result.champion, field))
     assert (c.treatment, c.envs, c.sheet_names, c.score, c.generation) == (
-        "reverse-dc", 3, ("B_front", "B_back", "B_right", "T"), result.champion.score,
-        result.champion.generation)
+        "reverse-dc",
+        3,
+        ("B_front", "B_back", "B_right", "T"),
+        result.champion.score,
+        result.champion.generation,
+    )
     table = evolution.load_table(tmp_path)
     assert table.dtype == result.table.dtype
     for field in table.dtype.names:
         np.testing.assert_array_equal(table[field], result.table[field])
     config = json.loads((tmp_path / "config.json").read_text())
     assert config == result.config
-    assert (config["treatment"], config["envs"], config["population"], config["generations"],
-            config["budget_generations"]) == ("reverse-dc", 3, 6, 5, 10)
+    assert (
+        config["treatment"],
+        config["envs"],
+        config["population"],
+        config["generations"],
+        config["budget_generations"],
+    ) == ("reverse-dc", 3, 6, 5, 10)
     assert config["sim"]["steps"] == 1000 and "devcomp_version" in config
     assert not [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]
 
 
-@pytest.mark.parametrize("bad,message", [
-    (dict(checkpoint_every=0), "checkpoint_every must be a positive integer, got 0"),
-    (dict(stop_after=-1), "stop_after must be a positive integer, got -1"),
-    (dict(progress="loud"), "progress must be None, 'bar' or 'log', got 'loud'"),
-    (dict(generations=1), "generations must be at least 2 for dc"),
-])
+@pytest.mark.parametrize(
+    "bad,message",
+    [
+        (dict(checkpoint_every=0), "checkpoint_every must be a positive integer, got 0"),
+        (dict(stop_after=-1), "stop_after must be a positive integer, got -1"),
+        (dict(progress="loud"), "progress must be None, 'bar' or 'log', got 'loud'"),
+        (dict(generations=1), "generations must be at least 2 for dc"),
+    ],
+)
 def test_bad_arguments_write_nothing(tmp_path, bad, message):
     kwargs = {**dict(treatment="dc", envs=2, population=4, generations=4, out=tmp_path / "run"), **bad}
     with pytest.raises(ValueError, match=message):
@@ -418,14 +437,17 @@ def _damage_shape(path):
     path.write_bytes(runio.npz_bytes(arrays))
 
 
-@pytest.mark.parametrize("damage,message", [
-    (_damage_truncate, "corrupt or truncated"),
-    (_damage_flip, "corrupt or truncated"),
-    (_damage_garbage, "corrupt or truncated"),
-    (_damage_drop_member, "corrupt or not a devcomp file: missing rng_state"),
-    (_damage_other_run, r"made by a different run \(population: 7 in the checkpoint, 6 in this run"),
-    (_damage_shape, "genomes has shape"),
-])
+@pytest.mark.parametrize(
+    "damage,message",
+    [
+        (_damage_truncate, "corrupt or truncated"),
+        (_damage_flip, "corrupt or truncated"),
+        (_damage_garbage, "corrupt or truncated"),
+        (_damage_drop_member, "corrupt or not a devcomp file: missing rng_state"),
+        (_damage_other_run, r"made by a different run \(population: 7 in the checkpoint, 6 in this run"),
+        (_damage_shape, "genomes has shape"),
+    ],
+)
 def test_a_damaged_checkpoint_is_a_clear_error_and_touches_nothing(tmp_path, damage, message):
     fast(treatment="dc", envs=2, seed=1, population=6, generations=20, stop_after=3, out=tmp_path)
     damage(tmp_path / "checkpoint.npz")

@@ -1,4 +1,5 @@
 """The experiment command and the engine on the real simulator (short simulations, tiny budgets)."""
+
 import csv
 import fcntl
 import json
@@ -33,19 +34,54 @@ def cli(*args):
 @pytest.mark.parametrize("treatment", TREATMENTS)
 def test_cli_runs_each_treatment(tmp_path, capsys, treatment):
     out = tmp_path / "run"
-    assert cli("--treatment", treatment, "--envs", 2, "--population", 4, "--generations", 6,
-               "--steps", 20, "--threads", 2, "--quiet", "--out", out) == 0
+    assert (
+        cli(
+            "--treatment",
+            treatment,
+            "--envs",
+            2,
+            "--population",
+            4,
+            "--generations",
+            6,
+            "--steps",
+            20,
+            "--threads",
+            2,
+            "--quiet",
+            "--out",
+            out,
+        )
+        == 0
+    )
     printed = capsys.readouterr().out
     assert f"results in {out}" in printed and "scaled down from the paper" in printed
     assert "--steps 20" in printed
-    assert sorted(p.name for p in out.iterdir()) == [".lock", "champion.npz", "champions.npz", "checkpoint.npz",
-                                                     "config.json", "generations.csv"]
+    assert sorted(p.name for p in out.iterdir()) == [
+        ".lock",
+        "champion.npz",
+        "champions.npz",
+        "checkpoint.npz",
+        "config.json",
+        "generations.csv",
+    ]
     with open(out / "generations.csv") as f:
         rows = list(csv.DictReader(f))
     assert list(rows[0]) == [
-        "generation", "evaluations", "simulations", "score", "fitness_front", "fitness_back",
-        "fitness_min", "fitness_max", "dev_fitness_front", "dev_fitness_back", "compression",
-        "median_score", "faults"]
+        "generation",
+        "evaluations",
+        "simulations",
+        "score",
+        "fitness_front",
+        "fitness_back",
+        "fitness_min",
+        "fitness_max",
+        "dev_fitness_front",
+        "dev_fitness_back",
+        "compression",
+        "median_score",
+        "faults",
+    ]
     developmental = treatment in ("dc", "reverse-dc")
     assert len(rows) == (3 if developmental else 6)
     assert rows[-1]["evaluations"] == str(6 * 4 * 2)
@@ -62,8 +98,21 @@ def test_cli_runs_each_treatment(tmp_path, capsys, treatment):
 
 
 def test_the_module_runs_as_a_command(tmp_path):
-    command = [sys.executable, "-m", "devcomp.experiment", "--treatment", "dc", "--envs", "1",
-               "--population", "3", "--generations", "4", "--steps", "10"]
+    command = [
+        sys.executable,
+        "-m",
+        "devcomp.experiment",
+        "--treatment",
+        "dc",
+        "--envs",
+        "1",
+        "--population",
+        "3",
+        "--generations",
+        "4",
+        "--steps",
+        "10",
+    ]
     out = tmp_path / "run"
     done = subprocess.run(command + ["--out", str(out)], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
@@ -76,8 +125,7 @@ def test_the_module_runs_as_a_command(tmp_path):
     leader, follower = pty.openpty()
     fcntl.ioctl(follower, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 100, 0, 0))  # a 0x0 terminal draws no bar
     with os.fdopen(leader, "rb", buffering=0) as terminal:
-        proc = subprocess.Popen(command + ["--out", str(tmp_path / "bar")], stdout=subprocess.DEVNULL,
-                                stderr=follower)
+        proc = subprocess.Popen(command + ["--out", str(tmp_path / "bar")], stdout=subprocess.DEVNULL, stderr=follower)
         os.close(follower)
         drawn = b""
         while True:
@@ -92,20 +140,23 @@ def test_the_module_runs_as_a_command(tmp_path):
     assert b"gen" in drawn and b"generation 2/2" not in drawn
 
 
-@pytest.mark.parametrize("args,named", [
-    ([], "argument --treatment: required"),
-    (["--treatment", "nope"], "argument --treatment: invalid choice: 'nope'"),
-    (["--treatment", "dc", "--envs", "5"], "argument --envs: must be an integer from 1 to 4, got 5"),
-    (["--treatment", "dc", "--envs", "0"], "argument --envs: must be an integer from 1 to 4, got 0"),
-    (["--treatment", "dc", "--envs", "two"], "argument --envs: expected an integer, got 'two'"),
-    (["--treatment", "dc", "--population", "0"], "argument --population: must be an integer at least 1"),
-    (["--treatment", "dc", "--generations", "1"], "argument --generations: must be at least 2 for dc"),
-    (["--treatment", "dc", "--seed", "-4"], "argument --seed: must be an integer at least 0, got -4"),
-    (["--treatment", "dc", "--threads", "0"], "argument --threads"),
-    (["--treatment", "dc", "--checkpoint-every", "x"], "argument --checkpoint-every"),
-    (["--treatment", "dc", "--steps", "0"], "argument --steps"),
-    (["--treatment", "dc", "--preset", "huge"], "argument --preset: invalid choice"),
-])
+@pytest.mark.parametrize(
+    "args,named",
+    [
+        ([], "argument --treatment: required"),
+        (["--treatment", "nope"], "argument --treatment: invalid choice: 'nope'"),
+        (["--treatment", "dc", "--envs", "5"], "argument --envs: must be an integer from 1 to 4, got 5"),
+        (["--treatment", "dc", "--envs", "0"], "argument --envs: must be an integer from 1 to 4, got 0"),
+        (["--treatment", "dc", "--envs", "two"], "argument --envs: expected an integer, got 'two'"),
+        (["--treatment", "dc", "--population", "0"], "argument --population: must be an integer at least 1"),
+        (["--treatment", "dc", "--generations", "1"], "argument --generations: must be at least 2 for dc"),
+        (["--treatment", "dc", "--seed", "-4"], "argument --seed: must be an integer at least 0, got -4"),
+        (["--treatment", "dc", "--threads", "0"], "argument --threads"),
+        (["--treatment", "dc", "--checkpoint-every", "x"], "argument --checkpoint-every"),
+        (["--treatment", "dc", "--steps", "0"], "argument --steps"),
+        (["--treatment", "dc", "--preset", "huge"], "argument --preset: invalid choice"),
+    ],
+)
 def test_bad_arguments_give_one_error_line_naming_them(capsys, args, named):
     with pytest.raises(SystemExit) as exit_:
         main(args)
@@ -117,8 +168,21 @@ def test_bad_arguments_give_one_error_line_naming_them(capsys, args, named):
 
 def test_run_directory_errors_are_one_line(tmp_path, capsys):
     out = tmp_path / "run"
-    base = ["--treatment", "dc", "--envs", 1, "--population", 3, "--generations", 4, "--steps", 10,
-            "--quiet", "--out", out]
+    base = [
+        "--treatment",
+        "dc",
+        "--envs",
+        1,
+        "--population",
+        3,
+        "--generations",
+        4,
+        "--steps",
+        10,
+        "--quiet",
+        "--out",
+        out,
+    ]
     assert cli(*base) == 0
     capsys.readouterr()
     assert cli(*base) == 2
@@ -140,8 +204,7 @@ def test_run_directory_errors_are_one_line(tmp_path, capsys):
 
 
 def real_run(out, **kw):
-    kw = {"treatment": "dc", "envs": 2, "seed": 3, "population": 6, "generations": 12,
-          "config": SHORT, **kw}
+    kw = {"treatment": "dc", "envs": 2, "seed": 3, "population": 6, "generations": 12, "config": SHORT, **kw}
     return evolution.run(out=out, **kw)
 
 
@@ -168,8 +231,7 @@ def test_reuse_is_byte_identical_to_simulating_everything_on_the_real_core(tmp_p
 
 
 # An interrupted command, resumed, ends with the same files as an uninterrupted run.
-KILL_RUN = dict(treatment="dc", envs=2, seed=5, population=6, generations=200,
-                config=devcomp.SimConfig(steps=100))
+KILL_RUN = dict(treatment="dc", envs=2, seed=5, population=6, generations=200, config=devcomp.SimConfig(steps=100))
 
 
 @pytest.fixture(scope="module")
@@ -181,10 +243,28 @@ def uninterrupted(tmp_path_factory):
 
 def _command(out):
     r = KILL_RUN
-    return [sys.executable, "-m", "devcomp.experiment", "--treatment", r["treatment"], "--envs",
-            str(r["envs"]), "--seed", str(r["seed"]), "--population", str(r["population"]),
-            "--generations", str(r["generations"]), "--steps", str(r["config"].steps),
-            "--checkpoint-every", "3", "--quiet", "--out", str(out)]
+    return [
+        sys.executable,
+        "-m",
+        "devcomp.experiment",
+        "--treatment",
+        r["treatment"],
+        "--envs",
+        str(r["envs"]),
+        "--seed",
+        str(r["seed"]),
+        "--population",
+        str(r["population"]),
+        "--generations",
+        str(r["generations"]),
+        "--steps",
+        str(r["config"].steps),
+        "--checkpoint-every",
+        "3",
+        "--quiet",
+        "--out",
+        str(out),
+    ]
 
 
 def _start_and_signal(out, sig):
@@ -208,9 +288,12 @@ def test_killed_command_resumed_equals_uninterrupted(tmp_path, uninterrupted):
     code, _, _ = _start_and_signal(out, signal.SIGKILL)
     assert code == -signal.SIGKILL, "the run finished before it was killed: make it longer"
     assert len((out / "generations.csv").read_text().splitlines()) < 101
-    resumed = subprocess.run([sys.executable, "-m", "devcomp.experiment", "--resume", str(out),
-                              "--checkpoint-every", "3", "--quiet"], capture_output=True, text=True,
-                             timeout=120)
+    resumed = subprocess.run(
+        [sys.executable, "-m", "devcomp.experiment", "--resume", str(out), "--checkpoint-every", "3", "--quiet"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert resumed.returncode == 0, resumed.stderr
     assert files(out) == uninterrupted  # a temporary file a kill left behind is consumed too
 

@@ -5,6 +5,7 @@ study (on spawned pool workers, which import this module from the study's record
 the analysis and a replay without any edit to the package. docs/extending.md uses it
 as its worked example.
 """
+
 import csv
 import json
 from pathlib import Path
@@ -26,9 +27,16 @@ def shared_target(env_names):
     return ("W0", "T"), [row for e in range(len(env_names)) for row in ((0, 1, e, True), (0, 0, e, False))]
 
 
-TOY = treatments.register(treatments.TreatmentSpec(
-    "toy-shared", shared_target, label="toy: one shared target", colour="#2a9d8f", order=35,
-    description="DC with a single target for all environments (the example of docs/extending.md)"))
+TOY = treatments.register(
+    treatments.TreatmentSpec(
+        "toy-shared",
+        shared_target,
+        label="toy: one shared target",
+        colour="#2a9d8f",
+        order=35,
+        description="DC with a single target for all environments (the example of docs/extending.md)",
+    )
+)
 
 
 def rows(path):
@@ -38,18 +46,26 @@ def rows(path):
 
 # ---------------------------------------------------------------- the registry
 
+
 def test_a_registered_treatment_carries_everything_the_package_needs():
     t = devcomp.make_treatment("toy-shared", 3)
     assert t.sheet_names == ("W0", "T") and len(t.simulations) == 6 and t.label == TOY.label
-    assert t.generations(100) == 50                   # 2 simulations per environment: half the budget
+    assert t.generations(100) == 50  # 2 simulations per environment: half the budget
     assert t.expected_share(np.array([0.5, 0.5])) == pytest.approx((6 / 6 + 3 / 6) / 2)
     assert "toy-shared" in treatments.names()
     assert treatments.plugin_modules(["toy-shared", "dc"]) == [__name__]
     # the cost model is derived from which sheets each simulation reads (DC at E = 2: 1/2, E = 4: 3/10)
     assert Variant("dc").spec.name == "dc"
-    for name, envs, share in (("dc", 2, 0.5), ("dc", 4, 0.3), ("control", 3, 1.0), ("reverse-dc", 2, 0.5),
-                              ("random", 2, 1.0), ("dc-base-mutation", 2, 1.0)):
+    for name, envs, share in (
+        ("dc", 2, 0.5),
+        ("dc", 4, 0.3),
+        ("control", 3, 1.0),
+        ("reverse-dc", 2, 0.5),
+        ("random", 2, 1.0),
+        ("dc-base-mutation", 2, 1.0),
+    ):
         from devcomp.study.model import expected_share
+
         assert expected_share(Variant(name), envs) == pytest.approx(share), name
 
 
@@ -58,8 +74,10 @@ def test_bad_registrations_and_names_are_refused_by_name():
         treatments.register(treatments.TreatmentSpec("dc", shared_target, "x", "#000000"))
     with pytest.raises(ValueError, match="selection must be one of .*lexicase.*got 'tournament'"):
         treatments.register(treatments.TreatmentSpec("t2", shared_target, "x", "#000000", selection="tournament"))
+
     def no_static(env_names):
         return ("A", "B"), [(0, 1, e, True) for e in range(len(env_names))]
+
     treatments.register(treatments.TreatmentSpec("broken", no_static, "x", "#000000"))
     try:
         with pytest.raises(ValueError, match="exactly one static simulation"):
@@ -75,7 +93,7 @@ def test_the_toy_treatment_goes_through_run_study_analyze_and_replay(tmp_path):
     result = evolution.run("toy-shared", 2, 0, 4, 6, config=SHORT, out=tmp_path / "run")
     assert json.loads((tmp_path / "run" / "config.json").read_text())["plugins"] == [__name__]
     champion = replay.run_champion(tmp_path / "run")
-    replayed = replay.replay_champion(champion)           # raises unless every fitness is reproduced
+    replayed = replay.replay_champion(champion)  # raises unless every fitness is reproduced
     assert len(replayed) == 4 and result.champion.sheet_names == ("W0", "T")
     # a study on spawned pool workers, which learn the treatment from study.json
     s = Study(("toy-shared", "control"), (2,), (0, 1), population=4, generations=6, sim=SHORT)
@@ -89,19 +107,21 @@ def test_the_toy_treatment_goes_through_run_study_analyze_and_replay(tmp_path):
     text = (out / "report.md").read_text()
     assert TOY.label in text and "toy: one shared target, E = 2" in text  # its best run replayed and drawn
     for figure in ("fitness", "compression", "champions"):
-        assert TOY.label in (out / f"{figure}.svg").read_text(), figure   # its own curve / box, labelled
+        assert TOY.label in (out / f"{figure}.svg").read_text(), figure  # its own curve / box, labelled
     cost = [r for r in rows(out / "cost.csv") if r["treatment"] == "toy-shared"]
-    assert float(cost[0]["simulated_share"]) < 1.0   # reuse was applied and measured, not assumed
+    assert float(cost[0]["simulated_share"]) < 1.0  # reuse was applied and measured, not assumed
 
 
 # ---------------------------------------------------------------- truncation is the published GA, to the byte
+
 
 @pytest.mark.parametrize("name", ["control", "dc", "random", "reverse-dc"])
 def test_truncation_run_directories_equal_those_of_version_0_1(name, tmp_path):
     """tests/py/data/runs-v0.1 was written by the code before selection and mutation were plug-ins."""
     out = tmp_path / name
-    evolution.run(name, 2, 3, 4, 12, config=devcomp.SimConfig(steps=60), out=out, selection="truncation",
-                  mutation="published")
+    evolution.run(
+        name, 2, 3, 4, 12, config=devcomp.SimConfig(steps=60), out=out, selection="truncation", mutation="published"
+    )
     golden = GOLDEN / f"{name}-E2-seed3"
     # every result file, and nothing else but the run's lock (runio.LOCK, an empty file)
     assert sorted(p.name for p in out.iterdir() if p.name != runio.LOCK) == sorted(p.name for p in golden.iterdir())
@@ -117,6 +137,7 @@ def test_truncation_run_directories_equal_those_of_version_0_1(name, tmp_path):
 
 def test_version_0_1_run_directories_still_resume_and_replay(tmp_path):
     import shutil
+
     run = tmp_path / "dc"
     shutil.copytree(GOLDEN / "dc-E2-seed3", run)
     config = runio.read_config(run)
@@ -128,6 +149,7 @@ def test_version_0_1_run_directories_still_resume_and_replay(tmp_path):
 
 # ---------------------------------------------------------------- selection methods on hand-made pools
 
+
 def pool(scores_by_env, origin=None, generation=10):
     env = np.array(scores_by_env, dtype=float)
     origin = np.zeros(len(env), dtype=np.int64) if origin is None else np.array(origin)
@@ -135,7 +157,7 @@ def pool(scores_by_env, origin=None, generation=10):
 
 
 def test_worst_env_keeps_the_balanced_individual_that_truncation_drops():
-    p = pool([[0.30, 0.02], [0.14, 0.14], [0.15, 0.12]])   # means 0.16, 0.14, 0.135
+    p = pool([[0.30, 0.02], [0.14, 0.14], [0.15, 0.12]])  # means 0.16, 0.14, 0.135
     assert sorted(selection.get("truncation").select(p, 2, None)) == [0, 1]
     assert sorted(selection.get("worst-env").select(p, 2, None)) == [1, 2]
     assert selection.get("worst-env").champion(p) == 1 and selection.get("truncation").champion(p) == 0
@@ -150,9 +172,10 @@ def test_lexicase_keeps_a_specialist_that_truncation_drops():
     # an event starting with environment 0 picks it (1/2), or the second event does (1/4)
     assert 0.65 < np.mean(kept) < 0.85
     survivors = lexicase.select(p, 4, np.random.default_rng(0))
-    assert sorted(survivors) == [0, 1, 2, 3]     # selecting everyone keeps everyone, once
-    np.testing.assert_array_equal(lexicase.select(p, 2, np.random.default_rng(7)),
-                                  lexicase.select(p, 2, np.random.default_rng(7)))
+    assert sorted(survivors) == [0, 1, 2, 3]  # selecting everyone keeps everyone, once
+    np.testing.assert_array_equal(
+        lexicase.select(p, 2, np.random.default_rng(7)), lexicase.select(p, 2, np.random.default_rng(7))
+    )
 
 
 def test_afpo_keeps_a_young_individual_only_while_it_is_non_dominated():
@@ -173,17 +196,18 @@ def test_afpo_runs_add_one_newcomer_per_generation_and_carry_lineage_age():
         evo.step()
     s = evo.state
     assert set(s.traits) == {"origin"} and s.traits["origin"].min() >= 0 and s.traits["origin"].max() <= 4
-    assert s.evaluations == 5 * 6 * 1   # P nominal evaluations per generation, newcomer included
+    assert s.evaluations == 5 * 6 * 1  # P nominal evaluations per generation, newcomer included
 
 
 # ---------------------------------------------------------------- the adaptive mutation operator
+
 
 def test_adaptive_mutation_moves_zero_weights_and_self_adapts_its_step():
     op = mutation.get("adaptive")
     parents = np.zeros((3000, 2, 5, 8))
     traits = op.initial_traits(3000)
     m = op.mutate(parents, traits, np.random.default_rng(0), 3000)
-    assert m.changed.any(axis=1).mean() > 0.99          # the published operator could never move these
+    assert m.changed.any(axis=1).mean() > 0.99  # the published operator could never move these
     assert np.all(np.abs(m.children) <= 1) and m.changed.sum(axis=1).max() == 1
     sigma = m.traits["sigma"]
     assert np.all((sigma >= 0.01) & (sigma <= 1.0)) and 0.3 < np.median(sigma) < 0.7 and sigma.std() > 0
@@ -193,12 +217,17 @@ def test_adaptive_mutation_moves_zero_weights_and_self_adapts_its_step():
 
 # ---------------------------------------------------------------- runs with the new methods
 
-@pytest.mark.parametrize("selection_name,mutation_name", [("worst-env", None), ("lexicase", None), ("afpo", None),
-                                                          (None, "adaptive"), ("lexicase", "adaptive")])
+
+@pytest.mark.parametrize(
+    "selection_name,mutation_name",
+    [("worst-env", None), ("lexicase", None), ("afpo", None), (None, "adaptive"), ("lexicase", "adaptive")],
+)
 def test_new_methods_are_deterministic_and_thread_count_free(selection_name, mutation_name, tmp_path):
     def go(threads, out):
-        return evolution.run("dc", 2, 4, 6, 8, config=SHORT, threads=threads, out=out,
-                             selection=selection_name, mutation=mutation_name)
+        return evolution.run(
+            "dc", 2, 4, 6, 8, config=SHORT, threads=threads, out=out, selection=selection_name, mutation=mutation_name
+        )
+
     one, two = go(1, tmp_path / "one"), go(2, tmp_path / "two")
     for name in (runio.TABLE, runio.CHAMPION, runio.CHAMPIONS, runio.CHECKPOINT):
         assert (tmp_path / "one" / name).read_bytes() == (tmp_path / "two" / name).read_bytes(), name
@@ -223,6 +252,7 @@ def test_resume_refuses_another_selection_or_mutation_naming_both(tmp_path):
     with pytest.raises(runio.RunDirError, match="selection: 'lexicase' in the checkpoint, 'afpo' in this run"):
         evolution.resume(out)
     from devcomp.experiment import main
+
     config["selection"] = "lexicase"
     (out / runio.CONFIG).write_text(json.dumps(config))
     assert main(["--resume", str(out), "--selection", "worst-env", "--quiet"]) == 2
@@ -231,10 +261,16 @@ def test_resume_refuses_another_selection_or_mutation_naming_both(tmp_path):
 
 # ---------------------------------------------------------------- presets and studies side by side
 
+
 def test_presets_are_what_their_names_say():
     p = PRESETS["pop200-g150"]
-    assert (p.population, p.generations, p.seeds, p.envs, set(p.treatments)) == (200, 150, 10, (2,),
-                                                                                 {"dc", "control", "random"})
+    assert (p.population, p.generations, p.seeds, p.envs, set(p.treatments)) == (
+        200,
+        150,
+        10,
+        (2,),
+        {"dc", "control", "random"},
+    )
     p = PRESETS["paper-e2"]
     assert (p.population, p.generations, p.envs, set(p.treatments)) == (200, 1500, (2,), {"dc", "control"})
     assert p.seeds >= 2 and p.sim == {}
@@ -249,8 +285,11 @@ def test_presets_are_what_their_names_say():
 
 
 def test_compare_puts_studies_side_by_side_labelled_and_refuses_other_e(tmp_path):
-    grids = {"small": dict(population=4), "large": dict(population=6),
-             "prose": dict(population=4, sim=devcomp.SimConfig(steps=30, touch="signed", joint_range=np.pi / 2))}
+    grids = {
+        "small": dict(population=4),
+        "large": dict(population=6),
+        "prose": dict(population=4, sim=devcomp.SimConfig(steps=30, touch="signed", joint_range=np.pi / 2)),
+    }
     for name, kw in grids.items():
         kw.setdefault("sim", SHORT)
         s = Study(("dc", "control"), (2,), (0, 1, 2), generations=6, **kw)
@@ -271,8 +310,9 @@ def test_compare_puts_studies_side_by_side_labelled_and_refuses_other_e(tmp_path
 
 
 def test_a_study_grid_of_selections_gives_each_combination_its_own_row(tmp_path):
-    s = Study(("dc", "control"), (2,), (0, 1), population=4, generations=6, sim=SHORT,
-              selections=("truncation", "lexicase"))
+    s = Study(
+        ("dc", "control"), (2,), (0, 1), population=4, generations=6, sim=SHORT, selections=("truncation", "lexicase")
+    )
     assert [v.name for v in s.variants()] == ["dc", "dc+lexicase", "control", "control+lexicase"]
     assert not run_study(s, tmp_path, workers=2).failed
     assert (tmp_path / "runs" / "control+lexicase-E2-seed1" / runio.CHAMPION).is_file()

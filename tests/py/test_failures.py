@@ -1,5 +1,6 @@
 """Nothing a user does corrupts a run: concurrent writers, full and read-only disks, signals,
 bad input. Real processes and real (tiny) file systems; short simulations. See docs/failures.md."""
+
 import json
 import os
 import signal
@@ -24,15 +25,32 @@ def command(*args):
 
 
 def fresh(out, treatment="control", seed=0, generations=30, every=1):
-    return command("--treatment", treatment, "--seed", seed, "--envs", 1, "--population", 4,
-                   "--generations", generations, "--steps", STEPS, "--checkpoint-every", every, "--quiet",
-                   "--out", out)
+    return command(
+        "--treatment",
+        treatment,
+        "--seed",
+        seed,
+        "--envs",
+        1,
+        "--population",
+        4,
+        "--generations",
+        generations,
+        "--steps",
+        STEPS,
+        "--checkpoint-every",
+        every,
+        "--quiet",
+        "--out",
+        out,
+    )
 
 
 def lone(out, treatment="control", seed=0, generations=30, every=1):
     """What the directory must end as: the same run, alone."""
-    evolution.run(treatment, 1, seed, 4, generations, config=devcomp.SimConfig(steps=STEPS), out=out,
-                  checkpoint_every=every)
+    evolution.run(
+        treatment, 1, seed, 4, generations, config=devcomp.SimConfig(steps=STEPS), out=out, checkpoint_every=every
+    )
     return files(out)
 
 
@@ -50,6 +68,7 @@ def one_error_line(stderr):
 
 
 # ---------------------------------------------------------------- one writer per run directory
+
 
 def _stopped_while_writing(argv, out, past):
     """Start a writer and freeze it (SIGSTOP) once its table has more than `past` rows: it holds
@@ -69,10 +88,16 @@ CASES = {
     # first writer, second writer, the run the directory must end as
     "control-then-random": (lambda d: fresh(d), lambda d: fresh(d, "random", 1), {}),
     "random-then-control": (lambda d: fresh(d, "random", 1), lambda d: fresh(d), dict(treatment="random", seed=1)),
-    "run-then-resume": (lambda d: fresh(d, generations=60),
-                        lambda d: command("--resume", d, "--generations", 30, "--quiet"), dict(generations=60)),
-    "resume-then-resume": (lambda d: command("--resume", d, "--quiet"),
-                           lambda d: command("--resume", d, "--generations", 80, "--quiet"), dict(generations=60)),
+    "run-then-resume": (
+        lambda d: fresh(d, generations=60),
+        lambda d: command("--resume", d, "--generations", 30, "--quiet"),
+        dict(generations=60),
+    ),
+    "resume-then-resume": (
+        lambda d: command("--resume", d, "--quiet"),
+        lambda d: command("--resume", d, "--generations", 80, "--quiet"),
+        dict(generations=60),
+    ),
 }
 
 
@@ -82,8 +107,9 @@ def test_a_second_writer_is_refused_at_once_and_the_run_ends_as_if_alone(tmp_pat
     out = tmp_path / "race"
     if case.startswith("resume"):
         # a run stopped after generation 1, which the first writer resumes
-        evolution.run("control", 1, 0, 4, 60, config=devcomp.SimConfig(steps=STEPS), out=out,
-                      checkpoint_every=1, stop_after=2)
+        evolution.run(
+            "control", 1, 0, 4, 60, config=devcomp.SimConfig(steps=STEPS), out=out, checkpoint_every=1, stop_after=2
+        )
     writer = _stopped_while_writing(first(out), out, past=2)
     try:
         started = time.monotonic()
@@ -100,8 +126,10 @@ def test_a_second_writer_is_refused_at_once_and_the_run_ends_as_if_alone(tmp_pat
 
 def test_two_writers_started_together_one_proceeds(tmp_path):
     out = tmp_path / "race"
-    procs = [subprocess.Popen(fresh(out, *who), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-             for who in (("control", 0), ("random", 1))]
+    procs = [
+        subprocess.Popen(fresh(out, *who), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        for who in (("control", 0), ("random", 1))
+    ]
     results = [(p.wait(timeout=120), *p.communicate()) for p in procs]
     assert sorted(code for code, _, _ in results) == [0, 2], results
     winner = [code for code, _, _ in results].index(0)
@@ -137,6 +165,7 @@ def test_the_lock_is_released_when_its_holder_is_killed(tmp_path):
 
 # ---------------------------------------------------------------- full and read-only disks
 
+
 @pytest.fixture
 def tmpfs(tmp_path):
     """mount(size) -> a fresh tmpfs of that size under tmp_path; skipped where mounting is not permitted."""
@@ -145,8 +174,9 @@ def tmpfs(tmp_path):
     def mount(size):
         where = tmp_path / f"tmpfs-{len(mounted)}"
         where.mkdir()
-        done = subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(where)],
-                              capture_output=True, text=True)
+        done = subprocess.run(
+            ["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(where)], capture_output=True, text=True
+        )
         if done.returncode != 0:
             pytest.skip(f"mounting a tmpfs is not permitted here ({done.stderr.strip() or done.returncode})")
         mounted.append(where)
@@ -160,8 +190,22 @@ def tmpfs(tmp_path):
 def test_a_full_disk_is_one_line_and_the_resumed_run_is_byte_identical(tmpfs, tmp_path, capsys):
     disk = tmpfs("300k")
     out = disk / "run"
-    args = ["--treatment", "control", "--envs", 1, "--population", 4, "--generations", 120, "--steps", STEPS,
-            "--checkpoint-every", 1, "--out", out]
+    args = [
+        "--treatment",
+        "control",
+        "--envs",
+        1,
+        "--population",
+        4,
+        "--generations",
+        120,
+        "--steps",
+        STEPS,
+        "--checkpoint-every",
+        1,
+        "--out",
+        out,
+    ]
     # leave room for a few dozen generations of the growing checkpoint, table and champions
     filler = disk / "filler"
     filler.write_bytes(b"x" * (240 * 1024))
@@ -180,15 +224,18 @@ def test_a_full_disk_is_one_line_and_the_resumed_run_is_byte_identical(tmpfs, tm
 def test_a_read_only_directory_is_one_line_leaves_no_trace_and_resumes(tmpfs, tmp_path, capsys):
     disk = tmpfs("1m")
     out = disk / "run"
-    evolution.run("control", 1, 0, 4, 30, config=devcomp.SimConfig(steps=STEPS), out=out, checkpoint_every=1,
-                  stop_after=3)
+    evolution.run(
+        "control", 1, 0, 4, 30, config=devcomp.SimConfig(steps=STEPS), out=out, checkpoint_every=1, stop_after=3
+    )
     before = files(out)
     subprocess.run(["mount", "-o", "remount,ro", str(disk)], check=True)
     try:
         assert experiment.main(["--resume", str(out), "--quiet"]) == 2
         err = one_error_line(capsys.readouterr().err)
-        assert f"cannot write {out}/.lock: Read-only file system; the last checkpoint is intact; make the " \
-               f"directory writable and run {experiment.PROG} --resume {out}" in err, err
+        assert (
+            f"cannot write {out}/.lock: Read-only file system; the last checkpoint is intact; make the "
+            f"directory writable and run {experiment.PROG} --resume {out}" in err
+        ), err
         assert experiment.main(["--treatment", "dc", "--steps", str(STEPS), "--out", str(disk / "new")]) == 2
         err = one_error_line(capsys.readouterr().err)
         assert f"cannot create {disk / 'new'}: Read-only file system; nothing was written" in err, err
@@ -199,11 +246,14 @@ def test_a_read_only_directory_is_one_line_leaves_no_trace_and_resumes(tmpfs, tm
     assert files(out) == lone(tmp_path / "alone")
 
 
-@pytest.mark.parametrize("where, says", [
-    ("file/run", "cannot create {tmp}/file/run: Not a directory"),
-    ("file", "{tmp}/file: exists and is not a directory"),
-    ("/proc/devcomp-run", "cannot create /proc/devcomp-run: No such file or directory"),
-])
+@pytest.mark.parametrize(
+    "where, says",
+    [
+        ("file/run", "cannot create {tmp}/file/run: Not a directory"),
+        ("file", "{tmp}/file: exists and is not a directory"),
+        ("/proc/devcomp-run", "cannot create /proc/devcomp-run: No such file or directory"),
+    ],
+)
 def test_an_unusable_out_is_one_line(tmp_path, capsys, where, says):
     (tmp_path / "file").write_text("mine")
     out = where if where.startswith("/") else tmp_path / where
@@ -213,6 +263,7 @@ def test_an_unusable_out_is_one_line(tmp_path, capsys, where, says):
 
 
 # ---------------------------------------------------------------- refused commands leave no trace
+
 
 def test_an_impossible_population_is_refused_before_anything_is_written(tmp_path, capsys):
     out = tmp_path / "big"
@@ -243,25 +294,34 @@ def test_a_refused_study_run_leaves_no_trace(tmp_path, capsys):
     assert (tmp_path / "s" / "study.json").read_bytes() == before
 
 
-@pytest.mark.parametrize("argv, named", [
-    (["--treatment", "dc", "--steps", "1"], "argument --steps: must be an integer at least 2, got 1"),
-    (["--treatment", "dc", "--steps", "100000000000"], "argument --steps: must be an integer at most 2147483647"),
-    (["--treatment", "dc", "--threads", "100000000000"], "argument --threads: must be an integer at most 2147483647"),
-    (["--treatment", "dc", "--out", ""], "argument --out: must not be empty"),
-    (["--resume", ""], "argument --resume: must not be empty"),
-])
+@pytest.mark.parametrize(
+    "argv, named",
+    [
+        (["--treatment", "dc", "--steps", "1"], "argument --steps: must be an integer at least 2, got 1"),
+        (["--treatment", "dc", "--steps", "100000000000"], "argument --steps: must be an integer at most 2147483647"),
+        (
+            ["--treatment", "dc", "--threads", "100000000000"],
+            "argument --threads: must be an integer at most 2147483647",
+        ),
+        (["--treatment", "dc", "--out", ""], "argument --out: must not be empty"),
+        (["--resume", ""], "argument --resume: must not be empty"),
+    ],
+)
 def test_the_experiment_checks_its_inputs_first(capsys, argv, named):
     with pytest.raises(SystemExit) as exit_:
         experiment.main(argv)
     assert exit_.value.code == 2 and named in one_error_line(capsys.readouterr().err.splitlines()[-1])
 
 
-@pytest.mark.parametrize("argv, named", [
-    (["run", "--seeds", "100000000000", "--out", "x"], "argument --seeds: must be an integer at most 10000"),
-    (["run", "--steps", "1", "--out", "x"], "argument --steps: must be an integer at least 2, got 1"),
-    (["run", "--out", ""], "argument --out: must not be empty"),
-    (["analyze", ""], "argument STUDY_DIR: must not be empty"),
-])
+@pytest.mark.parametrize(
+    "argv, named",
+    [
+        (["run", "--seeds", "100000000000", "--out", "x"], "argument --seeds: must be an integer at most 10000"),
+        (["run", "--steps", "1", "--out", "x"], "argument --steps: must be an integer at least 2, got 1"),
+        (["run", "--out", ""], "argument --out: must not be empty"),
+        (["analyze", ""], "argument STUDY_DIR: must not be empty"),
+    ],
+)
 def test_the_study_checks_its_inputs_first(capsys, argv, named):
     with pytest.raises(SystemExit) as exit_:
         study.main(argv)
@@ -269,6 +329,7 @@ def test_the_study_checks_its_inputs_first(capsys, argv, named):
 
 
 # ---------------------------------------------------------------- interrupts and resume
+
 
 def test_an_interrupt_during_generation_0_does_not_claim_a_kept_generation(tmp_path, capsys, monkeypatch):
     def interrupted(*args, **kwargs):
@@ -304,6 +365,7 @@ def crash_at(call):
         if len(calls) == call:
             raise Crash
         return devcomp.evaluate_batch(*args, **kwargs)
+
     return evaluate
 
 
@@ -325,9 +387,23 @@ def test_resume_keeps_checkpoint_every_unless_told_otherwise(tmp_path):
     # the default is not written down, so default runs keep the bytes they always had
     config = json.loads((out / runio.CONFIG).read_text())
     assert "checkpoint_every" not in config
-    assert list(config) == ["format", "devcomp_version", "numpy_version", "treatment", "envs", "environments",
-                            "seed", "population", "budget_generations", "generations",
-                            "evaluations_per_generation", "reuse", "sheets", "simulations", "sim"]
+    assert list(config) == [
+        "format",
+        "devcomp_version",
+        "numpy_version",
+        "treatment",
+        "envs",
+        "environments",
+        "seed",
+        "population",
+        "budget_generations",
+        "generations",
+        "evaluations_per_generation",
+        "reuse",
+        "sheets",
+        "simulations",
+        "sim",
+    ]
     # and it is not part of the run's identity: the results are the same bytes whatever K was
     evolution.run("control", 1, 0, 4, 40, out=tmp_path / "default", **kwargs)
     assert files(out) == files(tmp_path / "default")
@@ -338,8 +414,13 @@ def test_sigint_stops_a_command_started_with_sigint_ignored(tmp_path):
     """`cmd &` from a script (or nohup) starts the command with SIGINT ignored."""
     out = tmp_path / "run"
     argv = fresh(out, generations=200, every=10)
-    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    proc = subprocess.Popen(
+        argv,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN),
+    )
     deadline = time.monotonic() + 60
     while rows(out) < 11:  # its second checkpoint: mid-run
         assert proc.poll() is None, proc.communicate()
@@ -355,6 +436,7 @@ def test_sigint_stops_a_command_started_with_sigint_ignored(tmp_path):
 
 
 # ---------------------------------------------------------------- analysis
+
 
 def test_analyze_without_a_finished_run_fails_in_one_line(tmp_path, capsys):
     s = study.Study(("dc",), (2,), (0, 1), population=4, generations=6, sim=devcomp.SimConfig(steps=20))
@@ -385,6 +467,7 @@ def test_analyze_into_an_unwritable_place_is_one_line(tmp_path, capsys):
 
 def test_a_replay_onto_a_full_disk_is_one_line(tmpfs, tmp_path, capsys):
     from devcomp import replay
+
     run = tmp_path / "run"
     evolution.run("dc", 2, 0, 4, 4, config=devcomp.SimConfig(steps=60), out=run)
     before = files(run)

@@ -1,4 +1,5 @@
 """devcomp.replay: a run's champion replays to the recorded fitness exactly, tampering is caught."""
+
 import json
 import shutil
 
@@ -36,11 +37,14 @@ def rewrite_champion(run_dir, change):
     runio.atomic_write(path, runio.npz_bytes(arrays))
 
 
-@pytest.mark.parametrize("treatment, labels", [
-    ("control", ["static W", "static W"]),
-    ("dc", ["static W0", "developing W0 -> W_front", "static W0", "developing W0 -> W_back"]),
-    ("reverse-dc", ["static T", "developing B_front -> T", "static T", "developing B_back -> T"]),
-])
+@pytest.mark.parametrize(
+    "treatment, labels",
+    [
+        ("control", ["static W", "static W"]),
+        ("dc", ["static W0", "developing W0 -> W_front", "static W0", "developing W0 -> W_back"]),
+        ("reverse-dc", ["static T", "developing B_front -> T", "static T", "developing B_back -> T"]),
+    ],
+)
 def test_replay_reproduces_the_recorded_fitness_exactly(runs, treatment, labels):
     champion = replay.run_champion(runs[treatment])
     replayed = replay.replay_champion(champion)
@@ -120,8 +124,12 @@ def test_a_generation_champion_comes_from_the_run_directory_and_is_checked(runs,
     np.testing.assert_array_equal(champion.genome, evolution.load_champion_genomes(runs["dc"])[1])
     replayed = replay.replay_champion(champion)
     row = table[1]
-    assert [r.evaluation.fitness for r in replayed] == [row["fitness_front"], row["dev_fitness_front"],
-                                                         row["fitness_back"], row["dev_fitness_back"]]
+    assert [r.evaluation.fitness for r in replayed] == [
+        row["fitness_front"],
+        row["dev_fitness_front"],
+        row["fitness_back"],
+        row["dev_fitness_back"],
+    ]
     # the last generation's champion is the run champion
     last = replay.run_champion(runs["dc"], generation=len(table) - 1)
     np.testing.assert_array_equal(last.genome, evolution.load_champion(runs["dc"]).genome)
@@ -144,10 +152,13 @@ def test_a_champions_file_that_does_not_match_the_table_is_an_error(dc_copy):
         replay.run_champion(dc_copy, generation=0)
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["--env", "2"], "environment 2 is not in this run"),
-    (["--generation", "99"], "generation 99 is not recorded"),
-])
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--env", "2"], "environment 2 is not in this run"),
+        (["--generation", "99"], "generation 99 is not recorded"),
+    ],
+)
 def test_bad_arguments_are_errors_that_say_why(runs, argv, message, capsys):
     assert replay.main([str(runs["dc"]), *argv]) == 2
     assert message in capsys.readouterr().err
@@ -164,16 +175,19 @@ def no_simulation(monkeypatch):
     monkeypatch.setattr(replay, "evaluate", lambda *a, **k: pytest.fail("simulated before refusing"))
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["--fps", "0"], "argument --fps: must be an integer from 1 to 100, got 0"),
-    (["--fps", "-3"], "argument --fps: must be an integer from 1 to 100, got -3"),
-    (["--fps", "1e9"], "argument --fps: expected an integer, got '1e9'"),
-    (["--every", "0"], "argument --every: must be an integer at least 1, got 0"),
-    (["--env", "0", "--env", "0"], "argument --env: 0 given more than once"),
-    (["--env", "7"], "argument --env: must be an integer from 0 to 3, got 7"),
-    (["--generation", "-1"], "argument --generation: must be an integer at least 0, got -1"),
-    (["--out", ""], "argument --out: must not be empty"),
-])
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--fps", "0"], "argument --fps: must be an integer from 1 to 100, got 0"),
+        (["--fps", "-3"], "argument --fps: must be an integer from 1 to 100, got -3"),
+        (["--fps", "1e9"], "argument --fps: expected an integer, got '1e9'"),
+        (["--every", "0"], "argument --every: must be an integer at least 1, got 0"),
+        (["--env", "0", "--env", "0"], "argument --env: 0 given more than once"),
+        (["--env", "7"], "argument --env: must be an integer from 0 to 3, got 7"),
+        (["--generation", "-1"], "argument --generation: must be an integer at least 0, got -1"),
+        (["--out", ""], "argument --out: must not be empty"),
+    ],
+)
 def test_bad_arguments_are_refused_before_simulating(runs, no_simulation, capsys, argv, message):
     with pytest.raises(SystemExit) as exit_:
         replay.main([str(runs["dc"]), *argv])
@@ -186,8 +200,10 @@ def test_bad_places_and_environments_are_refused_before_simulating(runs, no_simu
     (tmp_path / "file").write_text("mine")
     cases = [
         (["--out", str(tmp_path / "file")], f"{tmp_path / 'file'}: exists and is not a directory"),
-        (["--out", str(tmp_path / "file" / "pictures")], f"cannot create {tmp_path / 'file' / 'pictures'}: "
-                                                         f"Not a directory"),
+        (
+            ["--out", str(tmp_path / "file" / "pictures")],
+            f"cannot create {tmp_path / 'file' / 'pictures'}: Not a directory",
+        ),
         (["--out", "/proc/devcomp-pictures"], "cannot create /proc/devcomp-pictures: No such file or directory"),
         (["--env", "0", "--animate", "1", "--out", str(tmp_path / "p")], "--animate 1: environment 1 is not replayed"),
         (["--generation", "99", "--out", str(tmp_path / "p")], "generation 99 is not recorded"),

@@ -4,6 +4,7 @@ Their developing simulations use the treatment's schedule; their static ones kee
 so the fitness every treatment reports is computed the same way. dc-timed evolves one onset sheet
 per environment, which mutation changes like a weight and reuse treats like any other sheet.
 """
+
 import json
 
 import numpy as np
@@ -25,8 +26,9 @@ class Calls:
         self.calls = []
 
     def __call__(self, bases, targets, envs, config=None, threads=None, timings=None):
-        self.calls.append((bases.copy(), targets.copy(), np.asarray(envs).copy(), config,
-                           None if timings is None else timings.copy()))
+        self.calls.append(
+            (bases.copy(), targets.copy(), np.asarray(envs).copy(), config, None if timings is None else timings.copy())
+        )
         return devcomp.evaluate_batch(bases, targets, envs, config=config, threads=threads, timings=timings)
 
 
@@ -88,7 +90,7 @@ def test_fitness_with_onset_genes_at_minus_one_does_not_depend_on_w0_in_developi
 def test_scheduled_runs_replay_and_resume_byte_identically(name, tmp_path):
     whole = tmp_path / "whole"
     evolution.run(name, 2, 0, 6, 10, config=SHORT, out=whole)
-    replay.replay_champion(replay.run_champion(whole))        # raises unless every fitness is reproduced
+    replay.replay_champion(replay.run_champion(whole))  # raises unless every fitness is reproduced
     config = json.loads((whole / runio.CONFIG).read_text())
     assert config["sim"]["schedule"] == make_treatment(name, 2).spec.sim["schedule"]
     part = tmp_path / "part"
@@ -116,6 +118,7 @@ def test_the_schedule_study_runs_every_program_in_a_study(tmp_path):
 
 def test_the_replay_draws_the_developing_weights_of_the_schedule_that_ran(tmp_path):
     from devcomp import viz
+
     evolution.run("dc-step", 1, 0, 4, 4, config=SHORT, out=tmp_path)
     developing = [r for r in replay.replay_champion(replay.run_champion(tmp_path)) if r.developmental][0]
     assert developing.weights.shape == (30, 5, 8)
@@ -123,7 +126,7 @@ def test_the_replay_draws_the_developing_weights_of_the_schedule_that_ran(tmp_pa
     panel = fig.axes[4]
     assert panel.get_ylabel() == "weight w(t)" and len(panel.lines) == 4
     flat = developing.weights.reshape(30, -1)
-    for line in panel.lines:   # each drawn curve is one synapse's w(t), a step at the middle
+    for line in panel.lines:  # each drawn curve is one synapse's w(t), a step at the middle
         y = line.get_ydata()
         assert any(np.array_equal(y, flat[:, k]) for k in range(40))
         assert len(np.unique(y)) <= 2

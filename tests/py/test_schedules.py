@@ -1,20 +1,33 @@
 """Developmental schedules: the config and its dict, the core's weights against a
 Python reimplementation, exact ends, monotone ramps, and the fitness invariants."""
+
 import dataclasses
 import math
 import pickle
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
+from hypothesis import given, settings, strategies as st
 
 from devcomp import SimConfig, evaluate, evaluate_batch
 from devcomp.sim import SCHEDULE_DEFAULTS, SCHEDULES, weight_schedule
 
 # The published robot's dict, as run directories and study files hold it.
-PUBLISHED_DICT_KEYS = ["dt", "gravity", "steps", "tau", "joint_range", "motor_speed", "motor_force", "touch",
-                       "light_clip", "slip", "max_contacts", "max_extent", "fault_fitness"]
+PUBLISHED_DICT_KEYS = [
+    "dt",
+    "gravity",
+    "steps",
+    "tau",
+    "joint_range",
+    "motor_speed",
+    "motor_force",
+    "touch",
+    "light_clip",
+    "slip",
+    "max_contacts",
+    "max_extent",
+    "fault_fitness",
+]
 
 CONFIGS = {
     "linear": SimConfig(),
@@ -40,6 +53,7 @@ def timing_for(config, seed=0):
 
 # -- A Python reimplementation of every schedule, from docs/simulation.md. --
 
+
 def python_schedule(w0, we, config, timing=None):
     T = config.steps
     last = T - 1
@@ -55,8 +69,10 @@ def python_schedule(w0, we, config, timing=None):
             out[t] = np.where(t < onset * last, w0, we)
         return out
     if config.schedule == "sigmoid":
+
         def logistic(x):
             return 1.0 / (1.0 + math.exp(-config.steepness * (x - config.onset)))
+
         low, high = logistic(0.0), logistic(1.0)
         s = [(logistic(t / last) - low) / (high - low) for t in range(T)]
     else:
@@ -75,6 +91,7 @@ def python_schedule(w0, we, config, timing=None):
 
 
 # -- The config --
+
 
 def test_the_published_config_dict_is_unchanged():
     d = SimConfig().to_dict()
@@ -111,7 +128,10 @@ def test_omitted_parameters_take_their_documented_defaults():
     "fields, message",
     [
         ({"schedule": "linear", "onset": 0.5}, r"SimConfig.onset = 0.5 is invalid: schedule 'linear' takes no onset"),
-        ({"schedule": "timed", "exponent": 2}, r"SimConfig.exponent = 2 is invalid: schedule 'timed' takes no exponent"),
+        (
+            {"schedule": "timed", "exponent": 2},
+            r"SimConfig.exponent = 2 is invalid: schedule 'timed' takes no exponent",
+        ),
         ({"schedule": "power", "steepness": 1.0}, r"SimConfig.steepness = 1 is invalid: schedule 'power' takes no"),
         ({"schedule": "step", "steepness": 1.0}, r"SimConfig.steepness = 1 is invalid: schedule 'step' takes no"),
         ({"schedule": "step", "onset": 1.5}, r"SimConfig.onset = 1.5 is invalid: must be in \[0, 1\]"),
@@ -120,7 +140,10 @@ def test_omitted_parameters_take_their_documented_defaults():
         ({"schedule": "sigmoid", "steepness": 0}, r"SimConfig.steepness = 0 is invalid: must be a positive"),
         ({"schedule": "sigmoid", "steepness": -3.0}, r"SimConfig.steepness = -3 is invalid"),
         ({"schedule": "sigmoid", "steepness": math.inf}, r"SimConfig.steepness = inf is invalid"),
-        ({"schedule": "sigmoid", "steepness": 1e-300}, r"SimConfig.steepness = 1e-300 is invalid: must be large enough"),
+        (
+            {"schedule": "sigmoid", "steepness": 1e-300},
+            r"SimConfig.steepness = 1e-300 is invalid: must be large enough",
+        ),
         ({"schedule": "power", "exponent": 0.0}, r"SimConfig.exponent = 0 is invalid: must be a positive"),
         ({"schedule": "power", "exponent": math.nan}, r"SimConfig.exponent = nan is invalid"),
         ({"schedule": "cubic"}, r"SimConfig.schedule = 'cubic' is invalid: must be one of linear, step, sigmoid"),
@@ -136,13 +159,13 @@ def test_bad_schedule_parameters_name_the_field_and_value(fields, message):
 
 # -- The weights of every step --
 
+
 @pytest.mark.parametrize("name", list(CONFIGS))
 def test_the_core_schedule_equals_the_python_reimplementation(name):
     config = dataclasses.replace(CONFIGS[name], steps=400)
     for k, (w0, we) in enumerate(pairs(3, seed=1)):
         timing = timing_for(config, seed=k)
-        np.testing.assert_array_equal(weight_schedule(w0, we, config, timing),
-                                      python_schedule(w0, we, config, timing))
+        np.testing.assert_array_equal(weight_schedule(w0, we, config, timing), python_schedule(w0, we, config, timing))
 
 
 @pytest.mark.parametrize("name", ["step", "sigmoid", "power", "timed"])
@@ -197,11 +220,13 @@ def test_power_is_monotone_with_exact_ends(exponent, steps, seed):
 
 
 def test_the_sigmoid_is_centred_at_its_onset():
-    w = weight_schedule(np.full((5, 8), -1.0), np.ones((5, 8)),
-                        SimConfig(steps=1001, schedule="sigmoid", onset=0.5, steepness=10.0))
+    w = weight_schedule(
+        np.full((5, 8), -1.0), np.ones((5, 8)), SimConfig(steps=1001, schedule="sigmoid", onset=0.5, steepness=10.0)
+    )
     assert w[500, 0, 0] == pytest.approx(0.0, abs=1e-15)
-    w = weight_schedule(np.zeros((5, 8)), np.ones((5, 8)),
-                        SimConfig(steps=1001, schedule="sigmoid", onset=0.2, steepness=50.0))
+    w = weight_schedule(
+        np.zeros((5, 8)), np.ones((5, 8)), SimConfig(steps=1001, schedule="sigmoid", onset=0.2, steepness=50.0)
+    )
     assert 0.45 < w[200, 0, 0] < 0.55
 
 
@@ -239,6 +264,7 @@ def test_the_simulation_uses_these_weights(name):
 
 # -- Fitness --
 
+
 def test_a_schedule_changes_the_behaviour():
     w0, we = pairs(1, seed=10)[0]
     short = {name: dataclasses.replace(c, steps=200) for name, c in CONFIGS.items()}
@@ -257,13 +283,21 @@ def test_weights_that_never_act_do_not_change_the_fitness(steps):
     for k, (a, b) in enumerate(pairs(count, seed=11 + steps)):
         c = pairs(1, seed=100 + k)[0, 0]
         env = k % 4
-        first = {evaluate(a, b, env, step0).fitness, evaluate(c, b, env, step0).fitness,
-                 evaluate(a, b, env, timed, timing=zeros).fitness, evaluate(c, b, env, timed, timing=zeros).fitness,
-                 evaluate(b, env=env, config=step0).fitness}
+        first = {
+            evaluate(a, b, env, step0).fitness,
+            evaluate(c, b, env, step0).fitness,
+            evaluate(a, b, env, timed, timing=zeros).fitness,
+            evaluate(c, b, env, timed, timing=zeros).fitness,
+            evaluate(b, env=env, config=step0).fitness,
+        }
         assert len(first) == 1
-        last = {evaluate(a, b, env, step1).fitness, evaluate(a, c, env, step1).fitness,
-                evaluate(a, b, env, timed, timing=ones).fitness, evaluate(a, c, env, timed, timing=ones).fitness,
-                evaluate(a, env=env, config=step1).fitness}
+        last = {
+            evaluate(a, b, env, step1).fitness,
+            evaluate(a, c, env, step1).fitness,
+            evaluate(a, b, env, timed, timing=ones).fitness,
+            evaluate(a, c, env, timed, timing=ones).fitness,
+            evaluate(a, env=env, config=step1).fitness,
+        }
         assert len(last) == 1
 
 
@@ -275,7 +309,9 @@ def test_batch_equals_single_calls_for_every_schedule(name, threads):
     ends = pairs(n, seed=12)
     timings = onsets(13, (n, 5, 8)) if name == "timed" else None
     envs = np.arange(n) % 4
-    single = [evaluate(ends[k, 0], ends[k, 1], int(envs[k]), config,
-                       timing=None if timings is None else timings[k]).fitness for k in range(n)]
+    single = [
+        evaluate(ends[k, 0], ends[k, 1], int(envs[k]), config, timing=None if timings is None else timings[k]).fitness
+        for k in range(n)
+    ]
     batch = evaluate_batch(ends[:, 0], ends[:, 1], envs, config, threads=threads, timings=timings)
     np.testing.assert_array_equal(batch.fitness, single)

@@ -1,12 +1,12 @@
 """The simulator from Python: the golden case, the batch call, bad input, invariants."""
+
 import json
 import math
 from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
+from hypothesis import given, settings, strategies as st
 from hypothesis.extra.numpy import arrays
 
 import devcomp
@@ -115,7 +115,10 @@ def test_empty_batch():
         (lambda: evaluate_batch(np.zeros((2, 5, 8)), envs=[0.5, 1]), r"envs must hold integer"),
         (lambda: evaluate_batch(np.zeros((2, 5, 8)), np.zeros((3, 5, 8))), r"targets must have shape \(2, 5, 8\)"),
         (lambda: evaluate_batch(np.zeros((5, 8))), r"bases must have shape \(N, 5, 8\)"),
-        (lambda: evaluate_batch(np.stack([np.zeros((5, 8)), np.full((5, 8), -2.0)])), r"bases\[1\]\[0, 0\] = -2 is outside"),
+        (
+            lambda: evaluate_batch(np.stack([np.zeros((5, 8)), np.full((5, 8), -2.0)])),
+            r"bases\[1\]\[0, 0\] = -2 is outside",
+        ),
     ],
 )
 def test_bad_input_raises_value_error_naming_it(call, message):

@@ -1,4 +1,5 @@
 """The study statistics against values worked out by hand."""
+
 import math
 
 import numpy as np
@@ -61,7 +62,7 @@ def test_mann_whitney_separated_samples_exact_p_and_bonferroni():
 def test_mann_whitney_exact_small_case_and_ties():
     u, p = stats.mann_whitney([1, 2, 3], [4, 5, 6])
     assert (u, p) == (0.0, pytest.approx(2 / 20))  # the two extreme rankings of C(6, 3) = 20
-    c, = stats.pairwise({"a": [1, 2, 2], "b": [2, 3]}, ["a", "b"])
+    (c,) = stats.pairwise({"a": [1, 2, 2], "b": [2, 3]}, ["a", "b"])
     # pairs: 1<2, 1<3, 2=2 (1/2), 2<3, 2=2 (1/2), 2<3 -> U = 1; one pair, so no correction
     assert c.u == 1.0 and c.common_language == pytest.approx(1 / 6)
     assert c.rank_biserial == pytest.approx(2 / 6 - 1) and c.p_bonferroni == c.p

@@ -1,4 +1,5 @@
 """Studies on the real core (short simulations, tiny budgets): local pool, Dask, interruption."""
+
 import json
 import os
 import shutil
@@ -79,8 +80,14 @@ def test_rerun_skips_finished_runs_and_resumes_interrupted_ones(reference, tmp_p
     time.sleep(0.01)  # so that a rewrite would show in the nanosecond mtimes
     summary = run_study(TINY, work, workers=2)
     actions = {r["run"]: r["action"] for r in summary.done}
-    assert actions == {"dc-E2-seed0": "skipped", "dc-E2-seed2": "resumed", "control-E2-seed1": "skipped",
-                       "dc-E2-seed1": "resumed", "control-E2-seed2": "started", "control-E2-seed0": "resumed"}
+    assert actions == {
+        "dc-E2-seed0": "skipped",
+        "dc-E2-seed2": "resumed",
+        "control-E2-seed1": "skipped",
+        "dc-E2-seed1": "resumed",
+        "control-E2-seed2": "started",
+        "control-E2-seed0": "resumed",
+    }
     log = {r["run"]: r for r in study.read_log(work)}
     assert sorted(log) == ["control-E2-seed0", "control-E2-seed2", "dc-E2-seed1", "dc-E2-seed2"]
     assert log["dc-E2-seed1"]["from_generation"] == 2
@@ -95,17 +102,33 @@ def finished_runs(study_dir):
 
 
 def cli_study(out, *extra):
-    return [sys.executable, "-m", "devcomp.study", "run", "--preset", "tiny", "--population", "4",
-            "--generations", "16", "--steps", "150", "--checkpoint-every", "2", "--quiet",
-            "--out", str(out), *extra]
+    return [
+        sys.executable,
+        "-m",
+        "devcomp.study",
+        "run",
+        "--preset",
+        "tiny",
+        "--population",
+        "4",
+        "--generations",
+        "16",
+        "--steps",
+        "150",
+        "--checkpoint-every",
+        "2",
+        "--quiet",
+        "--out",
+        str(out),
+        *extra,
+    ]
 
 
 @pytest.mark.parametrize("how", ["SIGKILL", "SIGTERM"])
 def test_a_killed_study_finishes_on_rerun_without_redoing_finished_runs(tmp_path, how):
     """SIGKILL of the whole process group (the machine dies) or SIGTERM of the study process."""
     out = tmp_path / "killed"
-    proc = subprocess.Popen(cli_study(out), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                            start_new_session=True)
+    proc = subprocess.Popen(cli_study(out), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, start_new_session=True)
     deadline = time.monotonic() + 60
     while not study.read_log(out) and time.monotonic() < deadline:
         time.sleep(0.05)
@@ -172,8 +195,9 @@ def test_a_study_rebuilds_a_damaged_result_file_from_the_checkpoint(reference, t
     """What `experiment --resume` does for one run, the study does on its own and says so."""
     work = tmp_path / "s"
     shutil.copytree(reference, work)
-    (work / "runs" / "dc-E2-seed1" / damaged).write_bytes(b"generation\nx\n" if damaged.endswith(".csv")
-                                                          else b"garbage")
+    (work / "runs" / "dc-E2-seed1" / damaged).write_bytes(
+        b"generation\nx\n" if damaged.endswith(".csv") else b"garbage"
+    )
     with pytest.raises(runio.DamagedFileError, match=damaged):
         run_status(TINY, work, Cell("dc", 2, 1))
     assert study.main(["run", "--out", str(work), "--quiet"]) == 0
@@ -189,8 +213,7 @@ def test_the_grid_may_grow(reference, tmp_path):
     shutil.copytree(reference, work)
     more = Study(**{**TINY.__dict__, "seeds": (0, 1, 2, 3)})
     summary = run_study(more, work, workers=1)
-    assert sorted(r["run"] for r in summary.done if r["action"] == "started") == \
-        ["control-E2-seed3", "dc-E2-seed3"]
+    assert sorted(r["run"] for r in summary.done if r["action"] == "started") == ["control-E2-seed3", "dc-E2-seed3"]
 
 
 def test_one_study_process_at_a_time(tmp_path):
@@ -203,14 +226,17 @@ def test_one_study_process_at_a_time(tmp_path):
         lock.release()
 
 
-@pytest.mark.parametrize("args,named", [
-    (["run", "--treatments", "dc", "nope", "--out", "x"], "argument --treatments: invalid choice: 'nope'"),
-    (["run", "--envs", "5", "--out", "x"], "envs must be an integer from 1 to 4, got 5"),
-    (["run", "--envs", "2", "2", "--out", "x"], "envs repeat a value: [2, 2]"),
-    (["run", "--seeds", "0", "--out", "x"], "argument --seeds: must be an integer at least 1, got 0"),
-    (["run", "--treatments", "dc", "--generations", "1", "--out", "x"], "generations must be at least 2 for dc"),
-    (["run", "--preset", "huge", "--out", "x"], "argument --preset: invalid choice"),
-])
+@pytest.mark.parametrize(
+    "args,named",
+    [
+        (["run", "--treatments", "dc", "nope", "--out", "x"], "argument --treatments: invalid choice: 'nope'"),
+        (["run", "--envs", "5", "--out", "x"], "envs must be an integer from 1 to 4, got 5"),
+        (["run", "--envs", "2", "2", "--out", "x"], "envs repeat a value: [2, 2]"),
+        (["run", "--seeds", "0", "--out", "x"], "argument --seeds: must be an integer at least 1, got 0"),
+        (["run", "--treatments", "dc", "--generations", "1", "--out", "x"], "generations must be at least 2 for dc"),
+        (["run", "--preset", "huge", "--out", "x"], "argument --preset: invalid choice"),
+    ],
+)
 def test_bad_arguments_give_one_error_line(capsys, args, named):
     with pytest.raises(SystemExit) as exit_:
         study.main(args)
@@ -231,8 +257,13 @@ def test_presets():
 def test_ctrl_c_of_a_dask_local_study_shuts_its_cluster_down_quietly(tmp_path):
     out = tmp_path / "dask"
     # a terminal's Ctrl-C: SIGINT to the whole process group
-    proc = subprocess.Popen(cli_study(out, "--dask", "local", "--workers", "2"), stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, start_new_session=True, text=True)
+    proc = subprocess.Popen(
+        cli_study(out, "--dask", "local", "--workers", "2"),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        start_new_session=True,
+        text=True,
+    )
     deadline = time.monotonic() + 90
     while not list((out / "runs").glob("*/generations.csv")):
         assert proc.poll() is None, proc.communicate()

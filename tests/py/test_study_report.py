@@ -1,5 +1,6 @@
 """`study analyze`: the paper's table, tests, faults and figures, on a synthetic study with known
 answers and end to end on a real tiny study."""
+
 import csv
 import shutil
 from pathlib import Path
@@ -16,8 +17,15 @@ SHORT = devcomp.SimConfig(steps=20)
 
 
 def synthetic_table(generations, per_generation, fitness_min, fitness_max, faults=0, developmental=False):
-    dtype = [("generation", "i8"), ("evaluations", "i8"), ("simulations", "i8"), ("fitness_min", "f8"),
-             ("fitness_max", "f8"), ("compression", "f8"), ("faults", "i8")]
+    dtype = [
+        ("generation", "i8"),
+        ("evaluations", "i8"),
+        ("simulations", "i8"),
+        ("fitness_min", "f8"),
+        ("fitness_max", "f8"),
+        ("compression", "f8"),
+        ("faults", "i8"),
+    ]
     g = np.arange(generations)
     t = np.zeros(generations, dtype=dtype)
     t["generation"], t["evaluations"] = g, (g + 1) * per_generation
@@ -33,8 +41,11 @@ def synthetic(tmp_path, blow_up=False) -> Results:
     """Three treatments at E = 2 with run champions chosen so every statistic is known:
     DC's worst-environment fitness is above every control and random run (Mann-Whitney U = 25)."""
     s = Study(("dc", "control", "random"), (2,), (0, 1, 2, 3, 4), population=4, generations=20, sim=SHORT)
-    worst = {"dc": [0.11, 0.12, 0.13, 0.14, 0.15], "control": [0.05, 0.06, 0.07, 0.08, 0.09],
-             "random": [0.055, 0.065, 0.075, 0.085, 0.095]}
+    worst = {
+        "dc": [0.11, 0.12, 0.13, 0.14, 0.15],
+        "control": [0.05, 0.06, 0.07, 0.08, 0.09],
+        "random": [0.055, 0.065, 0.075, 0.085, 0.095],
+    }
     groups = {}
     for t, values in worst.items():
         g = Group(t, 2, ("front", "back"))
@@ -46,11 +57,22 @@ def synthetic(tmp_path, blow_up=False) -> Results:
             g.seeds.append(seed)
             g.champion_fitness.append(np.array([best, w]))
             g.champion_faulted.append(t == "random" and seed == 0)
-            g.tables.append(synthetic_table(10 if developmental else 20, 16 if developmental else 8, w, best,
-                                            faults=3 if t == "random" else 0, developmental=developmental))
+            g.tables.append(
+                synthetic_table(
+                    10 if developmental else 20,
+                    16 if developmental else 8,
+                    w,
+                    best,
+                    faults=3 if t == "random" else 0,
+                    developmental=developmental,
+                )
+            )
         groups[(t, 2)] = g
-    log = [{"run": f"{t}-E2-seed{k}", "seconds": 2.0, "threads": 1, "simulations": 40, "action": "started"}
-           for t in worst for k in range(5)]
+    log = [
+        {"run": f"{t}-E2-seed{k}", "seconds": 2.0, "threads": 1, "simulations": 40, "action": "started"}
+        for t in worst
+        for k in range(5)
+    ]
     return Results(s, tmp_path / "synthetic", groups, {"finished": 15, "partial": 1, "new": 2}, log)
 
 
@@ -142,9 +164,17 @@ def test_figures_have_their_panels_and_labels(tmp_path):
     for name in ("fitness", "compression", "champions"):
         assert (out / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     fitness = svg_text(out / "fitness.svg")
-    for label in ("E = 2: best environment", "E = 2: worst environment", "evaluations (nominal simulations)",
-                  "DC (n=5)", "control (n=5)", "random (n=5)", "standing still",
-                  "min fitness (static), median, 95% CI", "max fitness (static), median, 95% CI"):
+    for label in (
+        "E = 2: best environment",
+        "E = 2: worst environment",
+        "evaluations (nominal simulations)",
+        "DC (n=5)",
+        "control (n=5)",
+        "random (n=5)",
+        "standing still",
+        "min fitness (static), median, 95% CI",
+        "max fitness (static), median, 95% CI",
+    ):
         assert label in fitness, label
     compression = svg_text(out / "compression.svg")
     assert "DC (n=5)" in compression and "control (n=5)" not in compression
@@ -171,8 +201,12 @@ def test_analyze_a_real_study_end_to_end_and_deterministically(real_study, tmp_p
     expected += [f"best-{t}-E2.{x}" for t in ("dc", "reverse-dc", "control", "random") for x in ("png", "svg")]
     assert names == sorted(expected)
     table = rows(out / "table.csv")
-    assert [(r["E"], r["treatment"], r["runs"]) for r in table] == \
-        [("2", "dc", "3"), ("2", "reverse-dc", "3"), ("2", "control", "3"), ("2", "random", "3")]
+    assert [(r["E"], r["treatment"], r["runs"]) for r in table] == [
+        ("2", "dc", "3"),
+        ("2", "reverse-dc", "3"),
+        ("2", "control", "3"),
+        ("2", "random", "3"),
+    ]
     assert len(rows(out / "tests.csv")) == 6  # C(4, 2) pairs, Bonferroni over 6
     assert {r["pairs"] for r in rows(out / "tests.csv")} == {"6"}
     text = (out / "report.md").read_text()
@@ -196,12 +230,16 @@ def test_analysis_of_an_unfinished_study_says_so(real_study, tmp_path):
     partial = tmp_path / "partial"
     shutil.copytree(real_study, partial)
     shutil.rmtree(partial / "report", ignore_errors=True)
-    (partial / "runs" / "dc-E2-seed0" / "champion.npz").unlink()   # looks killed mid-write
-    shutil.rmtree(partial / "runs" / "random-E2-seed2")             # never started
+    (partial / "runs" / "dc-E2-seed0" / "champion.npz").unlink()  # looks killed mid-write
+    shutil.rmtree(partial / "runs" / "random-E2-seed2")  # never started
     (partial / "runs" / "control-E2-seed1" / "generations.csv").write_text("generation\nx\n")  # damaged
     out = report.analyze(partial, resamples=500)
     text = (out / "report.md").read_text()
     assert "**9 of 12 finished** (2 partial, 1 not started)" in text
     assert "control-E2-seed1/generations.csv: corrupt" in text
-    assert {r["treatment"]: r["runs"] for r in rows(out / "table.csv")} == \
-        {"dc": "2", "reverse-dc": "3", "control": "2", "random": "2"}
+    assert {r["treatment"]: r["runs"] for r in rows(out / "table.csv")} == {
+        "dc": "2",
+        "reverse-dc": "3",
+        "control": "2",
+        "random": "2",
+    }

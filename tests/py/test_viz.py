@@ -1,4 +1,5 @@
 """devcomp.viz: recorded body poses are physically consistent; plots and animations have content."""
+
 import numpy as np
 import pytest
 from PIL import Image, ImageSequence
@@ -10,8 +11,16 @@ SHORT = SimConfig(steps=60)
 MOVING = SimConfig(steps=300)
 
 # The hinges of the shared spec, section 3: (body 1, body 2, anchor at t = 0).
-JOINTS = [(0, 3, (0, 0.05, 0.12)), (3, 7, (0, 0.15, 0.12)), (0, 4, (0, -0.05, 0.12)), (4, 8, (0, -0.15, 0.12)),
-          (0, 1, (0.05, 0, 0.12)), (1, 5, (0.15, 0, 0.12)), (0, 2, (-0.05, 0, 0.12)), (2, 6, (-0.15, 0, 0.12))]
+JOINTS = [
+    (0, 3, (0, 0.05, 0.12)),
+    (3, 7, (0, 0.15, 0.12)),
+    (0, 4, (0, -0.05, 0.12)),
+    (4, 8, (0, -0.15, 0.12)),
+    (0, 1, (0.05, 0, 0.12)),
+    (1, 5, (0.15, 0, 0.12)),
+    (0, 2, (-0.05, 0, 0.12)),
+    (2, 6, (-0.15, 0, 0.12)),
+]
 
 
 def genome(seed=0):
@@ -43,6 +52,7 @@ def anchors_in_body_frames(evaluation, rotation=viz.rotation_matrices):
 
 # ---------------------------------------------------------------- poses
 
+
 def test_torso_pose_is_the_recorded_position_and_quaternions_are_unit(walk):
     np.testing.assert_array_equal(walk.body_positions[:, 0], walk.position)
     np.testing.assert_allclose(np.linalg.norm(walk.body_quaternions, axis=2), 1.0, atol=1e-9)
@@ -68,8 +78,7 @@ def test_hinged_bodies_keep_their_anchors_together_while_walking(walk):
     assert gap.max() < 2e-3  # ODE's joint error (ERP 0.2), far below the 10 cm capsules
     # and the capsules' cap centres stay one length apart
     caps = viz.capsule_ends(walk)
-    np.testing.assert_allclose(np.linalg.norm(caps[:, :, 1] - caps[:, :, 0], axis=-1), viz.CAPSULE_LENGTH,
-                               atol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(caps[:, :, 1] - caps[:, :, 0], axis=-1), viz.CAPSULE_LENGTH, atol=1e-12)
 
 
 def test_the_anchor_check_catches_a_wrong_rotation_convention(walk):
@@ -86,6 +95,7 @@ def test_environment_is_read_from_the_light_box(env):
 
 
 # ---------------------------------------------------------------- pixels
+
 
 def pixels(path):
     with Image.open(path) as image:
@@ -105,6 +115,7 @@ def share_not_background(image):
 
 def near(image, colour, tolerance=40):
     from matplotlib.colors import to_rgb
+
     target = np.array(to_rgb(colour)) * 255
     return int(np.sum(np.abs(image - target).max(axis=-1) < tolerance))
 
@@ -124,7 +135,7 @@ def test_trajectory_plot_draws_each_environment_with_its_fitness(tmp_path):
     assert near(image, viz.LIGHT_COLOUR) > 100  # the two light boxes
     # inside the zoomed panel each path is a long line, far more than its two markers
     box = zoom.get_window_extent()
-    inside = image[image.shape[0] - int(box.y1):image.shape[0] - int(box.y0), int(box.x0):int(box.x1)]
+    inside = image[image.shape[0] - int(box.y1) : image.shape[0] - int(box.y0), int(box.x0) : int(box.x1)]
     assert near(inside, viz.ENV_COLOURS[0]) > 400 and near(inside, viz.ENV_COLOURS[1]) > 400
 
 
@@ -158,6 +169,7 @@ def test_timeseries_plot_has_light_gait_joints_and_motors(tmp_path):
 
 
 # ---------------------------------------------------------------- animation
+
 
 def test_animation_has_one_frame_per_shown_step_and_draws_the_robot(tmp_path):
     e = evaluate(genome(0), env=0, config=SHORT, record=True)

@@ -12,12 +12,55 @@ run status), `runners` (local pool, Dask, lock, progress), `cli` (the command);
 the analysis is `devcomp.analysis` (tables) and `devcomp.report` (figures, report.md).
 See docs/study.md.
 """
-from .model import (LOCK, LOG, PRESETS, REPORT, RUNS, STUDY_FILE, STUDY_FORMAT, Cell, RunStatus, Study,
-                    StudyPreset, Variant, cell_cost, expected_share, load_study, read_log, run_dir, run_status)
-from .runners import Summary, interrupt_on_signals, prepare, run_one, run_study
-from .cli import PROG, build_parser, main
 
-__all__ = ["LOCK", "LOG", "PRESETS", "PROG", "REPORT", "RUNS", "STUDY_FILE", "STUDY_FORMAT", "Cell", "RunStatus",
-           "Study", "StudyPreset", "Summary", "Variant", "build_parser", "cell_cost", "expected_share",
-           "interrupt_on_signals", "load_study", "main", "prepare", "read_log", "run_dir", "run_one", "run_status",
-           "run_study"]
+from .cli import PROG, build_parser, main
+from .model import (
+    LOCK,
+    LOG,
+    PRESETS,
+    REPORT,
+    RUNS,
+    STUDY_FILE,
+    STUDY_FORMAT,
+    Cell,
+    RunStatus,
+    Study,
+    StudyPreset,
+    Variant,
+    cell_cost,
+    expected_share,
+    load_study,
+    read_log,
+    run_dir,
+    run_status,
+)
+from .runners import Summary, interrupt_on_signals, prepare, run_one, run_study
+
+__all__ = [
+    "LOCK",
+    "LOG",
+    "PRESETS",
+    "PROG",
+    "REPORT",
+    "RUNS",
+    "STUDY_FILE",
+    "STUDY_FORMAT",
+    "Cell",
+    "RunStatus",
+    "Study",
+    "StudyPreset",
+    "Summary",
+    "Variant",
+    "build_parser",
+    "cell_cost",
+    "expected_share",
+    "interrupt_on_signals",
+    "load_study",
+    "main",
+    "prepare",
+    "read_log",
+    "run_dir",
+    "run_one",
+    "run_status",
+    "run_study",
+]

@@ -6,17 +6,17 @@
     python -m devcomp.study analyze studies/pop200-g150          # STUDY_DIR/report/
     python -m devcomp.study compare studies/a studies/b --out studies/a-vs-b
 """
+
 from __future__ import annotations
 
 import argparse
 import sys
 
-from .. import mutation as mutation_mod, selection as selection_mod, treatments
-from .. import runio
+from .. import mutation as mutation_mod, runio, selection as selection_mod, treatments
+from ..arguments import INT_MAX, add_schedule_arguments, directory, integer_argument as _integer, schedule_config
 from ..runio import RunDirError
 from ..sim import ENVIRONMENTS, SimConfig
 from .model import PRESETS, REPORT, STUDY_FILE, Study, StudyPreset, load_study
-from ..arguments import INT_MAX, add_schedule_arguments, directory, integer_argument as _integer, schedule_config
 from .runners import interrupt_on_signals, run_study
 
 PROG = "python -m devcomp.study"
@@ -28,57 +28,117 @@ MAX_SEEDS = 10_000
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog=PROG, description="Studies: many runs of the GECCO 2018 experiment "
-                                "(treatments x E x seeds), run locally or on Dask, and their analysis.")
+    p = argparse.ArgumentParser(
+        prog=PROG,
+        description="Studies: many runs of the GECCO 2018 experiment "
+        "(treatments x E x seeds), run locally or on Dask, and their analysis.",
+    )
     sub = p.add_subparsers(dest="command", required=True)
-    r = sub.add_parser("run", help="run (or continue) a study",
-                       description="Run every unfinished run of the study into STUDY_DIR/runs/. Run it "
-                                   "again to continue: finished runs are skipped, interrupted ones resumed.")
-    presets = "; ".join(f"{k}: {' '.join(v.treatments)}"
-                        + (f" x selection {' '.join(v.selections)}" if v.selections != (None,) else "")
-                        + f" x E {' '.join(map(str, v.envs))} x {v.seeds} seeds, P={v.population}, "
-                        f"G={v.generations}" + (f", {v.sim}" if v.sim else "") for k, v in PRESETS.items())
-    r.add_argument("--preset", choices=sorted(PRESETS), help=f"the grid and budget ({presets}); the flags "
-                   "below override it (default: repro-e2; on a rerun: the study's own study.json)")
-    r.add_argument("--treatments", nargs="+", choices=treatments.names(), metavar="T",
-                   help=f"treatments, from {', '.join(treatments.names())}")
-    r.add_argument("--selection", nargs="+", choices=selection_mod.names(), metavar="S",
-                   help=f"selection methods, each combined with every treatment, from "
-                        f"{', '.join(selection_mod.names())} (default: each treatment's own)")
-    r.add_argument("--mutation", nargs="+", choices=mutation_mod.names(), metavar="M",
-                   help=f"mutation operators, likewise, from {', '.join(mutation_mod.names())}")
-    r.add_argument("--envs", nargs="+", type=_integer(1), metavar="E",
-                   help=f"values of E, 1-{len(ENVIRONMENTS)}")
+    r = sub.add_parser(
+        "run",
+        help="run (or continue) a study",
+        description="Run every unfinished run of the study into STUDY_DIR/runs/. Run it "
+        "again to continue: finished runs are skipped, interrupted ones resumed.",
+    )
+    presets = "; ".join(
+        f"{k}: {' '.join(v.treatments)}"
+        + (f" x selection {' '.join(v.selections)}" if v.selections != (None,) else "")
+        + f" x E {' '.join(map(str, v.envs))} x {v.seeds} seeds, P={v.population}, "
+        f"G={v.generations}" + (f", {v.sim}" if v.sim else "")
+        for k, v in PRESETS.items()
+    )
+    r.add_argument(
+        "--preset",
+        choices=sorted(PRESETS),
+        help=f"the grid and budget ({presets}); the flags "
+        "below override it (default: repro-e2; on a rerun: the study's own study.json)",
+    )
+    r.add_argument(
+        "--treatments",
+        nargs="+",
+        choices=treatments.names(),
+        metavar="T",
+        help=f"treatments, from {', '.join(treatments.names())}",
+    )
+    r.add_argument(
+        "--selection",
+        nargs="+",
+        choices=selection_mod.names(),
+        metavar="S",
+        help=f"selection methods, each combined with every treatment, from "
+        f"{', '.join(selection_mod.names())} (default: each treatment's own)",
+    )
+    r.add_argument(
+        "--mutation",
+        nargs="+",
+        choices=mutation_mod.names(),
+        metavar="M",
+        help=f"mutation operators, likewise, from {', '.join(mutation_mod.names())}",
+    )
+    r.add_argument("--envs", nargs="+", type=_integer(1), metavar="E", help=f"values of E, 1-{len(ENVIRONMENTS)}")
     r.add_argument("--seeds", type=_integer(1, MAX_SEEDS), metavar="N", help="seeds 0..N-1 per treatment and E")
     r.add_argument("--population", type=_integer(1), metavar="P")
-    r.add_argument("--generations", type=_integer(1), metavar="G",
-                   help="control-equivalent budget; dc and reverse-dc run G/2 generations")
-    r.add_argument("--steps", type=_integer(2, INT_MAX), metavar="T",
-                   help="simulation length (default 1000, the published robot; shorter is for smoke tests)")
+    r.add_argument(
+        "--generations",
+        type=_integer(1),
+        metavar="G",
+        help="control-equivalent budget; dc and reverse-dc run G/2 generations",
+    )
+    r.add_argument(
+        "--steps",
+        type=_integer(2, INT_MAX),
+        metavar="T",
+        help="simulation length (default 1000, the published robot; shorter is for smoke tests)",
+    )
     add_schedule_arguments(r)
     r.add_argument("--out", type=directory, required=True, metavar="STUDY_DIR")
-    r.add_argument("--workers", type=_integer(1), metavar="N",
-                   help="runs at once (default: one per core; with --dask local, its worker processes)")
-    r.add_argument("--threads", type=_integer(1, INT_MAX), metavar="N",
-                   help="simulator threads per run (default: cores / workers locally, 1 on Dask)")
-    r.add_argument("--dask", metavar="ADDRESS",
-                   help="run on a Dask scheduler: its address (tcp://host:8786), a scheduler file "
-                        "(written by `dask scheduler --scheduler-file FILE.json`), or 'local' for a "
-                        "LocalCluster of --workers processes")
-    r.add_argument("--checkpoint-every", type=_integer(1), metavar="K",
-                   help="checkpoint every K generations (default: 10; a resumed run keeps its own)")
-    r.add_argument("--quiet", action="store_true", help="plain log lines instead of a progress bar "
-                   "(also the default when stderr is not a terminal)")
+    r.add_argument(
+        "--workers",
+        type=_integer(1),
+        metavar="N",
+        help="runs at once (default: one per core; with --dask local, its worker processes)",
+    )
+    r.add_argument(
+        "--threads",
+        type=_integer(1, INT_MAX),
+        metavar="N",
+        help="simulator threads per run (default: cores / workers locally, 1 on Dask)",
+    )
+    r.add_argument(
+        "--dask",
+        metavar="ADDRESS",
+        help="run on a Dask scheduler: its address (tcp://host:8786), a scheduler file "
+        "(written by `dask scheduler --scheduler-file FILE.json`), or 'local' for a "
+        "LocalCluster of --workers processes",
+    )
+    r.add_argument(
+        "--checkpoint-every",
+        type=_integer(1),
+        metavar="K",
+        help="checkpoint every K generations (default: 10; a resumed run keeps its own)",
+    )
+    r.add_argument(
+        "--quiet",
+        action="store_true",
+        help="plain log lines instead of a progress bar (also the default when stderr is not a terminal)",
+    )
     a = sub.add_parser("analyze", help="the paper's table, tests and figures into STUDY_DIR/report/")
     a.add_argument("study_dir", type=directory, metavar="STUDY_DIR")
     a.add_argument("--out", type=directory, metavar="DIR", help="default: STUDY_DIR/report")
-    a.add_argument("--resamples", type=_integer(100), default=10000, metavar="N",
-                   help="bootstrap resamples for the table (default: 10000)")
+    a.add_argument(
+        "--resamples",
+        type=_integer(100),
+        default=10000,
+        metavar="N",
+        help="bootstrap resamples for the table (default: 10000)",
+    )
     a.add_argument("--seed", type=_integer(0), default=0, help="bootstrap seed (default: 0)")
-    c = sub.add_parser("compare", help="several studies side by side: the paper's table and tests for each, "
-                                       "one figure of their run champions",
-                       description="Put studies of the same E side by side (for example another P, G or "
-                                   "simulator), each row labelled with its study's settings.")
+    c = sub.add_parser(
+        "compare",
+        help="several studies side by side: the paper's table and tests for each, one figure of their run champions",
+        description="Put studies of the same E side by side (for example another P, G or "
+        "simulator), each row labelled with its study's settings.",
+    )
     c.add_argument("study_dirs", type=directory, nargs="+", metavar="STUDY_DIR")
     c.add_argument("--out", type=directory, required=True, metavar="DIR")
     c.add_argument("--resamples", type=_integer(100), default=10000, metavar="N")
@@ -91,8 +151,9 @@ def _study_from_args(parser, args) -> Study:
     existing = (args.out / STUDY_FILE).exists()
     if existing and not given_preset:
         base = load_study(args.out)
-        preset = StudyPreset(base.treatments, base.envs, len(base.seeds), base.population, base.generations,
-                             selections=base.selections)
+        preset = StudyPreset(
+            base.treatments, base.envs, len(base.seeds), base.population, base.generations, selections=base.selections
+        )
         sim, mutations = base.sim, base.mutations
     else:
         preset = PRESETS[args.preset or "repro-e2"]
@@ -101,13 +162,16 @@ def _study_from_args(parser, args) -> Study:
         sim = SimConfig(**{**sim.to_dict(), "steps": args.steps})
     sim = schedule_config(sim, args)
     try:
-        return Study(treatments=tuple(args.treatments or preset.treatments),
-                     envs=tuple(args.envs or preset.envs),
-                     seeds=tuple(range(args.seeds or preset.seeds)),
-                     population=args.population or preset.population,
-                     generations=args.generations or preset.generations, sim=sim,
-                     selections=tuple(args.selection or preset.selections),
-                     mutations=tuple(args.mutation or mutations))
+        return Study(
+            treatments=tuple(args.treatments or preset.treatments),
+            envs=tuple(args.envs or preset.envs),
+            seeds=tuple(range(args.seeds or preset.seeds)),
+            population=args.population or preset.population,
+            generations=args.generations or preset.generations,
+            sim=sim,
+            selections=tuple(args.selection or preset.selections),
+            mutations=tuple(args.mutation or mutations),
+        )
     except ValueError as exc:
         parser.error(str(exc))
 
@@ -121,8 +185,15 @@ def main(argv=None) -> int:
         study = _study_from_args(parser, args)
         interrupt_on_signals()
         mode = "log" if args.quiet or not sys.stderr.isatty() else "bar"
-        summary = run_study(study, args.out, workers=args.workers, threads=args.threads, dask=args.dask,
-                            checkpoint_every=args.checkpoint_every, progress=mode)
+        summary = run_study(
+            study,
+            args.out,
+            workers=args.workers,
+            threads=args.threads,
+            dask=args.dask,
+            checkpoint_every=args.checkpoint_every,
+            progress=mode,
+        )
     except OSError as exc:
         print(f"{PROG}: error: {runio.describe_os_error(exc)}", file=sys.stderr)
         return 2
@@ -131,9 +202,12 @@ def main(argv=None) -> int:
         return 2
     actions = ("skipped", "started", "resumed", "repaired")
     counts = {a: sum(r["action"] == a for r in summary.done) for a in actions}
-    print(f"runs: {counts['started']} started, {counts['resumed']} resumed, "
-          + (f"{counts['repaired']} repaired, " if counts["repaired"] else "")
-          + f"{counts['skipped']} already finished, {len(summary.failed)} failed", flush=True)
+    print(
+        f"runs: {counts['started']} started, {counts['resumed']} resumed, "
+        + (f"{counts['repaired']} repaired, " if counts["repaired"] else "")
+        + f"{counts['skipped']} already finished, {len(summary.failed)} failed",
+        flush=True,
+    )
     for r in summary.done:
         if r["action"] == "repaired":
             print(f"  {r['run']}: rebuilt from its checkpoint ({r['damage']})")
@@ -153,6 +227,7 @@ def main(argv=None) -> int:
 def _analyze(args) -> int:
     """analyze and compare: unreadable runs named on the console, no finished run an error."""
     from .. import analysis, report
+
     dirs = [args.study_dir] if args.command == "analyze" else args.study_dirs
     studies = []
     for d in dirs:
@@ -161,8 +236,11 @@ def _analyze(args) -> int:
             print(f"{PROG}: warning: cannot read a run, left out: {problem}", file=sys.stderr)
         if not results.states["finished"]:
             states = ", ".join(f"{n} {k}" for k, n in results.states.items() if n)
-            print(f"{PROG}: error: {d}: no finished run to analyze ({states}); finish them "
-                  f"with {PROG} run --out {runio.quote(d)}", file=sys.stderr)
+            print(
+                f"{PROG}: error: {d}: no finished run to analyze ({states}); finish them "
+                f"with {PROG} run --out {runio.quote(d)}",
+                file=sys.stderr,
+            )
             return 1
         studies.append(results)
     if args.command == "analyze":
@@ -172,5 +250,3 @@ def _analyze(args) -> int:
         written = report.compare(studies, out=args.out, resamples=args.resamples, seed=args.seed)
     print(f"report in {written}/: report.md, tables (CSV and Markdown), figures (PNG and SVG)")
     return 0
-
-

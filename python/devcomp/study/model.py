@@ -4,13 +4,14 @@ model, and where each of its runs stands on disk.
 A *variant* is a treatment with a selection method and a mutation operator
 (None: the treatment's own). Its runs live in `STUDY_DIR/runs/<variant>-E<E>-seed<seed>`.
 """
+
 from __future__ import annotations
 
 import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import List, NamedTuple, Optional
+from typing import NamedTuple
 
 from .. import evolution, mutation as mutation_mod, runio, selection as selection_mod, treatments
 from ..runio import RunDirError
@@ -33,35 +34,85 @@ class StudyPreset(NamedTuple):
     seeds: int
     population: int
     generations: int  # control-equivalent budget, as in devcomp.evolution
-    sim: dict = {}    # SimConfig fields that differ from the published robot
+    sim: dict = {}  # SimConfig fields that differ from the published robot
     selections: tuple = (None,)
     description: str = ""
 
 
 PRESETS = {
-    "paper": StudyPreset(("dc", "control", "random", "reverse-dc"), (2, 3, 4), 100, 200, 1500,
-                         description="the published grid (a cluster job; docs/study.md has its cost)"),
-    "repro-e2": StudyPreset(("dc", "control", "random", "reverse-dc"), (2,), 10, 20, 120,
-                            description="our first reproduction, about an hour on 2 cores"),
+    "paper": StudyPreset(
+        ("dc", "control", "random", "reverse-dc"),
+        (2, 3, 4),
+        100,
+        200,
+        1500,
+        description="the published grid (a cluster job; docs/study.md has its cost)",
+    ),
+    "repro-e2": StudyPreset(
+        ("dc", "control", "random", "reverse-dc"),
+        (2,),
+        10,
+        20,
+        120,
+        description="our first reproduction, about an hour on 2 cores",
+    ),
     "tiny": StudyPreset(("dc", "control"), (2,), 3, 4, 6, description="a smoke test (pair it with --steps)"),
     # docs/results/population.md
-    "pop200-g150": StudyPreset(("dc", "control", "random"), (2,), 10, 200, 150,
-                               description="the published population at a tenth of the budget, ~11 core-hours"),
-    "paper-e2": StudyPreset(("control", "dc"), (2,), 2, 200, 1500,
-                            description="the published population and budget at E = 2, ~6 core-hours a seed pair"),
-    "prose-g150": StudyPreset(("control", "dc"), (2,), 2, 200, 150, sim=PROSE_SIM,
-                              description="pop200-g150 with the paper's prose simulator (signed touch, +/-90 deg)"),
-    "pop20-g1500": StudyPreset(("dc", "control"), (2,), 5, 20, 1500,
-                               description="a small population with the published generations"),
-    "base-mutation": StudyPreset(("dc-base-mutation", "dc"), (2,), 2, 200, 150,
-                                 description="DC with W0-only mutation (the published code) beside DC"),
+    "pop200-g150": StudyPreset(
+        ("dc", "control", "random"),
+        (2,),
+        10,
+        200,
+        150,
+        description="the published population at a tenth of the budget, ~11 core-hours",
+    ),
+    "paper-e2": StudyPreset(
+        ("control", "dc"),
+        (2,),
+        2,
+        200,
+        1500,
+        description="the published population and budget at E = 2, ~6 core-hours a seed pair",
+    ),
+    "prose-g150": StudyPreset(
+        ("control", "dc"),
+        (2,),
+        2,
+        200,
+        150,
+        sim=PROSE_SIM,
+        description="pop200-g150 with the paper's prose simulator (signed touch, +/-90 deg)",
+    ),
+    "pop20-g1500": StudyPreset(
+        ("dc", "control"), (2,), 5, 20, 1500, description="a small population with the published generations"
+    ),
+    "base-mutation": StudyPreset(
+        ("dc-base-mutation", "dc"),
+        (2,),
+        2,
+        200,
+        150,
+        description="DC with W0-only mutation (the published code) beside DC",
+    ),
     # docs/results/schedules.md
-    "schedules-e2": StudyPreset(("dc", "dc-step", "dc-sigmoid", "dc-timed", "control"), (2,), 5, 20, 120,
-                                description="DC's developmental programs beside linear DC and control, under an hour"),
+    "schedules-e2": StudyPreset(
+        ("dc", "dc-step", "dc-sigmoid", "dc-timed", "control"),
+        (2,),
+        5,
+        20,
+        120,
+        description="DC's developmental programs beside linear DC and control, under an hour",
+    ),
     # docs/results/extensions.md
-    "selection-e2": StudyPreset(("dc", "control"), (2,), 5, 20, 120,
-                                selections=("truncation", "worst-env", "lexicase", "afpo"),
-                                description="DC and control under four selection methods, about an hour"),
+    "selection-e2": StudyPreset(
+        ("dc", "control"),
+        (2,),
+        5,
+        20,
+        120,
+        selections=("truncation", "worst-env", "lexicase", "afpo"),
+        description="DC and control under four selection methods, about an hour",
+    ),
 }
 
 
@@ -69,19 +120,22 @@ class Variant(NamedTuple):
     """A treatment with a selection method and a mutation operator; None means the treatment's own."""
 
     treatment: str
-    selection: Optional[str] = None
-    mutation: Optional[str] = None
+    selection: str | None = None
+    mutation: str | None = None
 
     @classmethod
-    def make(cls, treatment: str, selection: Optional[str] = None, mutation: Optional[str] = None) -> "Variant":
+    def make(cls, treatment: str, selection: str | None = None, mutation: str | None = None) -> Variant:
         """Checked, with a method equal to the treatment's own written as None (so names stay short)."""
         spec = treatments.spec(treatment)
         if selection is not None:
             selection = selection_mod.get(selection).name
         if mutation is not None:
             mutation = mutation_mod.get(mutation).name
-        return cls(treatment, None if selection == spec.selection else selection,
-                   None if mutation == spec.mutation else mutation)
+        return cls(
+            treatment,
+            None if selection == spec.selection else selection,
+            None if mutation == spec.mutation else mutation,
+        )
 
     @property
     def spec(self) -> treatments.TreatmentSpec:
@@ -89,8 +143,11 @@ class Variant(NamedTuple):
 
     @property
     def name(self) -> str:
-        return self.treatment + (f"+{self.selection}" if self.selection else "") + \
-            (f"+mut-{self.mutation}" if self.mutation else "")
+        return (
+            self.treatment
+            + (f"+{self.selection}" if self.selection else "")
+            + (f"+mut-{self.mutation}" if self.mutation else "")
+        )
 
     @property
     def label(self) -> str:
@@ -106,16 +163,20 @@ class Variant(NamedTuple):
         return self.mutation or self.spec.mutation
 
     def sort_key(self):
-        return (self.spec.order, self.treatment, selection_mod.names().index(self.selection_name),
-                mutation_mod.names().index(self.mutation_name))
+        return (
+            self.spec.order,
+            self.treatment,
+            selection_mod.names().index(self.selection_name),
+            mutation_mod.names().index(self.mutation_name),
+        )
 
 
 class Cell(NamedTuple):
     treatment: str
     envs: int
     seed: int
-    selection: Optional[str] = None
-    mutation: Optional[str] = None
+    selection: str | None = None
+    mutation: str | None = None
 
     @property
     def variant(self) -> Variant:
@@ -141,7 +202,7 @@ class Study:
     envs: tuple
     seeds: tuple
     population: int
-    generations: int          # control-equivalent budget
+    generations: int  # control-equivalent budget
     sim: SimConfig = SimConfig()
     reuse: bool = True
     selections: tuple = (None,)  # None: each treatment's own
@@ -164,36 +225,55 @@ class Study:
             evolution.positive_integer(what, getattr(self, what))
         variants = self.variants()  # checks every name
         if len(set(variants)) != len(variants):
-            raise ValueError("two combinations of the grid are the same variant (a method named that is the "
-                             "treatment's own); name each once")
+            raise ValueError(
+                "two combinations of the grid are the same variant (a method named that is the "
+                "treatment's own); name each once"
+            )
         for v in variants:
             t = treatments.make_treatment(v.treatment, 1)
             if t.generations(self.generations) < 1:
-                raise ValueError(f"generations must be at least {len(t.simulations)} for {v.treatment} (it runs "
-                                 f"1/{len(t.simulations)} of the control-equivalent budget), got {self.generations}")
+                raise ValueError(
+                    f"generations must be at least {len(t.simulations)} for {v.treatment} (it runs "
+                    f"1/{len(t.simulations)} of the control-equivalent budget), got {self.generations}"
+                )
             newcomers = selection_mod.get(v.selection_name).newcomers
             if newcomers >= self.population:
-                raise ValueError(f"population must be larger than the {newcomers} newcomer(s) that "
-                                 f"{v.selection_name} adds each generation, got {self.population}")
+                raise ValueError(
+                    f"population must be larger than the {newcomers} newcomer(s) that "
+                    f"{v.selection_name} adds each generation, got {self.population}"
+                )
 
-    def variants(self) -> List[Variant]:
+    def variants(self) -> list[Variant]:
         """Every combination, in report order."""
         found = {Variant.make(t, s, m) for t in self.treatments for s in self.selections for m in self.mutations}
         return sorted(found, key=Variant.sort_key)
 
-    def cells(self) -> List[Cell]:
+    def cells(self) -> list[Cell]:
         """Every run, in grid order (variant, E, seed)."""
-        return [Cell(v.treatment, e, s, v.selection, v.mutation)
-                for v in self.variants() for e in self.envs for s in self.seeds]
+        return [
+            Cell(v.treatment, e, s, v.selection, v.mutation)
+            for v in self.variants()
+            for e in self.envs
+            for s in self.seeds
+        ]
 
     def settings(self) -> dict:
         """What every run shares; runs made with other settings do not belong to this study."""
-        return {"population": self.population, "generations": self.generations,
-                "sim": self.sim.to_dict(), "reuse": self.reuse}
+        return {
+            "population": self.population,
+            "generations": self.generations,
+            "sim": self.sim.to_dict(),
+            "reuse": self.reuse,
+        }
 
     def to_dict(self) -> dict:
-        d = {"format": STUDY_FORMAT, "treatments": list(self.treatments), "envs": list(self.envs),
-             "seeds": list(self.seeds), **self.settings()}
+        d = {
+            "format": STUDY_FORMAT,
+            "treatments": list(self.treatments),
+            "envs": list(self.envs),
+            "seeds": list(self.seeds),
+            **self.settings(),
+        }
         # only when used, so that studies of the paper's four keep their study.json
         if self.selections != (None,):
             d["selections"] = list(self.selections)
@@ -205,18 +285,31 @@ class Study:
         return d
 
     @classmethod
-    def from_dict(cls, d: dict) -> "Study":
+    def from_dict(cls, d: dict) -> Study:
         treatments.import_modules(d.get("plugins", []))
-        return cls(treatments=tuple(d["treatments"]), envs=tuple(d["envs"]), seeds=tuple(d["seeds"]),
-                   population=d["population"], generations=d["generations"], sim=SimConfig(**d["sim"]),
-                   reuse=d["reuse"], selections=tuple(d.get("selections", [None])),
-                   mutations=tuple(d.get("mutations", [None])))
+        return cls(
+            treatments=tuple(d["treatments"]),
+            envs=tuple(d["envs"]),
+            seeds=tuple(d["seeds"]),
+            population=d["population"],
+            generations=d["generations"],
+            sim=SimConfig(**d["sim"]),
+            reuse=d["reuse"],
+            selections=tuple(d.get("selections", [None])),
+            mutations=tuple(d.get("mutations", [None])),
+        )
 
     def describe(self) -> str:
         """One line: P, G and the simulator settings (what tells two studies apart)."""
-        sim = "published robot" if self.sim == SimConfig() else ", ".join(
-            f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}"
-            for k, v in self.sim.to_dict().items() if SimConfig().to_dict().get(k) != v)
+        sim = (
+            "published robot"
+            if self.sim == SimConfig()
+            else ", ".join(
+                f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}"
+                for k, v in self.sim.to_dict().items()
+                if SimConfig().to_dict().get(k) != v
+            )
+        )
         return f"P={self.population}, G={self.generations}, {sim}"
 
 
@@ -254,9 +347,9 @@ def run_dir(study_dir, cell: Cell) -> Path:
 
 
 class RunStatus(NamedTuple):
-    state: str        # "new", "partial" or "finished"
-    completed: int    # generations in its generations.csv
-    target: int       # generations the study asks of it
+    state: str  # "new", "partial" or "finished"
+    completed: int  # generations in its generations.csv
+    target: int  # generations the study asks of it
 
 
 def run_status(study: Study, study_dir, cell: Cell) -> RunStatus:
@@ -272,11 +365,25 @@ def run_status(study: Study, study_dir, cell: Cell) -> RunStatus:
     if not (d / runio.CONFIG).exists():
         return RunStatus("new", 0, target)
     config = runio.read_config(d)
-    theirs = {"treatment": config.treatment.name, "envs": config.treatment.envs, "seed": config.seed,
-              "selection": config.selection, "mutation": config.mutation, "population": config.population,
-              "generations": config.budget, "sim": config.sim.to_dict(), "reuse": config.reuse}
-    ours = {"treatment": cell.treatment, "envs": cell.envs, "seed": cell.seed,
-            "selection": cell.variant.selection_name, "mutation": cell.variant.mutation_name, **study.settings()}
+    theirs = {
+        "treatment": config.treatment.name,
+        "envs": config.treatment.envs,
+        "seed": config.seed,
+        "selection": config.selection,
+        "mutation": config.mutation,
+        "population": config.population,
+        "generations": config.budget,
+        "sim": config.sim.to_dict(),
+        "reuse": config.reuse,
+    }
+    ours = {
+        "treatment": cell.treatment,
+        "envs": cell.envs,
+        "seed": cell.seed,
+        "selection": cell.variant.selection_name,
+        "mutation": cell.variant.mutation_name,
+        **study.settings(),
+    }
     ours["sim"] = treatments.make_treatment(cell.treatment, cell.envs).configure(study.sim).to_dict()
     if theirs != ours:
         diff = "; ".join(f"{k} {theirs[k]!r}, the study's {ours[k]!r}" for k in ours if theirs[k] != ours[k])
@@ -285,8 +392,12 @@ def run_status(study: Study, study_dir, cell: Cell) -> RunStatus:
         return RunStatus("partial", 0, target)
     try:
         table = evolution.load_table(d)
-        if len(table) == target and (d / runio.CHAMPION).exists() and (d / runio.CHAMPIONS).exists() \
-                and len(evolution.load_champion_genomes(d)) == target:
+        if (
+            len(table) == target
+            and (d / runio.CHAMPION).exists()
+            and (d / runio.CHAMPIONS).exists()
+            and len(evolution.load_champion_genomes(d)) == target
+        ):
             champion = evolution.load_champion(d)
             if champion.score == table["score"][-1] and champion.min_fitness == table["fitness_min"][-1]:
                 return RunStatus("finished", target, target)
@@ -296,7 +407,7 @@ def run_status(study: Study, study_dir, cell: Cell) -> RunStatus:
     return RunStatus("partial", len(table), target)
 
 
-def read_log(study_dir) -> List[dict]:
+def read_log(study_dir) -> list[dict]:
     """log.jsonl: one record per run attempt (how long it took, on how many threads)."""
     path = Path(study_dir) / LOG
     if not path.exists():

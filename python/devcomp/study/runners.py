@@ -6,6 +6,7 @@ task) driving `devcomp.evolution`; nothing here schedules within a run. One
 every running run's last generation, and progress is counted in expected
 simulations. See docs/study.md.
 """
+
 from __future__ import annotations
 
 import fcntl
@@ -20,7 +21,7 @@ import threading
 import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
-from typing import Dict, List, NamedTuple, Optional
+from typing import NamedTuple
 
 from .. import evolution, runio
 from ..runio import RunDirError
@@ -50,8 +51,13 @@ def run_one(study_dict: dict, study_dir: str, cell: tuple, threads: int, checkpo
         # (byte for byte, as `experiment --resume` does), or fails naming the checkpoint
         damage = str(exc)
         status = RunStatus("partial", 0, make_treatment(cell.treatment, cell.envs).generations(study.generations))
-    record = {"run": cell.name, "host": socket.gethostname(), "threads": threads,
-              "from_generation": status.completed, "generations": status.target}
+    record = {
+        "run": cell.name,
+        "host": socket.gethostname(),
+        "threads": threads,
+        "from_generation": status.completed,
+        "generations": status.target,
+    }
     if damage is not None:
         record["damage"] = damage
     if status.state == "finished":
@@ -59,21 +65,36 @@ def run_one(study_dict: dict, study_dir: str, cell: tuple, threads: int, checkpo
     before = int(evolution.load_table(d)["simulations"][-1]) if status.completed else 0
     started = time.monotonic()
     if status.state == "new":
-        result = evolution.run(cell.treatment, cell.envs, cell.seed, study.population, study.generations,
-                               config=study.sim, threads=threads, reuse=study.reuse, out=d,
-                               checkpoint_every=checkpoint_every, selection=cell.variant.selection_name,
-                               mutation=cell.variant.mutation_name)
+        result = evolution.run(
+            cell.treatment,
+            cell.envs,
+            cell.seed,
+            study.population,
+            study.generations,
+            config=study.sim,
+            threads=threads,
+            reuse=study.reuse,
+            out=d,
+            checkpoint_every=checkpoint_every,
+            selection=cell.variant.selection_name,
+            mutation=cell.variant.mutation_name,
+        )
     else:
         result = evolution.resume(d, threads=threads, checkpoint_every=checkpoint_every)
     seconds = time.monotonic() - started
     action = "started" if status.state == "new" else ("repaired" if damage else "resumed")
-    return {**record, "action": action, "seconds": seconds,
-            "simulations": int(result.table["simulations"][-1]) - before,
-            "evaluations": int(result.table["evaluations"][-1]),
-            "champion_min_fitness": result.champion.min_fitness}
+    return {
+        **record,
+        "action": action,
+        "seconds": seconds,
+        "simulations": int(result.table["simulations"][-1]) - before,
+        "evaluations": int(result.table["evaluations"][-1]),
+        "champion_min_fitness": result.champion.min_fitness,
+    }
 
 
 # ---------------------------------------------------------------- running a study
+
 
 def prepare(study: Study, study_dir) -> None:
     """Write study.json; an existing study must have the same shared settings.
@@ -86,8 +107,11 @@ def prepare(study: Study, study_dir) -> None:
     if path.exists():
         old = load_study(study_dir)
         if old.settings() != study.settings():
-            diff = "; ".join(f"{k} {old.settings()[k]!r} there, {study.settings()[k]!r} here"
-                             for k in study.settings() if old.settings()[k] != study.settings()[k])
+            diff = "; ".join(
+                f"{k} {old.settings()[k]!r} there, {study.settings()[k]!r} here"
+                for k in study.settings()
+                if old.settings()[k] != study.settings()[k]
+            )
             raise RunDirError(f"{path}: the study was made with other settings ({diff})")
     (study_dir / RUNS).mkdir(parents=True, exist_ok=True)
     runio.atomic_write(path, runio.json_bytes(study.to_dict()))
@@ -115,17 +139,18 @@ def _append_log(study_dir: Path, record: dict) -> None:
         os.fsync(f.fileno())
 
 
-
 def interrupt_on_signals() -> None:
     """SIGINT and SIGTERM raise KeyboardInterrupt, which makes the engine save its last generation.
 
     Set explicitly: a process started in the background by a non-interactive shell
     (`nohup ... &`) inherits SIGINT ignored, and SIGTERM would otherwise kill at once.
     """
+
     def stop(signum, frame):
         global _stopping
         _stopping = True
         raise KeyboardInterrupt(signal.Signals(signum).name)
+
     signal.signal(signal.SIGINT, stop)
     signal.signal(signal.SIGTERM, stop)
 
@@ -144,18 +169,26 @@ def _worker_init(parent: int) -> None:
         os.kill(os.getpid(), signal.SIGINT)
         time.sleep(30.0)
         os._exit(1)
+
     threading.Thread(target=watch, daemon=True).start()
 
 
 class Summary(NamedTuple):
-    done: List[dict]        # log records of this invocation (skipped, started, resumed)
-    failed: Dict[str, str]  # run name -> error
+    done: list[dict]  # log records of this invocation (skipped, started, resumed)
+    failed: dict[str, str]  # run name -> error
     interrupted: bool
 
 
-def run_study(study: Study, study_dir, *, workers: Optional[int] = None, threads: Optional[int] = None,
-              dask: Optional[str] = None, checkpoint_every: Optional[int] = None,
-              progress: Optional[str] = None) -> Summary:
+def run_study(
+    study: Study,
+    study_dir,
+    *,
+    workers: int | None = None,
+    threads: int | None = None,
+    dask: str | None = None,
+    checkpoint_every: int | None = None,
+    progress: str | None = None,
+) -> Summary:
     """Run every unfinished cell of `study` into `study_dir`, longest first.
 
     Local pool by default: `workers` processes (default: one per core, at most one
@@ -178,12 +211,11 @@ def run_study(study: Study, study_dir, *, workers: Optional[int] = None, threads
     try:
         prepare(study, study_dir)
         statuses = {c: _status_or_retry(study, study_dir, c) for c in study.cells()}
-        todo = sorted((c for c in study.cells() if statuses[c].state != "finished"),
-                      key=lambda c: -cell_cost(study, c))
+        todo = sorted((c for c in study.cells() if statuses[c].state != "finished"), key=lambda c: -cell_cost(study, c))
         finished = [c for c in study.cells() if statuses[c].state == "finished"]
         monitor = _Monitor(study, study_dir, statuses, progress)
         done = [{"run": c.name, "action": "skipped"} for c in finished]
-        failed: Dict[str, str] = {}
+        failed: dict[str, str] = {}
         if not todo:
             monitor.close()
             return Summary(done, failed, False)
@@ -199,8 +231,9 @@ def run_study(study: Study, study_dir, *, workers: Optional[int] = None, threads
         monitor.start(runner.slots(), threads)
         interrupted = False
         try:
-            pending = {runner.submit(study.to_dict(), str(study_dir), tuple(c), threads, checkpoint_every): c
-                       for c in todo}
+            pending = {
+                runner.submit(study.to_dict(), str(study_dir), tuple(c), threads, checkpoint_every): c for c in todo
+            }
             while pending:
                 finished_now = runner.wait(list(pending), timeout=monitor.interval)
                 for future in finished_now:
@@ -244,8 +277,9 @@ class _PoolRunner:
 
     def __init__(self, workers: int):
         self.workers = workers
-        self.pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
-                                        initializer=_worker_init, initargs=(os.getpid(),))
+        self.pool = ProcessPoolExecutor(
+            workers, mp_context=multiprocessing.get_context("spawn"), initializer=_worker_init, initargs=(os.getpid(),)
+        )
 
     def slots(self) -> int:
         return self.workers
@@ -274,6 +308,7 @@ class _DaskRunner:
 
     def __init__(self, address: str, workers: int):
         from dask.distributed import Client, LocalCluster
+
         self.cluster = None
         if address == "local":
             # processes, one thread each: the simulator threads inside a run are its own.
@@ -285,9 +320,14 @@ class _DaskRunner:
             # process group, and they would die mid-startup with a traceback; this process stops them.
             previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
             try:
-                self.cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                            dashboard_address=":0", scheduler_kwargs={"dashboard": False},
-                                            silence_logs=logging.ERROR)
+                self.cluster = LocalCluster(
+                    n_workers=workers,
+                    threads_per_worker=1,
+                    processes=True,
+                    dashboard_address=":0",
+                    scheduler_kwargs={"dashboard": False},
+                    silence_logs=logging.ERROR,
+                )
             finally:
                 signal.signal(signal.SIGINT, previous)
             self.client = Client(self.cluster)
@@ -302,12 +342,20 @@ class _DaskRunner:
 
     def submit(self, study_dict, study_dir, cell, threads, checkpoint_every):
         # pure=False: a rerun of the same cell is new work (it may resume further on)
-        return self.client.submit(run_one, study_dict, study_dir, cell, threads, checkpoint_every,
-                                  pure=False, key=f"devcomp-{Cell(*cell).name}-{time.time_ns()}")
+        return self.client.submit(
+            run_one,
+            study_dict,
+            study_dir,
+            cell,
+            threads,
+            checkpoint_every,
+            pure=False,
+            key=f"devcomp-{Cell(*cell).name}-{time.time_ns()}",
+        )
 
     def wait(self, futures, timeout):
-        from dask.distributed import wait as dask_wait
-        from dask.distributed import TimeoutError as DaskTimeout
+        from dask.distributed import TimeoutError as DaskTimeout, wait as dask_wait
+
         try:
             return dask_wait(futures, timeout=timeout, return_when="FIRST_COMPLETED").done
         except (DaskTimeout, TimeoutError):
@@ -334,7 +382,7 @@ class _Monitor:
 
     interval = 5.0
 
-    def __init__(self, study: Study, study_dir: Path, statuses: Dict[Cell, RunStatus], mode: Optional[str]):
+    def __init__(self, study: Study, study_dir: Path, statuses: dict[Cell, RunStatus], mode: str | None):
         self.study, self.study_dir, self.mode = study, study_dir, mode
         self.cost = {c: cell_cost(study, c) for c in statuses}
         self.target = {c: s.target for c, s in statuses.items()}
@@ -346,18 +394,27 @@ class _Monitor:
         self.started = time.monotonic()
         self.last_log = 0.0
         self.slots, self.bar = 1, None
-        self._mtimes: Dict[Cell, int] = {}
+        self._mtimes: dict[Cell, int] = {}
 
     def start(self, slots: int, threads: int) -> None:
         self.slots = slots
         left = len(self.cost) - len(self.finished_cells)
-        self._say(f"study {self.study_dir}: {len(self.cost)} runs, {len(self.finished_cells)} finished, "
-                  f"{left} to run on {slots} slots x {threads} simulator thread(s)")
+        self._say(
+            f"study {self.study_dir}: {len(self.cost)} runs, {len(self.finished_cells)} finished, "
+            f"{left} to run on {slots} slots x {threads} simulator thread(s)"
+        )
         if self.mode == "bar":
             from tqdm import tqdm
-            self.bar = tqdm(total=round(self.total), initial=round(self.start_work), unit="sim",
-                            unit_scale=True, file=sys.stderr, dynamic_ncols=True,
-                            bar_format="{l_bar}{bar}| {elapsed}<{remaining} {postfix}")
+
+            self.bar = tqdm(
+                total=round(self.total),
+                initial=round(self.start_work),
+                unit="sim",
+                unit_scale=True,
+                file=sys.stderr,
+                dynamic_ncols=True,
+                bar_format="{l_bar}{bar}| {elapsed}<{remaining} {postfix}",
+            )
         self.update(left)
 
     def _work(self) -> float:
@@ -383,8 +440,10 @@ class _Monitor:
         self.finished_cells.add(cell)
         self.completed[cell] = self.target[cell]
         if self.mode == "log":
-            self._say(f"{cell.name}: {record['action']}, {record['seconds']:.0f} s, "
-                      f"champion worst environment {record.get('champion_min_fitness', float('nan')):.4f}")
+            self._say(
+                f"{cell.name}: {record['action']}, {record['seconds']:.0f} s, "
+                f"champion worst environment {record.get('champion_min_fitness', float('nan')):.4f}"
+            )
 
     def failed(self, cell: Cell, error: str) -> None:
         self.failed_cells.add(cell)
@@ -401,15 +460,17 @@ class _Monitor:
         elapsed = time.monotonic() - self.started
         rate = (work - self.start_work) / elapsed if elapsed > 0 else 0.0
         eta = (self.total - work) / rate if rate > 0 else float("nan")
-        status = f"runs done {done}, running {running}, left {left}" + \
-                 (f", failed {len(self.failed_cells)}" if self.failed_cells else "")
+        status = f"runs done {done}, running {running}, left {left}" + (
+            f", failed {len(self.failed_cells)}" if self.failed_cells else ""
+        )
         if self.bar is not None:
             self.bar.set_postfix_str(status, refresh=False)
             self.bar.update(round(work) - self.bar.n)
         elif time.monotonic() - self.last_log >= 60 or pending == 0:
             self.last_log = time.monotonic()
-            self._say(f"{status}; {work / self.total:.0%} of the work, elapsed {_duration(elapsed)}, "
-                      f"eta {_duration(eta)}")
+            self._say(
+                f"{status}; {work / self.total:.0%} of the work, elapsed {_duration(elapsed)}, eta {_duration(eta)}"
+            )
 
     def _say(self, text: str) -> None:
         if self.mode is None:
@@ -429,7 +490,6 @@ def _duration(seconds: float) -> str:
     if seconds != seconds:
         return "unknown"
     seconds = int(round(seconds))
-    return f"{seconds // 3600}h{seconds % 3600 // 60:02d}m" if seconds >= 3600 else \
-        f"{seconds // 60}m{seconds % 60:02d}s"
-
-
+    return (
+        f"{seconds // 3600}h{seconds % 3600 // 60:02d}m" if seconds >= 3600 else f"{seconds // 60}m{seconds % 60:02d}s"
+    )
