@@ -34,7 +34,8 @@ namespace {
 
 // The floor: collide, actuate from recorded motors, step. Returns the torso's x
 // at each sensing time so the caller can check the trajectory.
-void bare_world(int env, const SimConfig& config, const std::vector<double>& motors, std::vector<double>* torso_x) {
+void bare_world(int env, const SimConfig& config, const std::vector<double>& motors,
+                std::vector<double>* torso_x) {
   Robot robot(env, config);
   for (int t = 0; t < config.steps; ++t) {
     robot.collide();
@@ -135,7 +136,8 @@ bool bench_schedules(int genomes, int repeats, std::mt19937_64& engine) {
                   .fault.empty();
       std::vector<double> torso_x(config.steps);
       if (sound) bare_world(env, config, recording.motors, &torso_x);
-      for (int t = 0; sound && t < config.steps; ++t) same_trajectory &= torso_x[t] == recording.position[t * 3];
+      for (int t = 0; sound && t < config.steps; ++t)
+        same_trajectory &= torso_x[t] == recording.position[t * 3];
       motors[k] = std::move(recording.motors);
     }
     if (!sound) continue;
@@ -175,8 +177,8 @@ bool bench_schedules(int genomes, int repeats, std::mt19937_64& engine) {
   std::printf("%-8s %12s %12s %18s %18s\n", "schedule", "full us/sim", "full/bare", "vs linear (goal<=1.01)",
               "schedule alone us");
   for (int k = 0; k < kScheduleCount; ++k)
-    std::printf("%-8s %12.1f %12.4f %18.4f %18.2f\n", schedule_name(kScheduleRuns[k].schedule), median(full_us[k]),
-                median(ratios[k]), median(relative[k]), alone_us[k] / sims);
+    std::printf("%-8s %12.1f %12.4f %18.4f %18.2f\n", schedule_name(kScheduleRuns[k].schedule),
+                median(full_us[k]), median(ratios[k]), median(relative[k]), alone_us[k] / sims);
   std::printf("same trajectories      %10s  (checksum %.3g)\n", same_trajectory ? "yes" : "NO", checksum);
   return same_trajectory;
 }
@@ -236,9 +238,10 @@ int main(int argc, char** argv) {
   // A few pairs (the test suite's smoke run) time too little to say anything about the goal.
   const double ratio = median(ratios);
   if (ratios.size() < kFewestPairs) {
-    std::printf("ratio full / bare      %10.4f  (smoke run: %zu timed pair(s) cannot measure it against the "
-                "goal <= 1.05; run devcomp_bench without arguments for that)\n",
-                ratio, ratios.size());
+    std::printf(
+        "ratio full / bare      %10.4f  (smoke run: %zu timed pair(s) cannot measure it against the "
+        "goal <= 1.05; run devcomp_bench without arguments for that)\n",
+        ratio, ratios.size());
   } else {
     std::printf("ratio full / bare      %10.4f  (median of paired ratios; goal <= 1.05: %s)\n", ratio,
                 ratio <= 1.05 ? "met" : "missed");

@@ -23,10 +23,8 @@ struct ScheduleEntry {
   ScheduleParameters takes;
 };
 constexpr ScheduleEntry kSchedules[] = {
-    {Schedule::linear, "linear", {false, false, false}},
-    {Schedule::step, "step", {true, false, false}},
-    {Schedule::sigmoid, "sigmoid", {true, true, false}},
-    {Schedule::power, "power", {false, false, true}},
+    {Schedule::linear, "linear", {false, false, false}}, {Schedule::step, "step", {true, false, false}},
+    {Schedule::sigmoid, "sigmoid", {true, true, false}}, {Schedule::power, "power", {false, false, true}},
     {Schedule::timed, "timed", {false, false, false}},
 };
 
@@ -72,7 +70,8 @@ std::string text(int x) { return std::to_string(x); }
 template <typename T>
 void require(bool ok, const char* field, T value, const char* rule) {
   if (ok) return;
-  throw std::invalid_argument(std::string("SimConfig.") + field + " = " + text(value) + " is invalid: " + rule);
+  throw std::invalid_argument(std::string("SimConfig.") + field + " = " + text(value) +
+                              " is invalid: " + rule);
 }
 
 bool positive_finite(double x) { return std::isfinite(x) && x > 0; }

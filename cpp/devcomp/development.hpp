@@ -68,7 +68,8 @@ class Development {
         } else if (s == 1.0) {
           std::copy(we_.begin(), we_.end(), w);
         } else {
-          for (int k = 0; k < kWeights; ++k) w[k] = std::min(std::max(w0_[k] + s * span_[k], low_[k]), high_[k]);
+          for (int k = 0; k < kWeights; ++k)
+            w[k] = std::min(std::max(w0_[k] + s * span_[k], low_[k]), high_[k]);
         }
         return;
       }
@@ -79,8 +80,8 @@ class Development {
   Schedule schedule_;
   int steps_;
   std::array<double, kWeights> w0_, we_;
-  std::array<int, kWeights> switch_{};  // step, timed
-  std::vector<double> ramp_;            // sigmoid, power
+  std::array<int, kWeights> switch_{};                    // step, timed
+  std::vector<double> ramp_;                              // sigmoid, power
   std::array<double, kWeights> span_{}, low_{}, high_{};  // sigmoid, power: we - w0 and the ends in order
 };
 

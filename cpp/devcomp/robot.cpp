@@ -20,14 +20,14 @@ struct CapsuleSpec {
   double axis[3];
 };
 constexpr CapsuleSpec kCapsules[8] = {
-    {{0.1, 0, 0.12}, {1, 0, 0}},     // 1 upper leg +x
-    {{-0.1, 0, 0.12}, {1, 0, 0}},    // 2 upper leg -x
-    {{0, 0.1, 0.12}, {0, 1, 0}},     // 3 upper leg +y
-    {{0, -0.1, 0.12}, {0, 1, 0}},    // 4 upper leg -y
-    {{0.15, 0, 0.07}, {0, 0, 1}},    // 5 lower leg +x
-    {{-0.15, 0, 0.07}, {0, 0, 1}},   // 6 lower leg -x
-    {{0, 0.15, 0.07}, {0, 0, 1}},    // 7 lower leg +y
-    {{0, -0.15, 0.07}, {0, 0, 1}},   // 8 lower leg -y
+    {{0.1, 0, 0.12}, {1, 0, 0}},    // 1 upper leg +x
+    {{-0.1, 0, 0.12}, {1, 0, 0}},   // 2 upper leg -x
+    {{0, 0.1, 0.12}, {0, 1, 0}},    // 3 upper leg +y
+    {{0, -0.1, 0.12}, {0, 1, 0}},   // 4 upper leg -y
+    {{0.15, 0, 0.07}, {0, 0, 1}},   // 5 lower leg +x
+    {{-0.15, 0, 0.07}, {0, 0, 1}},  // 6 lower leg -x
+    {{0, 0.15, 0.07}, {0, 0, 1}},   // 7 lower leg +y
+    {{0, -0.15, 0.07}, {0, 0, 1}},  // 8 lower leg -y
 };
 
 // The inverse of kTouchBodies: the touch sensor of each body, -1 for none.
@@ -55,8 +55,7 @@ Robot::Robot(int environment, const SimConfig& config)
   // abort inside ODE. A self-threaded implementation per world keeps worlds apart
   // and changes no result.
   threading_ = dThreadingAllocateSelfThreadedImplementation();
-  dWorldSetStepThreadingImplementation(world_, dThreadingImplementationGetFunctions(threading_),
-                                       threading_);
+  dWorldSetStepThreadingImplementation(world_, dThreadingImplementationGetFunctions(threading_), threading_);
   space_ = dHashSpaceCreate(nullptr);
   contact_group_ = dJointGroupCreate(0);
   dWorldSetGravity(world_, 0, 0, config_.gravity);
@@ -87,7 +86,7 @@ Robot::~Robot() {
   dSpaceDestroy(space_);  // destroys its geoms
   dWorldSetStepThreadingImplementation(world_, nullptr, nullptr);
   dThreadingFreeImplementation(threading_);
-  dWorldDestroy(world_);   // destroys bodies and joints
+  dWorldDestroy(world_);  // destroys bodies and joints
 }
 
 void Robot::add_box(int index, const double* centre, const double* size) {

@@ -62,7 +62,8 @@ void check_timing_given(const SimConfig& config, bool given, const char* name) {
 void check_environment(int environment, const char* name, long index) {
   if (environment >= 0 && environment < kEnvironments) return;
   std::ostringstream message;
-  message << describe(name, index) << " = " << environment << " is not an environment (0 front, 1 back, 2 right, 3 left)";
+  message << describe(name, index) << " = " << environment
+          << " is not an environment (0 front, 1 back, 2 right, 3 left)";
   throw std::invalid_argument(message.str());
 }
 
@@ -107,8 +108,8 @@ void finish_recording(Recording& r, int steps_run) {
   r.body_quaternions.resize(t * kBodies * 4);
 }
 
-Outcome run(const double* w0, const double* we, const double* timing, int environment, const SimConfig& config,
-            Recording* recording) {
+Outcome run(const double* w0, const double* we, const double* timing, int environment,
+            const SimConfig& config, Recording* recording) {
   Robot robot(environment, config);
   Network network(w0, we, config, timing);
   const double touch_off = config.signed_touch ? -1.0 : 0.0;
@@ -131,8 +132,8 @@ Outcome run(const double* w0, const double* we, const double* timing, int enviro
     if (!robot.state_is_sound()) {
       if (recording) finish_recording(*recording, t + 1);
       std::ostringstream fault;
-      fault << "physics blew up in step " << t << " (non-finite state or a body beyond "
-            << config.max_extent << " m)";
+      fault << "physics blew up in step " << t << " (non-finite state or a body beyond " << config.max_extent
+            << " m)";
       return {config.fault_fitness, fault.str()};
     }
   }
@@ -167,7 +168,8 @@ void simulate_batch(std::size_t n, const double* bases, const double* targets, c
                     const SimConfig& config, int threads, double* fitness, bool* faults,
                     const double* timings) {
   config.validate();
-  if (threads < 1) throw std::invalid_argument("threads = " + std::to_string(threads) + " must be at least 1");
+  if (threads < 1)
+    throw std::invalid_argument("threads = " + std::to_string(threads) + " must be at least 1");
   check_timing_given(config, timings != nullptr, "timings");
   for (std::size_t k = 0; k < n; ++k) {
     const long index = static_cast<long>(k);
@@ -186,8 +188,8 @@ void simulate_batch(std::size_t n, const double* bases, const double* targets, c
     try {
       for (std::size_t k = next++; k < n; k = next++) {
         const double* timing = timings ? timings + k * kWeights : nullptr;
-        const Outcome outcome = run_guarded(bases + k * kWeights, targets + k * kWeights, timing, environments[k],
-                                            config, nullptr);
+        const Outcome outcome = run_guarded(bases + k * kWeights, targets + k * kWeights, timing,
+                                            environments[k], config, nullptr);
         fitness[k] = outcome.fitness;
         faults[k] = !outcome.fault.empty();
       }
@@ -197,7 +199,8 @@ void simulate_batch(std::size_t n, const double* bases, const double* targets, c
       next = n;
     }
   };
-  const auto helpers = static_cast<std::size_t>(std::min<std::size_t>(threads, std::max<std::size_t>(n, 1)) - 1);
+  const auto helpers =
+      static_cast<std::size_t>(std::min<std::size_t>(threads, std::max<std::size_t>(n, 1)) - 1);
   std::vector<std::thread> pool;
   pool.reserve(helpers);
   for (std::size_t h = 0; h < helpers; ++h) pool.emplace_back(work);
@@ -214,7 +217,8 @@ void weight_schedule(const double* w0, const double* we, const SimConfig& config
   check_timing_given(config, timing != nullptr, "timing");
   if (timing) check_timing(timing, "timing");
   const Development development(w0, we, timing, config);
-  for (int t = 0; t < config.steps; ++t) development.weights_at(t, out + static_cast<std::size_t>(t) * kWeights);
+  for (int t = 0; t < config.steps; ++t)
+    development.weights_at(t, out + static_cast<std::size_t>(t) * kWeights);
 }
 
 }  // namespace devcomp

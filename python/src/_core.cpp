@@ -47,7 +47,9 @@ py::dict recording_to_dict(Recording&& r) {
 }
 
 // The data of an optional array, nullptr for None.
-const double* data_or_null(const std::optional<DoubleArray>& array) { return array ? array->data() : nullptr; }
+const double* data_or_null(const std::optional<DoubleArray>& array) {
+  return array ? array->data() : nullptr;
+}
 
 py::tuple evaluate(const DoubleArray& base, const DoubleArray& target, int env, const SimConfig& config,
                    bool record, const std::optional<DoubleArray>& timing) {
@@ -89,7 +91,7 @@ py::tuple evaluate_batch(const DoubleArray& bases, const DoubleArray& targets, c
 }
 
 py::array weights_of_every_step(const DoubleArray& base, const DoubleArray& target, const SimConfig& config,
-                                 const std::optional<DoubleArray>& timing) {
+                                const std::optional<DoubleArray>& timing) {
   require_shape(base, "base", {kSensors, kMotors});
   require_shape(target, "target", {kSensors, kMotors});
   if (timing) require_shape(*timing, "timing", {kSensors, kMotors});

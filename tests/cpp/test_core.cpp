@@ -62,7 +62,8 @@ TEST(Robot, ZeroWeightsStandStillAtTheStartingLightLevel) {
 TEST(Robot, FeetStartOnTheGroundAndTheTorsoAtItsHeight) {
   Robot robot(0, SimConfig{});
   EXPECT_DOUBLE_EQ(robot.torso_position()[2], 0.12);
-  for (int leg = 5; leg <= 8; ++leg) EXPECT_NEAR(dBodyGetPosition(robot.body(leg))[2] - 0.05 - 0.02, 0.0, 1e-15);
+  for (int leg = 5; leg <= 8; ++leg)
+    EXPECT_NEAR(dBodyGetPosition(robot.body(leg))[2] - 0.05 - 0.02, 0.0, 1e-15);
   robot.collide();
   for (bool touched : robot.touched()) EXPECT_TRUE(touched);
 }

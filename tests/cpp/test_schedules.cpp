@@ -25,8 +25,8 @@ std::vector<double> uniform_matrix(unsigned seed, double low, double high) {
 }
 std::vector<double> random_weights(unsigned seed) { return uniform_matrix(seed, -1.0, 1.0); }
 
-SimConfig with_schedule(Schedule schedule, std::optional<double> onset = {}, std::optional<double> steepness = {},
-                        std::optional<double> exponent = {}) {
+SimConfig with_schedule(Schedule schedule, std::optional<double> onset = {},
+                        std::optional<double> steepness = {}, std::optional<double> exponent = {}) {
   SimConfig config;
   config.schedule = schedule;
   config.onset = onset;
@@ -43,7 +43,9 @@ std::vector<double> schedule_of(const std::vector<double>& w0, const std::vector
   return out;
 }
 
-bool same_bits(const double* a, const double* b, int n = kWeights) { return std::memcmp(a, b, n * sizeof(double)) == 0; }
+bool same_bits(const double* a, const double* b, int n = kWeights) {
+  return std::memcmp(a, b, n * sizeof(double)) == 0;
+}
 
 std::string message_of(const SimConfig& config) {
   try {
@@ -68,11 +70,14 @@ TEST(ScheduleConfig, BadParametersNameTheFieldAndValue) {
   EXPECT_EQ(message_of(with_schedule(Schedule::linear, 0.5)),
             "SimConfig.onset = 0.5 is invalid: schedule 'linear' takes no onset");
   EXPECT_EQ(message_of(with_schedule(Schedule::step)), "SimConfig.onset is required by schedule 'step'");
-  EXPECT_EQ(message_of(with_schedule(Schedule::step, 1.5)), "SimConfig.onset = 1.5 is invalid: must be in [0, 1]");
-  EXPECT_EQ(message_of(with_schedule(Schedule::step, NAN)), "SimConfig.onset = nan is invalid: must be in [0, 1]");
+  EXPECT_EQ(message_of(with_schedule(Schedule::step, 1.5)),
+            "SimConfig.onset = 1.5 is invalid: must be in [0, 1]");
+  EXPECT_EQ(message_of(with_schedule(Schedule::step, NAN)),
+            "SimConfig.onset = nan is invalid: must be in [0, 1]");
   EXPECT_EQ(message_of(with_schedule(Schedule::sigmoid, 0.5, 0.0)),
             "SimConfig.steepness = 0 is invalid: must be a positive finite number");
-  EXPECT_NE(message_of(with_schedule(Schedule::sigmoid, 0.5, 1e-300)).find("steepness = 1e-300"), std::string::npos);
+  EXPECT_NE(message_of(with_schedule(Schedule::sigmoid, 0.5, 1e-300)).find("steepness = 1e-300"),
+            std::string::npos);
   EXPECT_EQ(message_of(with_schedule(Schedule::power, {}, {}, -1.0)),
             "SimConfig.exponent = -1 is invalid: must be a positive finite number");
   EXPECT_EQ(message_of(with_schedule(Schedule::power, {}, 3.0, 2.0)),
@@ -137,7 +142,8 @@ TEST(Schedules, StepSwitchesAtOnsetTimesTMinusOne) {
     const std::vector<double> w = schedule_of(w0, we, config);
     for (int t = 0; t < config.steps; ++t) {
       const bool before = t < onset * (config.steps - 1);
-      ASSERT_TRUE(same_bits(&w[t * kWeights], before ? w0.data() : we.data())) << "onset " << onset << " t " << t;
+      ASSERT_TRUE(same_bits(&w[t * kWeights], before ? w0.data() : we.data()))
+          << "onset " << onset << " t " << t;
     }
   }
   EXPECT_EQ(switch_step(1.0, 1000), 999);
@@ -163,8 +169,10 @@ TEST(Schedules, TimedSwitchesEachSynapseAtItsOwnOnset) {
 TEST(Schedules, StaticWeightsStayExactlyTheSameOnEveryNonLinearSchedule) {
   const std::vector<double> w = random_weights(8);
   const std::vector<double> timing = uniform_matrix(9, 0.0, 1.0);
-  for (const SimConfig& config : {with_schedule(Schedule::step, 0.4), kSigmoid, kPower, with_schedule(Schedule::timed)}) {
-    const std::vector<double> all = schedule_of(w, w, config, config.schedule == Schedule::timed ? timing.data() : nullptr);
+  for (const SimConfig& config :
+       {with_schedule(Schedule::step, 0.4), kSigmoid, kPower, with_schedule(Schedule::timed)}) {
+    const std::vector<double> all =
+        schedule_of(w, w, config, config.schedule == Schedule::timed ? timing.data() : nullptr);
     for (int t = 0; t < config.steps; ++t)
       ASSERT_TRUE(same_bits(&all[t * kWeights], w.data())) << schedule_name(config.schedule) << " t " << t;
   }
@@ -186,7 +194,8 @@ TEST(Invariants, WeightsThatNeverActDoNotChangeTheFitness) {
     EXPECT_EQ(first, simulate(c.data(), b.data(), env, timed, nullptr, zeros.data()).fitness);
     // (a -> b) against (a -> c): only We differs.
     Recording with_b, with_c;
-    const double last = simulate(a.data(), b.data(), env, with_schedule(Schedule::step, 1.0), &with_b).fitness;
+    const double last =
+        simulate(a.data(), b.data(), env, with_schedule(Schedule::step, 1.0), &with_b).fitness;
     EXPECT_EQ(last, simulate(a.data(), c.data(), env, with_schedule(Schedule::step, 1.0), &with_c).fitness);
     EXPECT_EQ(last, simulate(a.data(), b.data(), env, timed, nullptr, ones.data()).fitness);
     EXPECT_EQ(last, simulate(a.data(), c.data(), env, timed, nullptr, ones.data()).fitness);
@@ -195,7 +204,8 @@ TEST(Invariants, WeightsThatNeverActDoNotChangeTheFitness) {
     EXPECT_EQ(last, simulate(a.data(), a.data(), env, with_schedule(Schedule::step, 0.5), &fixed).fitness);
     EXPECT_EQ(with_b.light, with_c.light);
     const size_t final_motors = static_cast<size_t>(SimConfig{}.steps - 1) * kMotors;
-    EXPECT_TRUE(std::equal(with_b.motors.begin(), with_b.motors.begin() + final_motors, with_c.motors.begin()));
+    EXPECT_TRUE(
+        std::equal(with_b.motors.begin(), with_b.motors.begin() + final_motors, with_c.motors.begin()));
     EXPECT_NE(with_b.motors, with_c.motors);  // the last step did use We
   }
 }
@@ -212,7 +222,8 @@ TEST(Batch, EverySchedulesBatchEqualsSingleCallsForAnyThreadCount) {
     timings.insert(timings.end(), on.begin(), on.end());
     envs.push_back(k % kEnvironments);
   }
-  for (SimConfig config : {with_schedule(Schedule::step, 0.3), kSigmoid, kPower, with_schedule(Schedule::timed)}) {
+  for (SimConfig config :
+       {with_schedule(Schedule::step, 0.3), kSigmoid, kPower, with_schedule(Schedule::timed)}) {
     config.steps = 150;
     const double* all_timings = config.schedule == Schedule::timed ? timings.data() : nullptr;
     std::vector<double> serial(n);
