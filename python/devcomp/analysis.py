@@ -109,7 +109,8 @@ class Results:
     @property
     def colours(self) -> dict[Variant, str]:
         """Each variant's colour: its treatment's, shaded for the second and later variants of it."""
-        colours, seen = {}, {}
+        colours: dict[Variant, str] = {}
+        seen: dict[str, int] = {}
         for v in self.variants:
             k = seen[v.treatment] = seen.get(v.treatment, -1) + 1
             colours[v] = _shade(v.spec.colour, k)
@@ -125,7 +126,7 @@ def _shade(colour: str, k: int) -> str:
     rgb = np.array(to_rgb(colour))
     step = 0.28 * ((k + 1) // 2)
     mixed = rgb * (1 - step) if k % 2 else rgb + (1 - rgb) * step
-    return to_hex(np.clip(mixed, 0, 1))
+    return to_hex(tuple(np.clip(mixed, 0, 1)))
 
 
 def collect(study_dir) -> Results:

@@ -526,7 +526,7 @@ def compare(study_dirs: Sequence, out, resamples: int = 10000, seed: int = 0) ->
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     table_rng, figure_rng = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
-    combined = {}
+    combined: dict[str, Table] = {}
     for r in studies:
         label = [r.study_dir.name, r.study.describe()]
         for name, t in (("table", fitness_table(r, table_rng, resamples)), ("tests", tests_table(r))):

@@ -174,7 +174,7 @@ def _cell(value) -> str:
 
 
 def csv_bytes(table: np.ndarray) -> bytes:
-    lines = [",".join(table.dtype.names)]
+    lines = [",".join(table.dtype.names or ())]
     lines += [",".join(_cell(v) for v in row) for row in table.tolist()]
     return ("\n".join(lines) + "\n").encode()
 

@@ -107,7 +107,7 @@ class AgeFitnessPareto(Selection):
     newcomers: int = 1
 
     def select(self, pool: Pool, mu: int, rng: np.random.Generator) -> np.ndarray:
-        order = []
+        order: list[int] = []
         for front in pareto_fronts(pool.age, np.nan_to_num(pool.scores, nan=-np.inf)):
             if len(order) + len(front) <= mu:
                 order.extend(front)

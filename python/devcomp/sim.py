@@ -49,7 +49,7 @@ _SCHEDULE_FIELDS = ("schedule", "onset", "steepness", "exponent")
 
 
 class Environment(NamedTuple):
-    index: int
+    index: int  # type: ignore[assignment]  # a field, shadowing tuple.index on purpose
     name: str
     light_position: tuple
     light_size: tuple

@@ -13,6 +13,7 @@ from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy import stats as _scipy
 
 CONFIDENCE = 0.95
@@ -57,7 +58,7 @@ def _mean(x, axis):
     return np.mean(x, axis=axis)
 
 
-def median_ci(values: Sequence[float], rng: np.random.Generator, resamples: int = 10000) -> Estimate:
+def median_ci(values: ArrayLike, rng: np.random.Generator, resamples: int = 10000) -> Estimate:
     """Median of `values` with a 95% percentile-bootstrap interval."""
     x = np.asarray(values, dtype=float)
     if len(x) == 0:
@@ -109,13 +110,13 @@ class Comparison(NamedTuple):
     rank_biserial: float  # 2 CL - 1, in [-1, 1]; positive when a tends to be larger
 
 
-def mann_whitney(a: Sequence[float], b: Sequence[float]) -> tuple:
+def mann_whitney(a: ArrayLike, b: ArrayLike) -> tuple:
     """(U of a, two-sided p) from scipy.stats.mannwhitneyu (exact for small samples without ties)."""
     result = _scipy.mannwhitneyu(np.asarray(a, float), np.asarray(b, float), alternative="two-sided")
     return float(result.statistic), float(result.pvalue)
 
 
-def pairwise(samples: dict[str, Sequence[float]], order: Sequence[str]) -> list[Comparison]:
+def pairwise(samples: dict[str, ArrayLike], order: Sequence[str]) -> list[Comparison]:
     """Every pair of the samples (in `order`), Bonferroni-corrected over the pairs compared.
 
     Samples with fewer than 2 values are left out of the family (no test is possible).

@@ -223,7 +223,7 @@ def run_study(
         if dask is None:
             workers = workers or max(1, min(cores, len(todo)))
             threads = threads or max(1, cores // workers)
-            runner = _PoolRunner(workers)
+            runner: _PoolRunner | _DaskRunner = _PoolRunner(workers)
         else:
             workers = workers or cores
             threads = threads or 1
