@@ -32,7 +32,7 @@ from typing import Dict, List, NamedTuple, Optional
 
 import numpy as np
 
-from . import evolution, runio
+from . import cluster, evolution, runio
 from .runio import RunDirError
 from .sim import ENVIRONMENTS, SimConfig, default_threads
 from .treatments import TREATMENTS, make_treatment
@@ -334,8 +334,9 @@ def run_study(study: Study, study_dir, *, workers: Optional[int] = None, threads
 
     Local pool by default: `workers` processes (default: one per core, at most one
     per run), each run's simulations on `threads` threads (default: the cores
-    shared out among the workers). `dask`: a scheduler address, or "local" for a
-    LocalCluster of `workers` single-threaded processes. `progress`: None, "bar", "log".
+    shared out among the workers). `dask`: a scheduler address or file, "local" for a
+    LocalCluster of `workers` single-threaded processes, or a `cluster.JobQueue`
+    (Slurm, PBS); see devcomp.cluster.connect. `progress`: None, "bar", "log".
     """
     study_dir = Path(study_dir)
     prepare(study, study_dir)
@@ -434,27 +435,19 @@ class _PoolRunner:
 
 
 class _DaskRunner:
-    """Runs as Dask tasks on a scheduler we are given, or on a LocalCluster we start."""
+    """Runs as Dask tasks, wherever devcomp.cluster.connect puts them (LocalCluster, scheduler, Slurm, PBS)."""
 
-    def __init__(self, address: str, workers: int):
-        from dask.distributed import Client, LocalCluster
-        self.cluster = None
-        if address == "local":
-            # processes, one thread each: the simulator threads inside a run are its own
-            self.cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                        dashboard_address=None)
-            self.client = Client(self.cluster)
-        elif address.endswith(".json"):
-            # `dask scheduler --scheduler-file FILE` on a cluster writes its address there
-            self.client = Client(scheduler_file=address)
-        else:
-            self.client = Client(address)
+    def __init__(self, address, workers: int):
+        self.deployment = cluster.connect(address, workers=workers)
+        self.client = self.deployment.client
 
     def slots(self) -> int:
-        return max(1, sum(self.client.nthreads().values()))
+        return self.deployment.slots()
 
     def submit(self, study_dict, study_dir, cell, threads, checkpoint_every):
         # pure=False: a rerun of the same cell is new work (it may resume further on)
+        # absolute: a worker's working directory is its own
+        study_dir = os.path.abspath(study_dir)
         return self.client.submit(run_one, study_dict, study_dir, cell, threads, checkpoint_every,
                                   pure=False, key=f"devcomp-{Cell(*cell).name}-{time.time_ns()}")
 
@@ -470,9 +463,7 @@ class _DaskRunner:
         pass  # close() cancels; a killed task loses at most the generations since its checkpoint
 
     def close(self):
-        self.client.close()
-        if self.cluster is not None:
-            self.cluster.close()
+        self.deployment.close()
 
 
 class _Monitor:
@@ -627,6 +618,18 @@ def build_parser() -> argparse.ArgumentParser:
                    help="run on a Dask scheduler: its address (tcp://host:8786), a scheduler file "
                         "(written by `dask scheduler --scheduler-file FILE.json`), or 'local' for a "
                         "LocalCluster of --workers processes")
+    # ---- Slurm through dask-jobqueue (devcomp.cluster.JobQueue; unset: dask's jobqueue.slurm config)
+    s = r.add_argument_group("Slurm", "run on Dask workers submitted as Slurm jobs by dask-jobqueue's "
+                             "SLURMCluster (docs/study.md); its scheduler runs in this process")
+    s.add_argument("--slurm", type=_integer(1), metavar="JOBS", help="batch jobs to keep running")
+    s.add_argument("--slurm-partition", metavar="NAME", help="partition (dask-jobqueue's queue)")
+    s.add_argument("--slurm-account", metavar="NAME")
+    s.add_argument("--slurm-cores", type=_integer(1), metavar="N",
+                   help="CPUs per job, shared out as one worker per run (default 1)")
+    s.add_argument("--slurm-memory", metavar="SIZE", help="memory per job, e.g. 4GB (default 1GB per core)")
+    s.add_argument("--slurm-walltime", metavar="HH:MM:SS", help="per job (default 00:30:00)")
+    s.add_argument("--slurm-log-directory", type=Path, metavar="DIR", help="jobs' output (default STUDY_DIR/jobs)")
+    # ---- end of Slurm
     r.add_argument("--checkpoint-every", type=_integer(1), default=10, metavar="K")
     r.add_argument("--quiet", action="store_true", help="plain log lines instead of a progress bar "
                    "(also the default when stderr is not a terminal)")
@@ -673,9 +676,10 @@ def main(argv=None) -> int:
         study = _study_from_args(parser, args)
         interrupt_on_signals()
         mode = "log" if args.quiet or not sys.stderr.isatty() else "bar"
-        summary = run_study(study, args.out, workers=args.workers, threads=args.threads, dask=args.dask,
+        dask = cluster.from_args(parser, args)  # --dask ADDRESS, or a JobQueue from --slurm
+        summary = run_study(study, args.out, workers=args.workers, threads=args.threads, dask=dask,
                             checkpoint_every=args.checkpoint_every, progress=mode)
-    except (RunDirError, ValueError, OSError) as exc:
+    except (RunDirError, ValueError, OSError, cluster.ClusterError) as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2
     counts = {a: sum(r["action"] == a for r in summary.done) for a in ("skipped", "started", "resumed")}

@@ -1,0 +1,204 @@
+"""Where a study's runs go on Dask: the client, and the cluster when we start one.
+
+    connect("local", workers=2)          # a LocalCluster of 2 single-threaded worker processes
+    connect("tcp://head:8786")           # a running scheduler
+    connect("/shared/sched.json")        # a scheduler file (`dask scheduler --scheduler-file F`)
+    connect(JobQueue("slurm", jobs=4, cores=32, memory="64GB", walltime="24:00:00", queue="long"))
+
+`devcomp.study` submits runs to what this returns and waits; Dask (and, through
+dask-jobqueue, Slurm or PBS) decides where they go. Dask and dask-jobqueue are
+the `cluster` extra: without them every entry point here says so in one line.
+See docs/study.md.
+"""
+from __future__ import annotations
+
+import importlib
+import os
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Optional, Union
+
+INSTALL = "pip install 'devcomp[cluster]'"
+SYSTEMS = ("slurm", "pbs")
+
+
+class ClusterError(Exception):
+    """A Dask deployment that cannot be made; the message says why and what to do."""
+
+
+class MissingDependency(ClusterError, ImportError):
+    """Dask or dask-jobqueue is not installed."""
+
+
+def _require(module: str, package: str, purpose: str):
+    try:
+        return importlib.import_module(module)
+    except ImportError:
+        raise MissingDependency(f"{purpose} needs {package}, which is not installed: {INSTALL}") from None
+
+
+@dataclass(frozen=True)
+class JobQueue:
+    """Dask workers started as batch jobs by dask-jobqueue (`SLURMCluster`, `PBSCluster`).
+
+    Per job: `cores` CPUs and `memory` (dask-jobqueue's meaning: the whole job's),
+    run as `cores // threads` worker processes of one thread each, so that each
+    worker holds one run at a time on `threads` simulator threads. A field left
+    None is taken from dask's own configuration (`jobqueue.slurm.*` or
+    `jobqueue.pbs.*`, e.g. in ~/.config/dask/jobqueue.yaml), then from the
+    fallbacks here (1 core, 1 GB per core; walltime: dask-jobqueue's default).
+    The jobs are kept at `jobs`: one lost to its walltime is submitted again.
+    """
+
+    system: str
+    jobs: int
+    cores: Optional[int] = None
+    memory: Optional[str] = None
+    walltime: Optional[str] = None
+    queue: Optional[str] = None          # Slurm's partition, PBS's queue
+    account: Optional[str] = None
+    threads: int = 1                     # simulator threads per run
+    log_directory: Optional[str] = None  # the jobs' stdout and stderr
+    python: Optional[str] = None         # default: this interpreter (same devcomp build)
+
+    def __post_init__(self):
+        if self.system not in SYSTEMS:
+            raise ValueError(f"JobQueue.system must be one of {SYSTEMS}, got {self.system!r}")
+        for name in ("jobs", "threads") + (("cores",) if self.cores is not None else ()):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"JobQueue.{name} must be a positive integer, got {value!r}")
+        if self.cores is not None and self.cores < self.threads:
+            raise ValueError(f"JobQueue.cores ({self.cores}) is less than the simulator threads per "
+                             f"run ({self.threads}): no run would fit in a job")
+
+    def settings(self) -> dict:
+        """cores, memory and walltime as they will be used: ours, else dask's config, else fallbacks."""
+        import dask.config
+        configured = dask.config.get(f"jobqueue.{self.system}", default={}) or {}
+        cores = self.cores or configured.get("cores") or 1
+        memory = self.memory or configured.get("memory") or f"{cores}GB"
+        walltime = self.walltime or configured.get("walltime")
+        return {"cores": int(cores), "memory": memory, "walltime": walltime}
+
+    def processes(self) -> int:
+        """Worker processes per job: one per run the job's cores hold."""
+        return max(1, self.settings()["cores"] // self.threads)
+
+    def slots(self) -> int:
+        return self.jobs * self.processes()
+
+    def make_cluster(self):
+        """The dask-jobqueue cluster object (its scheduler runs in this process); no jobs yet."""
+        _require("distributed", "dask[distributed]", f"--{self.system}")
+        jobqueue = _require("dask_jobqueue", "dask-jobqueue", f"--{self.system}")
+        s = self.settings()
+        processes = self.processes()
+        kwargs = dict(cores=processes, processes=processes, memory=s["memory"], queue=self.queue,
+                      account=self.account, python=self.python or sys.executable,
+                      log_directory=self.log_directory)
+        if s["walltime"] is not None:
+            kwargs["walltime"] = s["walltime"]
+        # A worker holds one run of `threads` simulator threads: Dask counts one thread per
+        # worker process, the batch system must book all `cores`.
+        if self.system == "slurm":
+            kwargs["job_cpu"] = s["cores"]
+            cls = jobqueue.SLURMCluster
+        else:
+            kwargs["resource_spec"] = f"select=1:ncpus={s['cores']}:mem={s['memory']}"
+            cls = jobqueue.PBSCluster
+        try:
+            return cls(**{k: v for k, v in kwargs.items() if v is not None})
+        except ValueError as exc:
+            raise ClusterError(f"dask-jobqueue refused the {self.system} settings: {exc}") from None
+
+
+class Deployment:
+    """A Dask client, and the cluster behind it when we made it (closed with it)."""
+
+    def __init__(self, client, cluster=None, expected_slots: int = 0, description: str = ""):
+        self.client, self.cluster = client, cluster
+        self.expected_slots, self.description = expected_slots, description
+
+    def slots(self) -> int:
+        """Runs at once: the workers' threads, or what batch jobs will bring once they start."""
+        return max(1, self.expected_slots, sum(self.client.nthreads().values()))
+
+    def close(self) -> None:
+        try:
+            self.client.close()
+        finally:
+            if self.cluster is not None:
+                self.cluster.close()  # a LocalCluster's processes; dask-jobqueue cancels its jobs
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+def connect(target: Union[str, JobQueue], workers: int = 1) -> Deployment:
+    """A Dask client for `target`:
+
+    - "local": a LocalCluster of `workers` worker processes, one thread each;
+    - a path ending in .json: the scheduler file `dask scheduler --scheduler-file` wrote;
+    - an address ("tcp://host:8786", "host:8786"): a running scheduler;
+    - a JobQueue: a dask-jobqueue cluster (Slurm, PBS), its jobs submitted now.
+
+    Raises MissingDependency (one line naming the fix) without Dask, ClusterError
+    for a missing scheduler file, OSError when no scheduler answers.
+    """
+    if isinstance(target, JobQueue):
+        purpose = f"--{target.system}"
+    else:
+        purpose = f"--dask {target}"
+    distributed = _require("distributed", "dask[distributed]", purpose)
+    if isinstance(target, JobQueue):
+        cluster = target.make_cluster()
+        try:
+            # adapt, not scale: a job that ends (walltime, pre-emption) is replaced
+            cluster.adapt(minimum_jobs=target.jobs, maximum_jobs=target.jobs)
+            client = distributed.Client(cluster)
+        except BaseException:
+            cluster.close()
+            raise
+        return Deployment(client, cluster, target.slots(),
+                          f"{target.jobs} {target.system} job(s) of {target.processes()} worker(s)")
+    if not isinstance(target, str) or not target:
+        raise ValueError(f"a Dask target is 'local', a scheduler address or a scheduler file, got {target!r}")
+    if target == "local":
+        # processes, one thread each: the simulator threads inside a run are its own
+        cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                           dashboard_address=None)
+        try:
+            client = distributed.Client(cluster)
+        except BaseException:
+            cluster.close()
+            raise
+        return Deployment(client, cluster, description=f"a LocalCluster of {workers} worker(s)")
+    if target.endswith(".json"):
+        # Dask's client would wait forever for a file that is not there
+        if not Path(target).is_file():
+            raise ClusterError(f"scheduler file {target} does not exist (written by `dask scheduler "
+                               f"--scheduler-file {target}` once the scheduler is up)")
+        return Deployment(distributed.Client(scheduler_file=os.fspath(target)),
+                          description=f"the scheduler of {target}")
+    return Deployment(distributed.Client(target), description=f"the scheduler at {target}")
+
+
+def from_args(parser, args) -> Union[None, str, JobQueue]:
+    """The study command's target: None (local pool), its --dask string, or a JobQueue from --slurm."""
+    if getattr(args, "slurm", None) is None:
+        return args.dask
+    if args.dask is not None:
+        parser.error("--dask and --slurm are alternatives: give one")
+    log_directory = getattr(args, "slurm_log_directory", None) or (Path(args.out) / "jobs")
+    try:
+        return JobQueue("slurm", jobs=args.slurm, cores=args.slurm_cores, memory=args.slurm_memory,
+                        walltime=args.slurm_walltime, queue=args.slurm_partition,
+                        account=args.slurm_account, threads=args.threads or 1,
+                        log_directory=os.fspath(Path(log_directory).resolve()))
+    except ValueError as exc:
+        parser.error(str(exc))

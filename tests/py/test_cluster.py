@@ -1,0 +1,232 @@
+"""Studies on real Dask deployments: a `dask scheduler` and `dask worker` processes over TCP, as a
+cluster's job scripts start them, and Slurm through dask-jobqueue where a Slurm is running.
+
+Every study here must give run directories byte-identical to the local pool's.
+"""
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from devcomp import cluster, study
+
+pytest.importorskip("distributed", reason="Dask is the cluster extra: pip install 'devcomp[cluster]'")
+
+REPO = Path(__file__).resolve().parents[2]
+GRID = ["--treatments", "dc", "control", "--envs", "2", "--seeds", "2", "--population", "4", "--steps", "50"]
+SMALL = [*GRID, "--generations", "8"]
+# long enough (control about 6 s, dc 3 s) to kill a worker in the middle of a run
+LONG = [*GRID, "--generations", "160", "--checkpoint-every", "2"]
+
+
+def tree(root):
+    """{relative path: bytes} of every file below root."""
+    return {str(p.relative_to(root)): p.read_bytes() for p in sorted(Path(root).rglob("*")) if p.is_file()}
+
+
+def stamps(root):
+    return {str(p.relative_to(root)): p.stat().st_mtime_ns for p in sorted(Path(root).rglob("*")) if p.is_file()}
+
+
+def study_command(out, settings, *extra):
+    return [sys.executable, "-m", "devcomp.study", "run", *settings, "--quiet", "--out", str(out), *extra]
+
+
+def run_study_cli(out, settings, *extra, timeout=300):
+    done = subprocess.run(study_command(out, settings, *extra), capture_output=True, text=True, timeout=timeout)
+    assert done.returncode == 0, done.stdout + done.stderr
+    return done
+
+
+def stop(proc, grace=10.0):
+    """End a process we started, and its process group (a worker's nanny and its child)."""
+    if proc.poll() is None:
+        try:
+            os.killpg(proc.pid, signal.SIGTERM)
+        except ProcessLookupError:
+            pass
+        try:
+            proc.wait(grace)
+        except subprocess.TimeoutExpired:
+            try:
+                os.killpg(proc.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+            proc.wait(grace)
+    for stream in (proc.stdout, proc.stderr):
+        if stream is not None:
+            stream.close()
+
+
+class DaskProcesses:
+    """`dask scheduler --scheduler-file F` and `dask worker` processes on 127.0.0.1, each in its own
+    process group, as separate batch jobs would start them."""
+
+    def __init__(self, root: Path, workers: int):
+        self.root = root
+        self.scheduler_file = root / "scheduler.json"
+        self.logs = []
+        self.scheduler = self._start("scheduler", ["scheduler", "--scheduler-file", str(self.scheduler_file),
+                                                   "--host", "127.0.0.1", "--port", "0", "--no-dashboard"])
+        self.workers = {}
+        try:
+            deadline = time.monotonic() + 60
+            while not self.scheduler_file.exists():
+                assert self.scheduler.poll() is None, "the scheduler exited: " + self.log("scheduler")
+                assert time.monotonic() < deadline, "no scheduler file after 60 s: " + self.log("scheduler")
+                time.sleep(0.05)
+            time.sleep(0.2)  # the scheduler writes the file once, then it is complete
+            self.address = json.loads(self.scheduler_file.read_text())["address"]
+            for k in range(workers):
+                name = f"worker{k}"
+                self.workers[name] = self._start(name, [
+                    "worker", "--scheduler-file", str(self.scheduler_file), "--name", name, "--nthreads", "1",
+                    "--nworkers", "1", "--host", "127.0.0.1", "--no-dashboard",
+                    "--local-directory", str(root / name)])
+            self.client = cluster.connect(str(self.scheduler_file)).client
+            self.client.wait_for_workers(workers, timeout=60)
+        except BaseException:
+            self.close()
+            raise
+
+    def _start(self, name, args):
+        log = open(self.root / f"{name}.log", "w")
+        self.logs.append(log)
+        return subprocess.Popen([sys.executable, "-m", "dask", *args], stdout=log, stderr=subprocess.STDOUT,
+                                start_new_session=True, cwd=self.root)
+
+    def log(self, name):
+        return (self.root / f"{name}.log").read_text()
+
+    def worker_running(self, run_name):
+        """The name of the worker processing that run's task, or None."""
+        names = {addr: w["name"] for addr, w in self.client.scheduler_info()["workers"].items()}
+        for address, keys in self.client.processing().items():
+            if any(str(k).startswith(f"devcomp-{run_name}-") for k in keys):
+                return names.get(address)
+        return None
+
+    def close(self):
+        if getattr(self, "client", None) is not None:
+            self.client.close()
+            self.client = None
+        for proc in list(self.workers.values()) + [self.scheduler]:
+            stop(proc)
+        for log in self.logs:
+            log.close()
+
+
+@pytest.fixture
+def dask_processes(tmp_path):
+    made = []
+
+    def start(workers=2):
+        root = tmp_path / f"dask{len(made)}"
+        root.mkdir()
+        made.append(DaskProcesses(root, workers))
+        return made[-1]
+    yield start
+    for processes in made:
+        processes.close()
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    """The small study on the local pool: what every deployment must reproduce."""
+    out = tmp_path_factory.mktemp("pool") / "study"
+    run_study_cli(out, SMALL)
+    return out
+
+
+def test_scheduler_file_and_tcp_address_give_the_pools_bytes(reference, dask_processes, tmp_path):
+    processes = dask_processes()
+    by_file, by_address = tmp_path / "by-file", tmp_path / "by-address"
+    run_study_cli(by_file, SMALL, "--dask", str(processes.scheduler_file))
+    assert processes.address.startswith("tcp://127.0.0.1:")
+    run_study_cli(by_address, SMALL, "--dask", processes.address)
+    expected = tree(reference / "runs")
+    assert len(expected) == 4 * 5  # 4 runs of config, table, champion, champions, checkpoint
+    assert tree(by_file / "runs") == expected
+    assert tree(by_address / "runs") == expected
+    # both real workers took runs, on this host
+    log = study.read_log(by_file)
+    assert sorted(r["run"] for r in log) == sorted(p.name for p in (reference / "runs").iterdir())
+    assert {r["action"] for r in log} == {"started"}
+    # a relative --out reaches the workers, whose working directory is elsewhere
+    run_study_cli(os.path.relpath(tmp_path / "relative", Path.cwd()), SMALL, "--dask", processes.address)
+    assert tree(tmp_path / "relative" / "runs") == expected
+
+
+def test_a_killed_worker_loses_nothing_finished(dask_processes, tmp_path):
+    """SIGKILL of one of two workers (its nanny too: the node died) while it holds a run that has a
+    checkpoint: the study finishes on the other worker, byte-identical to the pool, and what had
+    finished is not run again."""
+    pool = tmp_path / "pool"
+    run_study_cli(pool, LONG)
+    processes = dask_processes()
+    out = tmp_path / "dask"
+    proc = subprocess.Popen(study_command(out, LONG, "--dask", str(processes.scheduler_file)),
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 120
+        victim = None
+        while victim is None:
+            assert proc.poll() is None, "the study ended before a worker could be killed:\n" + proc.stdout.read()
+            assert time.monotonic() < deadline, "no run with a checkpoint on a worker within 2 minutes"
+            time.sleep(0.05)
+            logged = {r["run"] for r in study.read_log(out)}
+            if not logged:
+                continue  # wait for a first finished run, so there is something not to redo
+            for d in sorted((out / "runs").iterdir()):
+                if d.name not in logged and (d / "checkpoint.npz").exists():
+                    victim = processes.worker_running(d.name)
+                    if victim is not None:
+                        victim_run = d.name
+                        break
+        grid = study.load_study(out)
+        finished = {c.name for c in grid.cells() if study.run_status(grid, out, c).state == "finished"}
+        before = {name: stamps(out / "runs" / name) for name in finished}
+        checkpointed = study.evolution.load_table(out / "runs" / victim_run)
+        os.killpg(processes.workers[victim].pid, signal.SIGKILL)
+        output = proc.communicate(timeout=180)[0]
+    finally:
+        stop(proc)
+    assert proc.returncode == 0, output
+    assert tree(out / "runs") == tree(pool / "runs")
+    for name in finished:
+        assert stamps(out / "runs" / name) == before[name], f"{name} finished before the kill, was rewritten"
+    log = study.read_log(out)
+    assert sorted(r["run"] for r in log) == sorted(d.name for d in (pool / "runs").iterdir()), log
+    actions = {r["run"]: (r["action"], r["from_generation"]) for r in log}
+    action, start = actions[victim_run]
+    assert action == "resumed" and start >= len(checkpointed) > 0, (victim_run, actions)
+    assert all(a == "started" for run, (a, _) in actions.items() if run != victim_run), actions
+
+
+def test_missing_dask_is_one_line_naming_the_fix(tmp_path):
+    """Without Dask, --dask and --slurm say what to install, and no traceback."""
+    blocked = tmp_path / "blocked"
+    blocked.mkdir()
+    for name in ("dask", "distributed", "dask_jobqueue"):
+        (blocked / f"{name}.py").write_text("raise ImportError('hidden by the test')\n")
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(blocked), os.environ.get("PYTHONPATH", "")])}
+    for target in (["--dask", "local"], ["--dask", "tcp://127.0.0.1:9"], ["--slurm", "1"]):
+        done = subprocess.run(study_command(tmp_path / "s", ["--preset", "tiny", "--steps", "20"], *target),
+                              capture_output=True, text=True, timeout=60, env=env)
+        assert done.returncode == 2, done.stderr
+        lines = done.stderr.strip().splitlines()
+        assert len(lines) == 1 and "pip install 'devcomp[cluster]'" in lines[0], done.stderr
+
+
+def test_missing_dask_in_the_api_is_an_import_error_naming_the_fix(monkeypatch):
+    monkeypatch.setitem(sys.modules, "distributed", None)  # import distributed now raises ImportError
+    with pytest.raises(cluster.MissingDependency, match=r"pip install 'devcomp\[cluster\]'"):
+        cluster.connect("local")
+    with pytest.raises(ImportError):
+        cluster.connect(cluster.JobQueue("slurm", jobs=1))
