@@ -230,3 +230,55 @@ def test_missing_dask_in_the_api_is_an_import_error_naming_the_fix(monkeypatch):
         cluster.connect("local")
     with pytest.raises(ImportError):
         cluster.connect(cluster.JobQueue("slurm", jobs=1))
+
+
+# ---------------------------------------------------------------- Slurm, through dask-jobqueue
+
+def _slurm_partition():
+    """The default partition of a Slurm whose node is up, or a reason to skip."""
+    if shutil.which("sinfo") is None or shutil.which("sbatch") is None:
+        return None, "Slurm is not installed (apt-get install slurm-wlm munge; bash scripts/slurm-local.sh)"
+    try:
+        info = subprocess.run(["sinfo", "-h", "-o", "%P %T"], capture_output=True, text=True, timeout=30)
+    except subprocess.TimeoutExpired:
+        return None, "sinfo did not answer in 30 s (is slurmctld running? bash scripts/slurm-local.sh)"
+    rows = [line.split() for line in info.stdout.splitlines() if len(line.split()) == 2]
+    up = [p for p, state in rows if state.startswith(("idle", "mixed"))]
+    if info.returncode != 0 or not up:
+        return None, (f"Slurm is installed but has no idle node (bash scripts/slurm-local.sh starts one): "
+                      f"{info.stderr.strip() or info.stdout.strip()}")
+    default = [p for p in up if p.endswith("*")]
+    return (default or up)[0].rstrip("*"), None
+
+
+@pytest.fixture
+def slurm_partition():
+    partition, reason = _slurm_partition()
+    if reason:
+        pytest.skip(reason)
+    return partition
+
+
+def test_slurm_jobs_through_dask_jobqueue_give_the_pools_bytes(slurm_partition, reference, tmp_path):
+    partition = slurm_partition
+    out = tmp_path / "slurm"
+    started = time.monotonic()
+    done = run_study_cli(out, SMALL, "--slurm", "2", "--slurm-partition", partition, "--slurm-cores", "1",
+                         "--slurm-memory", "1GB", "--slurm-walltime", "00:10:00", timeout=600)
+    seconds = time.monotonic() - started
+    assert tree(out / "runs") == tree(reference / "runs")
+    assert "on 2 slots" in done.stdout
+    # the workers ran as Slurm jobs: dask-jobqueue names their output by Slurm's job id
+    logs = sorted((out / "jobs").glob("dask-worker-*.err"))
+    assert logs, f"no job output in {out / 'jobs'}"
+    job_ids = [p.name.split("-")[-1].split(".")[0] for p in logs]
+    assert any("Registered to" in p.read_text() for p in logs), logs[0].read_text()
+    # and the study cancelled them when it was done
+    deadline = time.monotonic() + 60
+    while True:
+        queue = subprocess.run(["squeue", "-h", "-o", "%i"], capture_output=True, text=True, timeout=30).stdout
+        if not set(queue.split()) & set(job_ids) or time.monotonic() > deadline:
+            break
+        time.sleep(0.5)
+    assert not set(queue.split()) & set(job_ids), f"jobs {job_ids} still queued: {queue}"
+    print(f"slurm study: {seconds:.1f} s, jobs {job_ids}")
