@@ -225,6 +225,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--every", type=int, default=10, metavar="N",
                    help="animate every N-th step (default: 10, so 100 frames for 1000 steps)")
     p.add_argument("--fps", type=int, default=10, help="animation frames per second (default: 10)")
+    p.add_argument("--html", action="store_true", help="also write walk-ENV.html, the animated environment "
+                   "in 3-D in one offline page (devcomp.web, plotly): play, slider, orbit; --every thins it")
     return p
 
 
@@ -244,6 +246,9 @@ def main(argv=None) -> int:
         who = "run champion" if champion.generation is None else f"generation {champion.generation} champion"
         title = f"{champion.treatment.name} E={champion.treatment.envs}, {who}"
         files = write_pictures(replayed, out, animate_env, args.every, args.fps, title)
+        if args.html:
+            from . import web  # plotly, only for the page
+            files.append(web.write_replay_page(replayed, out, args.animate, args.every, title))
         summary = _summary(champion, replayed, files, out)
         runio.atomic_write(out / SUMMARY, (json.dumps(summary, indent=2) + "\n").encode())
     except ReplayMismatch as exc:
