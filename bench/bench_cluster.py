@@ -1,0 +1,131 @@
+"""A study's throughput on two real Dask workers against the local pool, timed in the same run.
+
+    python bench/bench_cluster.py                  # about 3.5 minutes on 2 idle cores
+    python bench/bench_cluster.py --seeds 2 --repeats 1 --generations 10   # a smoke run
+
+Both sides run the same study (dc and control x E = 2 x --seeds seeds, P, G, 1000-step
+simulations) with `python -m devcomp.study run`, as a user would:
+
+- pool: the default local pool, 2 workers x 1 simulator thread;
+- dask: `--dask FILE` against a `dask scheduler --scheduler-file FILE` and two
+  `dask worker --nthreads 1` processes on 127.0.0.1, started here as a cluster's job
+  scripts would start them (the scheduler and workers are up before the clock starts,
+  as on a cluster).
+
+Throughput is simulations run (summed from the study's log.jsonl) per second of the
+study command's wall time, start-up included. The sides alternate (pool, dask, pool,
+dask, ...) so that drift in a shared machine's load hits both; the run directories
+must be byte-identical. Goal: dask within 5% of the pool.
+"""
+import argparse
+import json
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+
+def study_args(args, out):
+    return [sys.executable, "-m", "devcomp.study", "run", "--treatments", "dc", "control", "--envs", "2",
+            "--seeds", str(args.seeds), "--population", str(args.population), "--generations",
+            str(args.generations), "--quiet", "--out", str(out)]
+
+
+def tree(root):
+    return {str(p.relative_to(root)): p.read_bytes() for p in sorted(Path(root).rglob("*")) if p.is_file()}
+
+
+def timed_study(command, out):
+    start = time.perf_counter()
+    subprocess.run(command, check=True, stdout=subprocess.DEVNULL)
+    seconds = time.perf_counter() - start
+    simulations = sum(json.loads(line)["simulations"] for line in (out / "log.jsonl").read_text().splitlines())
+    return seconds, simulations
+
+
+class Workers:
+    """A dask scheduler and `n` single-threaded workers, each its own process group."""
+
+    def __init__(self, root: Path, n: int):
+        self.file = root / "scheduler.json"
+        dask = [sys.executable, "-m", "dask"]
+        common = dict(stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True, cwd=root)
+        self.procs = [subprocess.Popen(dask + ["scheduler", "--scheduler-file", str(self.file), "--host",
+                                               "127.0.0.1", "--port", "0", "--no-dashboard"], **common)]
+        try:
+            deadline = time.monotonic() + 60
+            while not self.file.exists():
+                if time.monotonic() > deadline:
+                    raise RuntimeError("the scheduler wrote no scheduler file in 60 s")
+                time.sleep(0.05)
+            for k in range(n):
+                self.procs.append(subprocess.Popen(dask + [
+                    "worker", "--scheduler-file", str(self.file), "--nthreads", "1", "--nworkers", "1",
+                    "--host", "127.0.0.1", "--no-dashboard", "--local-directory", str(root / f"w{k}")], **common))
+            from distributed import Client
+            with Client(scheduler_file=str(self.file), timeout=60) as client:
+                client.wait_for_workers(n, timeout=60)
+        except BaseException:
+            self.close()
+            raise
+
+    def close(self):
+        for proc in self.procs:
+            if proc.poll() is None:
+                os.killpg(proc.pid, signal.SIGTERM)
+        for proc in self.procs:
+            try:
+                proc.wait(20)
+            except subprocess.TimeoutExpired:
+                os.killpg(proc.pid, signal.SIGKILL)
+                proc.wait()
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--seeds", type=int, default=2)
+    parser.add_argument("--population", type=int, default=10)
+    parser.add_argument("--generations", type=int, default=20, help="control-equivalent budget")
+    parser.add_argument("--repeats", type=int, default=2, help="timed studies per side, alternating")
+    args = parser.parse_args()
+
+    with tempfile.TemporaryDirectory(prefix="bench-cluster-") as tmp:
+        root = Path(tmp)
+        workers = Workers(root, 2)
+        try:
+            rates = {"pool": [], "dask": []}
+            seconds = {"pool": [], "dask": []}
+            trees = {}
+            for r in range(args.repeats):
+                for side in ("pool", "dask"):
+                    out = root / f"{side}{r}"
+                    extra = ["--dask", str(workers.file)] if side == "dask" else []
+                    wall, simulations = timed_study(study_args(args, out) + extra, out)
+                    seconds[side].append(wall)
+                    rates[side].append(simulations / wall)
+                    trees.setdefault(side, tree(out / "runs"))
+                    print(f"{side} {r}: {wall:6.1f} s, {simulations} simulations, "
+                          f"{simulations / wall:6.2f} sims/s", flush=True)
+        finally:
+            workers.close()
+    identical = trees["pool"] == trees["dask"]
+    pool, dask = max(rates["pool"]), max(rates["dask"])
+    runs = 2 * args.seeds
+    print(f"\nbench_cluster: {runs} runs (dc, control x E=2 x {args.seeds} seeds), P={args.population}, "
+          f"G={args.generations}, 1000-step simulations; best of {args.repeats}")
+    print(f"local pool, 2 workers x 1 thread    {pool:7.2f} sims/s  (walls {_walls(seconds['pool'])})")
+    print(f"dask, 2 worker processes over TCP   {dask:7.2f} sims/s  (walls {_walls(seconds['dask'])})")
+    print(f"dask / pool                         {dask / pool:7.3f}  (goal >= 0.95)")
+    print(f"run directories byte-identical      {'yes' if identical else 'NO'}")
+    return 0 if identical else 1
+
+
+def _walls(values):
+    return ", ".join(f"{v:.1f} s" for v in values)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
