@@ -232,6 +232,39 @@ def test_missing_dask_in_the_api_is_an_import_error_naming_the_fix(monkeypatch):
         cluster.connect(cluster.JobQueue("slurm", jobs=1))
 
 
+@pytest.mark.parametrize("system, booking", [
+    ("slurm", ["#SBATCH -p long", "#SBATCH --cpus-per-task=4", "#SBATCH --mem=8G", "#SBATCH -t 01:00:00"]),
+    ("pbs", ["#PBS -q long", "#PBS -l select=1:ncpus=4:mem=8GB", "#PBS -l walltime=01:00:00"]),
+])
+def test_job_scripts_book_every_core_and_run_one_run_per_worker(system, booking):
+    """4 cores and 2 simulator threads per run: 2 single-threaded workers, all 4 cores booked."""
+    pytest.importorskip("dask_jobqueue", reason="dask-jobqueue is the cluster extra")
+    queue = cluster.JobQueue(system, jobs=3, cores=4, threads=2, memory="8GB", walltime="01:00:00", queue="long")
+    assert queue.processes() == 2 and queue.slots() == 6
+    made = queue.make_cluster()
+    try:
+        script = made.job_script()
+    finally:
+        made.close()
+    for line in booking:
+        assert line in script.splitlines(), script
+    assert "--nthreads 1" in script and "--nworkers 2" in script and sys.executable in script
+
+
+@pytest.mark.parametrize("kwargs, named", [
+    (dict(system="sge", jobs=1), "system"), (dict(system="slurm", jobs=0), "jobs"),
+    (dict(system="slurm", jobs=1, cores=2, threads=4), "cores"),
+])
+def test_bad_job_queues_name_the_field(kwargs, named):
+    with pytest.raises(ValueError, match=named):
+        cluster.JobQueue(**kwargs)
+
+
+def test_a_scheduler_file_that_is_not_there_is_named(tmp_path):
+    with pytest.raises(cluster.ClusterError, match="nope.json does not exist"):
+        cluster.connect(str(tmp_path / "nope.json"))
+
+
 # ---------------------------------------------------------------- Slurm, through dask-jobqueue
 
 def _slurm_partition():
