@@ -1,25 +1,31 @@
 """A study's throughput on two real Dask workers against the local pool, timed in the same run.
 
-    python bench/bench_cluster.py                  # about 3.5 minutes on 2 idle cores
+    python bench/bench_cluster.py                  # about 3.5 minutes on 2 cores
     python bench/bench_cluster.py --seeds 2 --repeats 1 --generations 10   # a smoke run
 
-Both sides run the same study (dc and control x E = 2 x --seeds seeds, P, G, 1000-step
+Every side runs the same study (dc and control x E = 2 x --seeds seeds, P, G, 1000-step
 simulations) with `python -m devcomp.study run`, as a user would:
 
 - pool: the default local pool, 2 workers x 1 simulator thread;
 - dask: `--dask FILE` against a `dask scheduler --scheduler-file FILE` and two
   `dask worker --nthreads 1` processes on 127.0.0.1, started here as a cluster's job
   scripts would start them (the scheduler and workers are up before the clock starts,
-  as on a cluster).
+  as on a cluster);
+- pool-trim: the pool again, with MALLOC_TRIM_THRESHOLD_=65536 in its environment, which
+  Dask's nanny gives its workers and which alone makes the simulator faster: dask / pool-trim
+  is Dask's own cost.
 
 Throughput is simulations run (summed from the study's log.jsonl) per second of the
-study command's wall time, start-up included. The sides alternate (pool, dask, pool,
-dask, ...) so that drift in a shared machine's load hits both; the run directories
-must be byte-identical. Goal: dask within 5% of the pool.
+study command's wall time, start-up included; the CPU time per simulation of all of a
+side's processes (the study and its pool, or the study, scheduler and workers) is printed
+too, since on a shared machine wall time also measures the neighbours. The sides take
+turns (pool, dask, pool-trim, pool, ...) so that drift in the machine's load hits each; the
+run directories must be byte-identical. Goal: dask within 5% of the pool.
 """
 import argparse
 import json
 import os
+import resource
 import signal
 import subprocess
 import sys
@@ -38,12 +44,21 @@ def tree(root):
     return {str(p.relative_to(root)): p.read_bytes() for p in sorted(Path(root).rglob("*")) if p.is_file()}
 
 
-def timed_study(command, out):
+def timed_study(command, out, workers=None, env=None):
+    """(wall seconds, simulations, CPU seconds of the study and its workers, load average during it)."""
+    cpu = _children_cpu() + (workers.cpu() if workers else 0.0)
     start = time.perf_counter()
-    subprocess.run(command, check=True, stdout=subprocess.DEVNULL)
+    subprocess.run(command, check=True, stdout=subprocess.DEVNULL, env=env)
     seconds = time.perf_counter() - start
+    cpu = _children_cpu() + (workers.cpu() if workers else 0.0) - cpu
     simulations = sum(json.loads(line)["simulations"] for line in (out / "log.jsonl").read_text().splitlines())
-    return seconds, simulations
+    return seconds, simulations, cpu, os.getloadavg()[0]
+
+
+def _children_cpu():
+    """CPU time of every finished child process (a pool's workers are the study's children)."""
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
 
 
 class Workers:
@@ -72,6 +87,20 @@ class Workers:
             self.close()
             raise
 
+    def cpu(self):
+        """CPU seconds so far of the scheduler and the workers (each a nanny and its worker process)."""
+        import psutil
+        total = 0.0
+        for proc in self.procs:
+            try:
+                top = psutil.Process(proc.pid)
+                for p in [top] + top.children(recursive=True):
+                    t = p.cpu_times()
+                    total += t.user + t.system
+            except psutil.NoSuchProcess:
+                pass
+        return total
+
     def close(self):
         for proc in self.procs:
             if proc.poll() is None:
@@ -84,11 +113,14 @@ class Workers:
                 proc.wait()
 
 
+SIDES = ("pool", "dask", "pool-trim")
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--seeds", type=int, default=2)
     parser.add_argument("--population", type=int, default=10)
-    parser.add_argument("--generations", type=int, default=20, help="control-equivalent budget")
+    parser.add_argument("--generations", type=int, default=16, help="control-equivalent budget")
     parser.add_argument("--repeats", type=int, default=2, help="timed studies per side, alternating")
     args = parser.parse_args()
 
@@ -96,29 +128,40 @@ def main():
         root = Path(tmp)
         workers = Workers(root, 2)
         try:
-            rates = {"pool": [], "dask": []}
-            seconds = {"pool": [], "dask": []}
+            rates = {side: [] for side in SIDES}
+            seconds = {side: [] for side in SIDES}
+            cpu_per_sim = {side: [] for side in SIDES}
             trees = {}
             for r in range(args.repeats):
-                for side in ("pool", "dask"):
+                for side in SIDES:
                     out = root / f"{side}{r}"
                     extra = ["--dask", str(workers.file)] if side == "dask" else []
-                    wall, simulations = timed_study(study_args(args, out) + extra, out)
+                    # Dask's nanny starts its workers with MALLOC_TRIM_THRESHOLD_=65536, which alone
+                    # speeds the simulator up by some percent; pool-trim gives the pool the same
+                    env = {**os.environ, "MALLOC_TRIM_THRESHOLD_": "65536"} if side == "pool-trim" else None
+                    wall, simulations, cpu, load = timed_study(study_args(args, out) + extra, out,
+                                                               workers if side == "dask" else None, env)
                     seconds[side].append(wall)
                     rates[side].append(simulations / wall)
+                    cpu_per_sim[side].append(1e3 * cpu / simulations)
                     trees.setdefault(side, tree(out / "runs"))
-                    print(f"{side} {r}: {wall:6.1f} s, {simulations} simulations, "
-                          f"{simulations / wall:6.2f} sims/s", flush=True)
+                    print(f"{side} {r}: {wall:6.1f} s, {simulations} simulations, {simulations / wall:6.2f} "
+                          f"sims/s, {1e3 * cpu / simulations:5.1f} CPU ms/sim, load average {load:.2f}",
+                          flush=True)
         finally:
             workers.close()
-    identical = trees["pool"] == trees["dask"]
-    pool, dask = max(rates["pool"]), max(rates["dask"])
+    identical = trees["pool"] == trees["dask"] == trees["pool-trim"]
+    pool, dask, trim = max(rates["pool"]), max(rates["dask"]), max(rates["pool-trim"])
     runs = 2 * args.seeds
     print(f"\nbench_cluster: {runs} runs (dc, control x E=2 x {args.seeds} seeds), P={args.population}, "
           f"G={args.generations}, 1000-step simulations; best of {args.repeats}")
     print(f"local pool, 2 workers x 1 thread    {pool:7.2f} sims/s  (walls {_walls(seconds['pool'])})")
+    print(f"local pool, MALLOC_TRIM_THRESHOLD_  {trim:7.2f} sims/s  (walls {_walls(seconds['pool-trim'])})")
     print(f"dask, 2 worker processes over TCP   {dask:7.2f} sims/s  (walls {_walls(seconds['dask'])})")
     print(f"dask / pool                         {dask / pool:7.3f}  (goal >= 0.95)")
+    print(f"dask / pool with the same malloc    {dask / trim:7.3f}  (Dask's own cost)")
+    cpu = " / ".join(f"{min(cpu_per_sim[side]):5.1f}" for side in SIDES)
+    print(f"CPU ms per simulation, {' / '.join(SIDES)}  {cpu}  (best of each; every process of a side)")
     print(f"run directories byte-identical      {'yes' if identical else 'NO'}")
     return 0 if identical else 1
 
