@@ -48,7 +48,8 @@ def capsule_mesh(segments: int = 10, rings: int = 3) -> tuple:
     r, half = CAPSULE_RADIUS, CAPSULE_LENGTH / 2
     around = np.linspace(0, 2 * np.pi, segments, endpoint=False)
     # latitude rings from the top cap's pole down to the bottom cap's, poles excluded
-    polar = np.concatenate([np.linspace(0, np.pi / 2, rings + 1)[1:], np.linspace(np.pi / 2, np.pi, rings + 1)[:-1]])
+    polar = np.concatenate([np.linspace(0, np.pi / 2, rings + 1)[1:],
+                            np.linspace(np.pi / 2, np.pi, rings + 1)[:-1]])
     shift = np.where(np.arange(len(polar)) < rings, half, -half)
     ring_vertices = np.stack([
         (r * np.sin(polar)[:, None] * np.cos(around)[None]).ravel(),
@@ -207,7 +208,8 @@ def figure(evaluation: Evaluation, every: int = 10, title: str = "", height: int
     fig.update_layout(
         title=dict(text=html.escape(title) or "replay", x=0.01, font=dict(size=14)),
         height=height, margin=dict(l=10, r=20, t=50, b=10), paper_bgcolor="white", uirevision="replay",
-        scene=dict(xaxis=dict(range=[lo[0], hi[0]], title="x (m)"), yaxis=dict(range=[lo[1], hi[1]], title="y (m)"),
+        scene=dict(xaxis=dict(range=[lo[0], hi[0]], title="x (m)"),
+                   yaxis=dict(range=[lo[1], hi[1]], title="y (m)"),
                    zaxis=dict(range=[lo[2], hi[2]], title="", showticklabels=False), aspectmode="manual",
                    aspectratio=dict(x=aspect[0], y=aspect[1], z=aspect[2]), dragmode="orbit",
                    camera=dict(center=dict(zip("xyz", centre.tolist())), eye=dict(zip("xyz", eye.tolist())),
