@@ -1,7 +1,7 @@
 """A plain `pip install .` of a clean checkout, in a fresh venv, gives every command (no extras).
 
-Slow (it builds the C++ core from nothing: 71 s here, 54 of them the install), so marked `slow`; still part of
-the suite. It tests the committed tree (a `git clone` of this checkout), as CI sees it.
+Slow (it builds the C++ core from nothing: 71 s here, 54 of them the install), so marked `slow`;
+still part of the suite. It tests the committed tree (a `git clone` of this checkout), as CI sees it.
 """
 import os
 import shutil

@@ -19,7 +19,8 @@ def test_the_tutorial_runs_on_short_settings(tmp_path):
     assert set(SHORT) | {"out"} == set(defaults), "the parameter cell and this test disagree"
     # as papermill does: a cell right after the parameters overrides them
     overrides = "".join(f"{k} = {v!r}\n" for k, v in {**SHORT, "out": str(tmp_path / "runs")}.items())
-    nb.cells.insert(tagged[0] + 1, nbformat.v4.new_code_cell(overrides, metadata={"tags": ["injected-parameters"]}))
+    injected = nbformat.v4.new_code_cell(overrides, metadata={"tags": ["injected-parameters"]})
+    nb.cells.insert(tagged[0] + 1, injected)
     nbclient.NotebookClient(nb, timeout=300, kernel_name="python3",
                             resources={"metadata": {"path": str(tmp_path)}}).execute()
     outputs = [o for cell in nb.cells if cell.cell_type == "code" for o in cell.outputs]
