@@ -1,26 +1,26 @@
 """A study's throughput on two real Dask workers against the local pool, timed in the same run.
 
-    python bench/bench_cluster.py                  # about 3.5 minutes on 2 cores
+    python bench/bench_cluster.py                  # about 3 minutes on 2 cores
     python bench/bench_cluster.py --seeds 2 --repeats 1 --generations 10   # a smoke run
 
-Every side runs the same study (dc and control x E = 2 x --seeds seeds, P, G, 1000-step
+Both sides run the same study (dc and control x E = 2 x --seeds seeds, P, G, 1000-step
 simulations) with `python -m devcomp.study run`, as a user would:
 
 - pool: the default local pool, 2 workers x 1 simulator thread;
 - dask: `--dask FILE` against a `dask scheduler --scheduler-file FILE` and two
   `dask worker --nthreads 1` processes on 127.0.0.1, started here as a cluster's job
   scripts would start them (the scheduler and workers are up before the clock starts,
-  as on a cluster);
-- pool-trim: the pool again, with MALLOC_TRIM_THRESHOLD_=65536 in its environment, which
-  Dask's nanny gives its workers and which alone makes the simulator faster: dask / pool-trim
-  is Dask's own cost.
+  as on a cluster). They stay in this session: with the kernel's autogroup scheduling, a
+  process in a session of its own gets a CPU share of its own against the machine's other
+  sessions, which on a shared machine would favour Dask by tens of percent.
 
 Throughput is simulations run (summed from the study's log.jsonl) per second of the
 study command's wall time, start-up included; the CPU time per simulation of all of a
 side's processes (the study and its pool, or the study, scheduler and workers) is printed
 too, since on a shared machine wall time also measures the neighbours. The sides take
-turns (pool, dask, pool-trim, pool, ...) so that drift in the machine's load hits each; the
-run directories must be byte-identical. Goal: dask within 5% of the pool.
+turns (pool, dask, pool, dask, ...) so that drift in the machine's load hits both; the run
+directories must be byte-identical. Before the timed studies it measures what the idle
+scheduler and workers use. Goal: dask within 5% of the pool.
 """
 import argparse
 import json
@@ -44,11 +44,11 @@ def tree(root):
     return {str(p.relative_to(root)): p.read_bytes() for p in sorted(Path(root).rglob("*")) if p.is_file()}
 
 
-def timed_study(command, out, workers=None, env=None):
+def timed_study(command, out, workers=None):
     """(wall seconds, simulations, CPU seconds of the study and its workers, load average during it)."""
     cpu = _children_cpu() + (workers.cpu() if workers else 0.0)
     start = time.perf_counter()
-    subprocess.run(command, check=True, stdout=subprocess.DEVNULL, env=env)
+    subprocess.run(command, check=True, stdout=subprocess.DEVNULL)
     seconds = time.perf_counter() - start
     cpu = _children_cpu() + (workers.cpu() if workers else 0.0) - cpu
     simulations = sum(json.loads(line)["simulations"] for line in (out / "log.jsonl").read_text().splitlines())
@@ -62,12 +62,13 @@ def _children_cpu():
 
 
 class Workers:
-    """A dask scheduler and `n` single-threaded workers, each its own process group."""
+    """A dask scheduler and `n` single-threaded workers, each its own process group in our session."""
 
     def __init__(self, root: Path, n: int):
         self.file = root / "scheduler.json"
         dask = [sys.executable, "-m", "dask"]
-        common = dict(stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True, cwd=root)
+        # Their own process groups (to stop them whole), but this session: see the docstring.
+        common = dict(stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, preexec_fn=os.setpgrp, cwd=root)
         self.procs = [subprocess.Popen(dask + ["scheduler", "--scheduler-file", str(self.file), "--host",
                                                "127.0.0.1", "--port", "0", "--no-dashboard"], **common)]
         try:
@@ -113,7 +114,7 @@ class Workers:
                 proc.wait()
 
 
-SIDES = ("pool", "dask", "pool-trim")
+SIDES = ("pool", "dask")
 
 
 def main():
@@ -121,13 +122,20 @@ def main():
     parser.add_argument("--seeds", type=int, default=2)
     parser.add_argument("--population", type=int, default=10)
     parser.add_argument("--generations", type=int, default=16, help="control-equivalent budget")
-    parser.add_argument("--repeats", type=int, default=2, help="timed studies per side, alternating")
+    parser.add_argument("--repeats", type=int, default=3, help="timed studies per side, alternating")
+    parser.add_argument("--idle", type=float, default=10.0, help="seconds to measure idle Dask's CPU use")
     args = parser.parse_args()
 
     with tempfile.TemporaryDirectory(prefix="bench-cluster-") as tmp:
         root = Path(tmp)
         workers = Workers(root, 2)
         try:
+            # Dask's floor: what the scheduler and the workers use doing nothing
+            time.sleep(2)
+            before, start = workers.cpu(), time.perf_counter()
+            time.sleep(args.idle)
+            idle = (workers.cpu() - before) / (time.perf_counter() - start)
+            print(f"idle scheduler and 2 workers: {100 * idle:.1f}% of one core", flush=True)
             rates = {side: [] for side in SIDES}
             seconds = {side: [] for side in SIDES}
             cpu_per_sim = {side: [] for side in SIDES}
@@ -136,11 +144,8 @@ def main():
                 for side in SIDES:
                     out = root / f"{side}{r}"
                     extra = ["--dask", str(workers.file)] if side == "dask" else []
-                    # Dask's nanny starts its workers with MALLOC_TRIM_THRESHOLD_=65536, which alone
-                    # speeds the simulator up by some percent; pool-trim gives the pool the same
-                    env = {**os.environ, "MALLOC_TRIM_THRESHOLD_": "65536"} if side == "pool-trim" else None
                     wall, simulations, cpu, load = timed_study(study_args(args, out) + extra, out,
-                                                               workers if side == "dask" else None, env)
+                                                               workers if side == "dask" else None)
                     seconds[side].append(wall)
                     rates[side].append(simulations / wall)
                     cpu_per_sim[side].append(1e3 * cpu / simulations)
@@ -150,16 +155,15 @@ def main():
                           flush=True)
         finally:
             workers.close()
-    identical = trees["pool"] == trees["dask"] == trees["pool-trim"]
-    pool, dask, trim = max(rates["pool"]), max(rates["dask"]), max(rates["pool-trim"])
+    identical = trees["pool"] == trees["dask"]
+    pool, dask = max(rates["pool"]), max(rates["dask"])
     runs = 2 * args.seeds
     print(f"\nbench_cluster: {runs} runs (dc, control x E=2 x {args.seeds} seeds), P={args.population}, "
           f"G={args.generations}, 1000-step simulations; best of {args.repeats}")
     print(f"local pool, 2 workers x 1 thread    {pool:7.2f} sims/s  (walls {_walls(seconds['pool'])})")
-    print(f"local pool, MALLOC_TRIM_THRESHOLD_  {trim:7.2f} sims/s  (walls {_walls(seconds['pool-trim'])})")
     print(f"dask, 2 worker processes over TCP   {dask:7.2f} sims/s  (walls {_walls(seconds['dask'])})")
     print(f"dask / pool                         {dask / pool:7.3f}  (goal >= 0.95)")
-    print(f"dask / pool with the same malloc    {dask / trim:7.3f}  (Dask's own cost)")
+    print(f"idle Dask (scheduler, 2 workers)    {100 * idle:7.1f}% of one core")
     cpu = " / ".join(f"{min(cpu_per_sim[side]):5.1f}" for side in SIDES)
     print(f"CPU ms per simulation, {' / '.join(SIDES)}  {cpu}  (best of each; every process of a side)")
     print(f"run directories byte-identical      {'yes' if identical else 'NO'}")
