@@ -183,13 +183,18 @@ def test_a_killed_worker_loses_nothing_finished(dask_processes, tmp_path):
             logged = {r["run"] for r in study.read_log(out)}
             if not logged:
                 continue  # wait for a first finished run, so there is something not to redo
-            for d in sorted((out / "runs").iterdir()):
-                if d.name not in logged and (d / "checkpoint.npz").exists():
-                    victim = processes.worker_running(d.name)
+            grid = study.load_study(out)
+            for cell in grid.cells():
+                if cell.name in logged or not (study.run_dir(out, cell) / "checkpoint.npz").exists():
+                    continue
+                # past a checkpoint after generation 0, and well before its end (so that it cannot
+                # finish before the kill lands)
+                status = study.run_status(grid, out, cell)
+                if status.state == "partial" and 3 <= status.completed < status.target // 2:
+                    victim = processes.worker_running(cell.name)
                     if victim is not None:
-                        victim_run = d.name
+                        victim_run = cell.name
                         break
-        grid = study.load_study(out)
         finished = {c.name for c in grid.cells() if study.run_status(grid, out, c).state == "finished"}
         before = {name: stamps(out / "runs" / name) for name in finished}
         checkpointed = study.evolution.load_table(out / "runs" / victim_run)
