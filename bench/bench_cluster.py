@@ -22,6 +22,7 @@ turns (pool, dask, pool, dask, ...) so that drift in the machine's load hits bot
 directories must be byte-identical. Before the timed studies it measures what the idle
 scheduler and workers use. Goal: dask within 5% of the pool.
 """
+
 import argparse
 import json
 import os
@@ -35,9 +36,26 @@ from pathlib import Path
 
 
 def study_args(args, out):
-    return [sys.executable, "-m", "devcomp.study", "run", "--treatments", "dc", "control", "--envs", "2",
-            "--seeds", str(args.seeds), "--population", str(args.population), "--generations",
-            str(args.generations), "--quiet", "--out", str(out)]
+    return [
+        sys.executable,
+        "-m",
+        "devcomp.study",
+        "run",
+        "--treatments",
+        "dc",
+        "control",
+        "--envs",
+        "2",
+        "--seeds",
+        str(args.seeds),
+        "--population",
+        str(args.population),
+        "--generations",
+        str(args.generations),
+        "--quiet",
+        "--out",
+        str(out),
+    ]
 
 
 def tree(root):
@@ -69,8 +87,22 @@ class Workers:
         dask = [sys.executable, "-m", "dask"]
         # Their own process groups (to stop them whole), but this session: see the docstring.
         common = dict(stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, preexec_fn=os.setpgrp, cwd=root)
-        self.procs = [subprocess.Popen(dask + ["scheduler", "--scheduler-file", str(self.file), "--host",
-                                               "127.0.0.1", "--port", "0", "--no-dashboard"], **common)]
+        self.procs = [
+            subprocess.Popen(
+                dask
+                + [
+                    "scheduler",
+                    "--scheduler-file",
+                    str(self.file),
+                    "--host",
+                    "127.0.0.1",
+                    "--port",
+                    "0",
+                    "--no-dashboard",
+                ],
+                **common,
+            )
+        ]
         try:
             deadline = time.monotonic() + 60
             while not self.file.exists():
@@ -78,10 +110,28 @@ class Workers:
                     raise RuntimeError("the scheduler wrote no scheduler file in 60 s")
                 time.sleep(0.05)
             for k in range(n):
-                self.procs.append(subprocess.Popen(dask + [
-                    "worker", "--scheduler-file", str(self.file), "--nthreads", "1", "--nworkers", "1",
-                    "--host", "127.0.0.1", "--no-dashboard", "--local-directory", str(root / f"w{k}")], **common))
+                self.procs.append(
+                    subprocess.Popen(
+                        dask
+                        + [
+                            "worker",
+                            "--scheduler-file",
+                            str(self.file),
+                            "--nthreads",
+                            "1",
+                            "--nworkers",
+                            "1",
+                            "--host",
+                            "127.0.0.1",
+                            "--no-dashboard",
+                            "--local-directory",
+                            str(root / f"w{k}"),
+                        ],
+                        **common,
+                    )
+                )
             from distributed import Client
+
             with Client(scheduler_file=str(self.file), timeout=60) as client:
                 client.wait_for_workers(n, timeout=60)
         except BaseException:
@@ -91,6 +141,7 @@ class Workers:
     def cpu(self):
         """CPU seconds so far of the scheduler and the workers (each a nanny and its worker process)."""
         import psutil
+
         total = 0.0
         for proc in self.procs:
             try:
@@ -144,22 +195,27 @@ def main():
                 for side in SIDES:
                     out = root / f"{side}{r}"
                     extra = ["--dask", str(workers.file)] if side == "dask" else []
-                    wall, simulations, cpu, load = timed_study(study_args(args, out) + extra, out,
-                                                               workers if side == "dask" else None)
+                    wall, simulations, cpu, load = timed_study(
+                        study_args(args, out) + extra, out, workers if side == "dask" else None
+                    )
                     seconds[side].append(wall)
                     rates[side].append(simulations / wall)
                     cpu_per_sim[side].append(1e3 * cpu / simulations)
                     trees.setdefault(side, tree(out / "runs"))
-                    print(f"{side} {r}: {wall:6.1f} s, {simulations} simulations, {simulations / wall:6.2f} "
-                          f"sims/s, {1e3 * cpu / simulations:5.1f} CPU ms/sim, load average {load:.2f}",
-                          flush=True)
+                    print(
+                        f"{side} {r}: {wall:6.1f} s, {simulations} simulations, {simulations / wall:6.2f} "
+                        f"sims/s, {1e3 * cpu / simulations:5.1f} CPU ms/sim, load average {load:.2f}",
+                        flush=True,
+                    )
         finally:
             workers.close()
     identical = trees["pool"] == trees["dask"]
     pool, dask = max(rates["pool"]), max(rates["dask"])
     runs = 2 * args.seeds
-    print(f"\nbench_cluster: {runs} runs (dc, control x E=2 x {args.seeds} seeds), P={args.population}, "
-          f"G={args.generations}, 1000-step simulations; best of {args.repeats}")
+    print(
+        f"\nbench_cluster: {runs} runs (dc, control x E=2 x {args.seeds} seeds), P={args.population}, "
+        f"G={args.generations}, 1000-step simulations; best of {args.repeats}"
+    )
     print(f"local pool, 2 workers x 1 thread    {pool:7.2f} sims/s  (walls {_walls(seconds['pool'])})")
     print(f"dask, 2 worker processes over TCP   {dask:7.2f} sims/s  (walls {_walls(seconds['dask'])})")
     print(f"dask / pool                         {dask / pool:7.3f}  (goal >= 0.95)")

@@ -10,14 +10,17 @@ dask-jobqueue, Slurm or PBS) decides where they go. Dask and dask-jobqueue are
 the `cluster` extra: without them every entry point here says so in one line.
 See docs/study.md.
 """
+
 from __future__ import annotations
 
 import importlib
+import logging
 import os
+import signal
 import sys
+import threading
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Optional, Union
 
 INSTALL = "pip install 'devcomp[cluster]'"
 SYSTEMS = ("slurm", "pbs")
@@ -53,14 +56,14 @@ class JobQueue:
 
     system: str
     jobs: int
-    cores: Optional[int] = None
-    memory: Optional[str] = None
-    walltime: Optional[str] = None
-    queue: Optional[str] = None          # Slurm's partition, PBS's queue
-    account: Optional[str] = None
-    threads: int = 1                     # simulator threads per run
-    log_directory: Optional[str] = None  # the jobs' stdout and stderr
-    python: Optional[str] = None         # default: this interpreter (same devcomp build)
+    cores: int | None = None
+    memory: str | None = None
+    walltime: str | None = None
+    queue: str | None = None  # Slurm's partition, PBS's queue
+    account: str | None = None
+    threads: int = 1  # simulator threads per run
+    log_directory: str | None = None  # the jobs' stdout and stderr
+    python: str | None = None  # default: this interpreter (same devcomp build)
 
     def __post_init__(self):
         if self.system not in SYSTEMS:
@@ -70,12 +73,15 @@ class JobQueue:
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"JobQueue.{name} must be a positive integer, got {value!r}")
         if self.cores is not None and self.cores < self.threads:
-            raise ValueError(f"JobQueue.cores ({self.cores}) is less than the simulator threads per "
-                             f"run ({self.threads}): no run would fit in a job")
+            raise ValueError(
+                f"JobQueue.cores ({self.cores}) is less than the simulator threads per "
+                f"run ({self.threads}): no run would fit in a job"
+            )
 
     def settings(self) -> dict:
         """cores, memory and walltime as they will be used: ours, else dask's config, else fallbacks."""
         import dask.config
+
         configured = dask.config.get(f"jobqueue.{self.system}", default={}) or {}
         cores = self.cores or configured.get("cores") or 1
         memory = self.memory or configured.get("memory") or f"{cores}GB"
@@ -95,9 +101,15 @@ class JobQueue:
         jobqueue = _require("dask_jobqueue", "dask-jobqueue", f"--{self.system}")
         s = self.settings()
         processes = self.processes()
-        kwargs = dict(cores=processes, processes=processes, memory=s["memory"], queue=self.queue,
-                      account=self.account, python=self.python or sys.executable,
-                      log_directory=self.log_directory)
+        kwargs = dict(
+            cores=processes,
+            processes=processes,
+            memory=s["memory"],
+            queue=self.queue,
+            account=self.account,
+            python=self.python or sys.executable,
+            log_directory=self.log_directory,
+        )
         if s["walltime"] is not None:
             kwargs["walltime"] = s["walltime"]
         # A worker holds one run of `threads` simulator threads: Dask counts one thread per
@@ -139,7 +151,7 @@ class Deployment:
         self.close()
 
 
-def connect(target: Union[str, JobQueue], workers: int = 1) -> Deployment:
+def connect(target: str | JobQueue, workers: int = 1) -> Deployment:
     """A Dask client for `target`:
 
     - "local": a LocalCluster of `workers` worker processes, one thread each;
@@ -164,14 +176,32 @@ def connect(target: Union[str, JobQueue], workers: int = 1) -> Deployment:
         except BaseException:
             cluster.close()
             raise
-        return Deployment(client, cluster, target.slots(),
-                          f"{target.jobs} {target.system} job(s) of {target.processes()} worker(s)")
+        return Deployment(
+            client, cluster, target.slots(), f"{target.jobs} {target.system} job(s) of {target.processes()} worker(s)"
+        )
     if not isinstance(target, str) or not target:
         raise ValueError(f"a Dask target is 'local', a scheduler address or a scheduler file, got {target!r}")
     if target == "local":
-        # processes, one thread each: the simulator threads inside a run are its own
-        cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                           dashboard_address=None)
+        # Processes, one thread each: the simulator threads inside a run are its own. No fixed
+        # port (8787 may be taken: a warning, not an error) and no dashboard. Logs at ERROR: on
+        # Ctrl-C a worker busy in a run cannot stop, and its nanny's "still alive... killing" and
+        # the cancelled tasks' warnings are expected (the run keeps its last checkpoint). The
+        # worker processes inherit SIGINT ignored: a terminal's Ctrl-C reaches the whole process
+        # group, and they would die mid-start-up with a traceback; this process stops them.
+        main = threading.current_thread() is threading.main_thread()  # signal.signal works there only
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+        try:
+            cluster = distributed.LocalCluster(
+                n_workers=workers,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=":0",
+                scheduler_kwargs={"dashboard": False},
+                silence_logs=logging.ERROR,
+            )
+        finally:
+            if main:
+                signal.signal(signal.SIGINT, previous)
         try:
             client = distributed.Client(cluster)
         except BaseException:
@@ -181,14 +211,17 @@ def connect(target: Union[str, JobQueue], workers: int = 1) -> Deployment:
     if target.endswith(".json"):
         # Dask's client would wait forever for a file that is not there
         if not Path(target).is_file():
-            raise ClusterError(f"scheduler file {target} does not exist (written by `dask scheduler "
-                               f"--scheduler-file {target}` once the scheduler is up)")
-        return Deployment(distributed.Client(scheduler_file=os.fspath(target)),
-                          description=f"the scheduler of {target}")
+            raise ClusterError(
+                f"scheduler file {target} does not exist (written by `dask scheduler "
+                f"--scheduler-file {target}` once the scheduler is up)"
+            )
+        return Deployment(
+            distributed.Client(scheduler_file=os.fspath(target)), description=f"the scheduler of {target}"
+        )
     return Deployment(distributed.Client(target), description=f"the scheduler at {target}")
 
 
-def from_args(parser, args) -> Union[None, str, JobQueue]:
+def from_args(parser, args) -> None | str | JobQueue:
     """The study command's target: None (local pool), its --dask string, or a JobQueue from --slurm."""
     if getattr(args, "slurm", None) is None:
         return args.dask
@@ -196,9 +229,16 @@ def from_args(parser, args) -> Union[None, str, JobQueue]:
         parser.error("--dask and --slurm are alternatives: give one")
     log_directory = getattr(args, "slurm_log_directory", None) or (Path(args.out) / "jobs")
     try:
-        return JobQueue("slurm", jobs=args.slurm, cores=args.slurm_cores, memory=args.slurm_memory,
-                        walltime=args.slurm_walltime, queue=args.slurm_partition,
-                        account=args.slurm_account, threads=args.threads or 1,
-                        log_directory=os.fspath(Path(log_directory).resolve()))
+        return JobQueue(
+            "slurm",
+            jobs=args.slurm,
+            cores=args.slurm_cores,
+            memory=args.slurm_memory,
+            walltime=args.slurm_walltime,
+            queue=args.slurm_partition,
+            account=args.slurm_account,
+            threads=args.threads or 1,
+            log_directory=os.fspath(Path(log_directory).resolve()),
+        )
     except ValueError as exc:
         parser.error(str(exc))

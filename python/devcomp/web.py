@@ -11,19 +11,28 @@ Play/pause and a slider move through the run, one frame every `every` steps. The
 picks the step: `walk.html#t=500` opens on the frame nearest step 500 (the browser test
 drives time this way). See docs/viz.md.
 """
+
 from __future__ import annotations
 
 import html
 import json
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Optional, Sequence
 
 import numpy as np
 
 from . import runio
 from .sim import CAPSULE_LENGTH, CAPSULE_RADIUS, TORSO_SIZE, Evaluation
-from .viz import (LEG_COLOURS, LEGS, LIGHT_COLOUR, TORSO_COLOUR, TOUCH_NAMES, animation_frames,
-                  environment_of, rotation_matrices)
+from .viz import (
+    LEG_COLOURS,
+    LEGS,
+    LIGHT_COLOUR,
+    TORSO_COLOUR,
+    TOUCH_NAMES,
+    animation_frames,
+    environment_of,
+    rotation_matrices,
+)
 
 __all__ = ["figure", "to_html", "write_html", "write_replay_page", "frame_steps", "box_mesh", "capsule_mesh"]
 
@@ -32,6 +41,7 @@ _DEFAULT_LIGHT_SIZE = (0.2, 0.2, 0.2)
 
 
 # ---------------------------------------------------------------- meshes, in each body's frame
+
 
 def box_mesh(size) -> tuple:
     """(vertices (8, 3), triangles (12, 3)) of a box centred at the origin."""
@@ -48,19 +58,23 @@ def capsule_mesh(segments: int = 10, rings: int = 3) -> tuple:
     r, half = CAPSULE_RADIUS, CAPSULE_LENGTH / 2
     around = np.linspace(0, 2 * np.pi, segments, endpoint=False)
     # latitude rings from the top cap's pole down to the bottom cap's, poles excluded
-    polar = np.concatenate([np.linspace(0, np.pi / 2, rings + 1)[1:],
-                            np.linspace(np.pi / 2, np.pi, rings + 1)[:-1]])
+    polar = np.concatenate([np.linspace(0, np.pi / 2, rings + 1)[1:], np.linspace(np.pi / 2, np.pi, rings + 1)[:-1]])
     shift = np.where(np.arange(len(polar)) < rings, half, -half)
-    ring_vertices = np.stack([
-        (r * np.sin(polar)[:, None] * np.cos(around)[None]).ravel(),
-        (r * np.sin(polar)[:, None] * np.sin(around)[None]).ravel(),
-        np.repeat(r * np.cos(polar) + shift, segments)], -1)
+    ring_vertices = np.stack(
+        [
+            (r * np.sin(polar)[:, None] * np.cos(around)[None]).ravel(),
+            (r * np.sin(polar)[:, None] * np.sin(around)[None]).ravel(),
+            np.repeat(r * np.cos(polar) + shift, segments),
+        ],
+        -1,
+    )
     top, bottom = [0.0, 0.0, half + r], [0.0, 0.0, -half - r]
     vertices = np.vstack([[top], ring_vertices, [bottom]])
     n_rings, last = len(polar), 1 + len(polar) * segments
 
     def at(ring, j):
         return 1 + ring * segments + j % segments
+
     triangles = [(0, at(0, j), at(0, j + 1)) for j in range(segments)]
     for i in range(n_rings - 1):
         for j in range(segments):
@@ -79,24 +93,32 @@ def frame_steps(steps: int, every: int) -> list:
 
 # ---------------------------------------------------------------- the figure
 
+
 def _bodies(evaluation: Evaluation):
     """Per body 0..9 (torso, capsules 1-8, light box): (local vertices, triangles, colour, name)."""
     env = environment_of(evaluation)
     light_size = env.light_size if env is not None else _DEFAULT_LIGHT_SIZE
     capsule = capsule_mesh()
     leg_colour = {body: LEG_COLOURS[k] for k, (_, upper, lower) in enumerate(LEGS) for body in (upper, lower)}
-    leg_name = {body: f"leg {name} {'upper' if body == upper else 'lower'}"
-                for name, upper, lower in LEGS for body in (upper, lower)}
-    return ([(*box_mesh(TORSO_SIZE), TORSO_COLOUR, "torso")]
-            + [(*capsule, leg_colour[b], leg_name[b]) for b in range(1, 9)]
-            + [(*box_mesh(light_size), LIGHT_COLOUR, "light")])
+    leg_name = {
+        body: f"leg {name} {'upper' if body == upper else 'lower'}"
+        for name, upper, lower in LEGS
+        for body in (upper, lower)
+    }
+    return (
+        [(*box_mesh(TORSO_SIZE), TORSO_COLOUR, "torso")]
+        + [(*capsule, leg_colour[b], leg_name[b]) for b in range(1, 9)]
+        + [(*box_mesh(light_size), LIGHT_COLOUR, "light")]
+    )
 
 
 def _posed(evaluation: Evaluation, bodies, t: int) -> list:
     """World vertices of every body at step t, float32 (plotly ships them base64-encoded)."""
     rotation = rotation_matrices(evaluation.body_quaternions[t])
-    return [(evaluation.body_positions[t, b] + local @ rotation[b].T).astype(np.float32)
-            for b, (local, _, _, _) in enumerate(bodies)]
+    return [
+        (evaluation.body_positions[t, b] + local @ rotation[b].T).astype(np.float32)
+        for b, (local, _, _, _) in enumerate(bodies)
+    ]
 
 
 def _ground(x_range, y_range):
@@ -113,8 +135,15 @@ def _ground(x_range, y_range):
     i = np.column_stack([a, a]).ravel()
     j = np.column_stack([b, c]).ravel()
     k = np.column_stack([c, d]).ravel()
-    return dict(x=(gx * GROUND_TILE).ravel(), y=(gy * GROUND_TILE).ravel(), z=np.zeros(nx * ny),
-                i=i, j=j, k=k, facecolor=colours)
+    return dict(
+        x=(gx * GROUND_TILE).ravel(),
+        y=(gy * GROUND_TILE).ravel(),
+        z=np.zeros(nx * ny),
+        i=i,
+        j=j,
+        k=k,
+        facecolor=colours,
+    )
 
 
 def figure(evaluation: Evaluation, every: int = 10, title: str = "", height: int = 640):
@@ -152,34 +181,90 @@ def figure(evaluation: Evaluation, every: int = 10, title: str = "", height: int
     centre = (focus + 0.25 * towards - mid) / scale
     eye = centre + (-0.95 * towards + 0.4 * side + np.array([0, 0, 0.35])) / scale
 
-    fig = make_subplots(rows=2, cols=2, column_widths=[0.62, 0.38], row_heights=[0.5, 0.5],
-                        specs=[[{"type": "scene", "rowspan": 2}, {"type": "xy"}], [None, {"type": "xy"}]],
-                        horizontal_spacing=0.06, vertical_spacing=0.12,
-                        subplot_titles=("", "light sensor 1/d²", "feet touching"))
+    fig = make_subplots(
+        rows=2,
+        cols=2,
+        column_widths=[0.62, 0.38],
+        row_heights=[0.5, 0.5],
+        specs=[[{"type": "scene", "rowspan": 2}, {"type": "xy"}], [None, {"type": "xy"}]],
+        horizontal_spacing=0.06,
+        vertical_spacing=0.12,
+        subplot_titles=("", "light sensor 1/d²", "feet touching"),
+    )
 
-    fig.add_trace(go.Mesh3d(**_ground((lo[0], hi[0]), (lo[1], hi[1])), flatshading=True, hoverinfo="skip",
-                            lighting=dict(ambient=0.9, diffuse=0.1, specular=0.0), name="ground",
-                            showlegend=False), row=1, col=1)
-    fig.add_trace(go.Scatter3d(x=path[:, 0], y=path[:, 1], z=np.full(steps, 0.002), mode="lines",
-                               line=dict(color="#555555", width=3), name="torso path", hoverinfo="skip",
-                               showlegend=False), row=1, col=1)
+    fig.add_trace(
+        go.Mesh3d(
+            **_ground((lo[0], hi[0]), (lo[1], hi[1])),
+            flatshading=True,
+            hoverinfo="skip",
+            lighting=dict(ambient=0.9, diffuse=0.1, specular=0.0),
+            name="ground",
+            showlegend=False,
+        ),
+        row=1,
+        col=1,
+    )
+    fig.add_trace(
+        go.Scatter3d(
+            x=path[:, 0],
+            y=path[:, 1],
+            z=np.full(steps, 0.002),
+            mode="lines",
+            line=dict(color="#555555", width=3),
+            name="torso path",
+            hoverinfo="skip",
+            showlegend=False,
+        ),
+        row=1,
+        col=1,
+    )
     animated = []  # indices of the traces the frames move
     first = _posed(evaluation, bodies, frames[0])
     for (_, triangles, colour, name), vertices in zip(bodies, first):
         animated.append(len(fig.data))
-        fig.add_trace(go.Mesh3d(x=vertices[:, 0], y=vertices[:, 1], z=vertices[:, 2], i=triangles[:, 0],
-                                j=triangles[:, 1], k=triangles[:, 2], color=colour, flatshading=True,
-                                lighting=dict(ambient=0.45, diffuse=0.75, specular=0.15, roughness=0.6),
-                                lightposition=dict(x=1000, y=-2000, z=4000), name=name, hoverinfo="name",
-                                showlegend=False), row=1, col=1)
+        fig.add_trace(
+            go.Mesh3d(
+                x=vertices[:, 0],
+                y=vertices[:, 1],
+                z=vertices[:, 2],
+                i=triangles[:, 0],
+                j=triangles[:, 1],
+                k=triangles[:, 2],
+                color=colour,
+                flatshading=True,
+                lighting=dict(ambient=0.45, diffuse=0.75, specular=0.15, roughness=0.6),
+                lightposition=dict(x=1000, y=-2000, z=4000),
+                name=name,
+                hoverinfo="name",
+                showlegend=False,
+            ),
+            row=1,
+            col=1,
+        )
 
     x = np.arange(steps)
-    fig.add_trace(go.Scatter(x=x, y=evaluation.light, mode="lines", line=dict(color="black", width=1),
-                             name="light", showlegend=False), row=1, col=2)
+    fig.add_trace(
+        go.Scatter(
+            x=x, y=evaluation.light, mode="lines", line=dict(color="black", width=1), name="light", showlegend=False
+        ),
+        row=1,
+        col=2,
+    )
     for k, name in enumerate(TOUCH_NAMES):
         touching = np.where(evaluation.touch[:, k] > 0, k, np.nan)
-        fig.add_trace(go.Scatter(x=x, y=touching, mode="lines", line=dict(color=LEG_COLOURS[k], width=9),
-                                 name=name, showlegend=False, connectgaps=False), row=2, col=2)
+        fig.add_trace(
+            go.Scatter(
+                x=x,
+                y=touching,
+                mode="lines",
+                line=dict(color=LEG_COLOURS[k], width=9),
+                name=name,
+                showlegend=False,
+                connectgaps=False,
+            ),
+            row=2,
+            col=2,
+        )
     light_range = [float(np.min(evaluation.light)), float(np.max(evaluation.light))]
     pad = 0.05 * max(light_range[1] - light_range[0], 1e-6)
     light_range = [light_range[0] - pad, light_range[1] + 3 * pad]
@@ -188,47 +273,113 @@ def figure(evaluation: Evaluation, every: int = 10, title: str = "", height: int
         caption = f"step {t}: light {evaluation.light[t]:.4f}"
         # the caption on the cursor's side away from the panel's nearer edge
         where = "top right" if t < steps / 2 else "top left"
-        return [go.Scatter(x=[t, t], y=light_range[:1] + [light_range[1] - pad], mode="lines+text",
-                           text=["", caption], textposition=where, textfont=dict(size=11),
-                           line=dict(color="#d62728", width=1.5), hoverinfo="skip", showlegend=False),
-                go.Scatter(x=[t, t], y=[-0.6, len(TOUCH_NAMES) - 0.4], mode="lines",
-                           line=dict(color="#d62728", width=1.5), hoverinfo="skip", showlegend=False)]
+        return [
+            go.Scatter(
+                x=[t, t],
+                y=light_range[:1] + [light_range[1] - pad],
+                mode="lines+text",
+                text=["", caption],
+                textposition=where,
+                textfont=dict(size=11),
+                line=dict(color="#d62728", width=1.5),
+                hoverinfo="skip",
+                showlegend=False,
+            ),
+            go.Scatter(
+                x=[t, t],
+                y=[-0.6, len(TOUCH_NAMES) - 0.4],
+                mode="lines",
+                line=dict(color="#d62728", width=1.5),
+                hoverinfo="skip",
+                showlegend=False,
+            ),
+        ]
+
     light_cursor, touch_cursor = cursors(frames[0])
     animated.append(len(fig.data))
     fig.add_trace(light_cursor, row=1, col=2)
     animated.append(len(fig.data))
     fig.add_trace(touch_cursor, row=2, col=2)
 
-    fig.frames = [go.Frame(name=str(t), traces=animated,
-                           data=[go.Mesh3d(x=v[:, 0], y=v[:, 1], z=v[:, 2]) for v in _posed(evaluation, bodies, t)]
-                           + cursors(t))
-                  for t in frames]
+    fig.frames = [
+        go.Frame(
+            name=str(t),
+            traces=animated,
+            data=[go.Mesh3d(x=v[:, 0], y=v[:, 1], z=v[:, 2]) for v in _posed(evaluation, bodies, t)] + cursors(t),
+        )
+        for t in frames
+    ]
 
     animate = dict(mode="immediate", frame=dict(duration=0, redraw=True), transition=dict(duration=0))
     fig.update_layout(
         title=dict(text=html.escape(title) or "replay", x=0.01, font=dict(size=14)),
-        height=height, margin=dict(l=10, r=20, t=50, b=10), paper_bgcolor="white", uirevision="replay",
-        scene=dict(xaxis=dict(range=[lo[0], hi[0]], title="x (m)"),
-                   yaxis=dict(range=[lo[1], hi[1]], title="y (m)"),
-                   zaxis=dict(range=[lo[2], hi[2]], title="", showticklabels=False), aspectmode="manual",
-                   aspectratio=dict(x=aspect[0], y=aspect[1], z=aspect[2]), dragmode="orbit",
-                   camera=dict(center=dict(zip("xyz", centre.tolist())), eye=dict(zip("xyz", eye.tolist())),
-                               up=dict(x=0, y=0, z=1))),
-        updatemenus=[dict(type="buttons", direction="left", x=0.0, y=0.0, xanchor="left", yanchor="top",
-                          pad=dict(t=10, r=10), showactive=False, buttons=[
-                              dict(label="play", method="animate",
-                                   args=[None, dict(frame=dict(duration=100, redraw=True), fromcurrent=True,
-                                                    transition=dict(duration=0), mode="immediate")]),
-                              dict(label="pause", method="animate", args=[[None], animate])])],
-        sliders=[dict(active=0, x=0.12, y=0.0, len=0.5, xanchor="left", yanchor="top", pad=dict(t=10),
-                      currentvalue=dict(prefix="step ", font=dict(size=12)),
-                      steps=[dict(label=str(t), method="animate", args=[[str(t)], animate]) for t in frames])],
+        height=height,
+        margin=dict(l=10, r=20, t=50, b=10),
+        paper_bgcolor="white",
+        uirevision="replay",
+        scene=dict(
+            xaxis=dict(range=[lo[0], hi[0]], title="x (m)"),
+            yaxis=dict(range=[lo[1], hi[1]], title="y (m)"),
+            zaxis=dict(range=[lo[2], hi[2]], title="", showticklabels=False),
+            aspectmode="manual",
+            aspectratio=dict(x=aspect[0], y=aspect[1], z=aspect[2]),
+            dragmode="orbit",
+            camera=dict(
+                center=dict(zip("xyz", centre.tolist())), eye=dict(zip("xyz", eye.tolist())), up=dict(x=0, y=0, z=1)
+            ),
+        ),
+        updatemenus=[
+            dict(
+                type="buttons",
+                direction="left",
+                x=0.0,
+                y=0.0,
+                xanchor="left",
+                yanchor="top",
+                pad=dict(t=10, r=10),
+                showactive=False,
+                buttons=[
+                    dict(
+                        label="play",
+                        method="animate",
+                        args=[
+                            None,
+                            dict(
+                                frame=dict(duration=100, redraw=True),
+                                fromcurrent=True,
+                                transition=dict(duration=0),
+                                mode="immediate",
+                            ),
+                        ],
+                    ),
+                    dict(label="pause", method="animate", args=[[None], animate]),
+                ],
+            )
+        ],
+        sliders=[
+            dict(
+                active=0,
+                x=0.12,
+                y=0.0,
+                len=0.5,
+                xanchor="left",
+                yanchor="top",
+                pad=dict(t=10),
+                currentvalue=dict(prefix="step ", font=dict(size=12)),
+                steps=[dict(label=str(t), method="animate", args=[[str(t)], animate]) for t in frames],
+            )
+        ],
     )
     fig.update_xaxes(range=[0, steps - 1], row=1, col=2)
     fig.update_xaxes(range=[0, steps - 1], title_text="step", row=2, col=2)
     fig.update_yaxes(range=light_range, row=1, col=2)
-    fig.update_yaxes(range=[len(TOUCH_NAMES) - 0.5, -0.5], tickvals=list(range(len(TOUCH_NAMES))),
-                     ticktext=list(TOUCH_NAMES), row=2, col=2)
+    fig.update_yaxes(
+        range=[len(TOUCH_NAMES) - 0.5, -0.5],
+        tickvals=list(range(len(TOUCH_NAMES))),
+        ticktext=list(TOUCH_NAMES),
+        row=2,
+        col=2,
+    )
     return fig
 
 
@@ -281,13 +432,19 @@ def to_html(evaluation: Evaluation, every: int = 10, title: str = "") -> str:
     """The whole page as a string: plotly.js inlined, so it needs no network and no server."""
     fig = figure(evaluation, every=every, title=title)
     steps = frame_steps(len(evaluation.light), every)
-    body = fig.to_html(full_html=False, include_plotlyjs=True, auto_play=False,
-                       post_script=_AFTER % json.dumps(steps),
-                       config=dict(displaylogo=False, scrollZoom=True, responsive=True))
-    return ("<!DOCTYPE html>\n<html>\n<head>\n<meta charset=\"utf-8\">\n"
-            f"<title>{html.escape(title or 'devcomp replay')}</title>\n{_ERRORS}\n</head>\n"
-            "<body data-state=\"loading\" style=\"margin:0;font-family:sans-serif\">\n"
-            f"{body}\n<pre id=\"errors\" style=\"color:#b00\"></pre>\n</body>\n</html>\n")
+    body = fig.to_html(
+        full_html=False,
+        include_plotlyjs=True,
+        auto_play=False,
+        post_script=_AFTER % json.dumps(steps),
+        config=dict(displaylogo=False, scrollZoom=True, responsive=True),
+    )
+    return (
+        '<!DOCTYPE html>\n<html>\n<head>\n<meta charset="utf-8">\n'
+        f"<title>{html.escape(title or 'devcomp replay')}</title>\n{_ERRORS}\n</head>\n"
+        '<body data-state="loading" style="margin:0;font-family:sans-serif">\n'
+        f'{body}\n<pre id="errors" style="color:#b00"></pre>\n</body>\n</html>\n'
+    )
 
 
 def write_html(evaluation: Evaluation, path, every: int = 10, title: str = "") -> Path:
@@ -298,14 +455,16 @@ def write_html(evaluation: Evaluation, path, every: int = 10, title: str = "") -
     return path
 
 
-def write_replay_page(replayed: Sequence, out, env: Optional[int] = None, every: int = 10,
-                      title: str = "") -> Path:
+def write_replay_page(replayed: Sequence, out, env: int | None = None, every: int = 10, title: str = "") -> Path:
     """replay's --html: walk-ENV.html of the static simulation in `env` (default: the first replayed)."""
     env = replayed[0].env if env is None else env
     shown = [r for r in replayed if r.env == env and not r.developmental]
     if not shown:
         raise ValueError(f"environment {env} was not replayed; pick one of {sorted({r.env for r in replayed})}")
     r = shown[0]
-    label = f"{title}: {r.env_name}, {r.label}, fitness {r.evaluation.fitness:.6f}" if title else \
-        f"{r.env_name}, {r.label}: fitness {r.evaluation.fitness:.6f}"
+    label = (
+        f"{title}: {r.env_name}, {r.label}, fitness {r.evaluation.fitness:.6f}"
+        if title
+        else f"{r.env_name}, {r.label}: fitness {r.evaluation.fitness:.6f}"
+    )
     return write_html(r.evaluation, Path(out) / f"walk-{r.env_name}.html", every=every, title=label)

@@ -3,6 +3,7 @@ cluster's job scripts start them, and Slurm through dask-jobqueue where a Slurm 
 
 Every study here must give run directories byte-identical to the local pool's.
 """
+
 import json
 import os
 import shutil
@@ -72,8 +73,19 @@ class DaskProcesses:
         self.root = root
         self.scheduler_file = root / "scheduler.json"
         self.logs = []
-        self.scheduler = self._start("scheduler", ["scheduler", "--scheduler-file", str(self.scheduler_file),
-                                                   "--host", "127.0.0.1", "--port", "0", "--no-dashboard"])
+        self.scheduler = self._start(
+            "scheduler",
+            [
+                "scheduler",
+                "--scheduler-file",
+                str(self.scheduler_file),
+                "--host",
+                "127.0.0.1",
+                "--port",
+                "0",
+                "--no-dashboard",
+            ],
+        )
         self.workers = {}
         try:
             deadline = time.monotonic() + 60
@@ -85,10 +97,25 @@ class DaskProcesses:
             self.address = json.loads(self.scheduler_file.read_text())["address"]
             for k in range(workers):
                 name = f"worker{k}"
-                self.workers[name] = self._start(name, [
-                    "worker", "--scheduler-file", str(self.scheduler_file), "--name", name, "--nthreads", "1",
-                    "--nworkers", "1", "--host", "127.0.0.1", "--no-dashboard",
-                    "--local-directory", str(root / name)])
+                self.workers[name] = self._start(
+                    name,
+                    [
+                        "worker",
+                        "--scheduler-file",
+                        str(self.scheduler_file),
+                        "--name",
+                        name,
+                        "--nthreads",
+                        "1",
+                        "--nworkers",
+                        "1",
+                        "--host",
+                        "127.0.0.1",
+                        "--no-dashboard",
+                        "--local-directory",
+                        str(root / name),
+                    ],
+                )
             self.client = cluster.connect(str(self.scheduler_file)).client
             self.client.wait_for_workers(workers, timeout=60)
         except BaseException:
@@ -98,8 +125,13 @@ class DaskProcesses:
     def _start(self, name, args):
         log = open(self.root / f"{name}.log", "w")
         self.logs.append(log)
-        return subprocess.Popen([sys.executable, "-m", "dask", *args], stdout=log, stderr=subprocess.STDOUT,
-                                start_new_session=True, cwd=self.root)
+        return subprocess.Popen(
+            [sys.executable, "-m", "dask", *args],
+            stdout=log,
+            stderr=subprocess.STDOUT,
+            start_new_session=True,
+            cwd=self.root,
+        )
 
     def log(self, name):
         return (self.root / f"{name}.log").read_text()
@@ -131,6 +163,7 @@ def dask_processes(tmp_path):
         root.mkdir()
         made.append(DaskProcesses(root, workers))
         return made[-1]
+
     yield start
     for processes in made:
         processes.close()
@@ -171,8 +204,13 @@ def test_a_killed_worker_loses_nothing_finished(dask_processes, tmp_path):
     run_study_cli(pool, LONG)
     processes = dask_processes()
     out = tmp_path / "dask"
-    proc = subprocess.Popen(study_command(out, LONG, "--dask", str(processes.scheduler_file)),
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    proc = subprocess.Popen(
+        study_command(out, LONG, "--dask", str(processes.scheduler_file)),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        start_new_session=True,
+    )
     try:
         deadline = time.monotonic() + 120
         victim = None
@@ -222,8 +260,13 @@ def test_missing_dask_is_one_line_naming_the_fix(tmp_path):
         (blocked / f"{name}.py").write_text("raise ImportError('hidden by the test')\n")
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(blocked), os.environ.get("PYTHONPATH", "")])}
     for target in (["--dask", "local"], ["--dask", "tcp://127.0.0.1:9"], ["--slurm", "1"]):
-        done = subprocess.run(study_command(tmp_path / "s", ["--preset", "tiny", "--steps", "20"], *target),
-                              capture_output=True, text=True, timeout=60, env=env)
+        done = subprocess.run(
+            study_command(tmp_path / "s", ["--preset", "tiny", "--steps", "20"], *target),
+            capture_output=True,
+            text=True,
+            timeout=60,
+            env=env,
+        )
         assert done.returncode == 2, done.stderr
         lines = done.stderr.strip().splitlines()
         assert len(lines) == 1 and "pip install 'devcomp[cluster]'" in lines[0], done.stderr
@@ -237,10 +280,13 @@ def test_missing_dask_in_the_api_is_an_import_error_naming_the_fix(monkeypatch):
         cluster.connect(cluster.JobQueue("slurm", jobs=1))
 
 
-@pytest.mark.parametrize("system, booking", [
-    ("slurm", ["#SBATCH -p long", "#SBATCH --cpus-per-task=4", "#SBATCH --mem=8G", "#SBATCH -t 01:00:00"]),
-    ("pbs", ["#PBS -q long", "#PBS -l select=1:ncpus=4:mem=8GB", "#PBS -l walltime=01:00:00"]),
-])
+@pytest.mark.parametrize(
+    "system, booking",
+    [
+        ("slurm", ["#SBATCH -p long", "#SBATCH --cpus-per-task=4", "#SBATCH --mem=8G", "#SBATCH -t 01:00:00"]),
+        ("pbs", ["#PBS -q long", "#PBS -l select=1:ncpus=4:mem=8GB", "#PBS -l walltime=01:00:00"]),
+    ],
+)
 def test_job_scripts_book_every_core_and_run_one_run_per_worker(system, booking):
     """4 cores and 2 simulator threads per run: 2 single-threaded workers, all 4 cores booked."""
     pytest.importorskip("dask_jobqueue", reason="dask-jobqueue is the cluster extra")
@@ -256,10 +302,14 @@ def test_job_scripts_book_every_core_and_run_one_run_per_worker(system, booking)
     assert "--nthreads 1" in script and "--nworkers 2" in script and sys.executable in script
 
 
-@pytest.mark.parametrize("kwargs, named", [
-    (dict(system="sge", jobs=1), "system"), (dict(system="slurm", jobs=0), "jobs"),
-    (dict(system="slurm", jobs=1, cores=2, threads=4), "cores"),
-])
+@pytest.mark.parametrize(
+    "kwargs, named",
+    [
+        (dict(system="sge", jobs=1), "system"),
+        (dict(system="slurm", jobs=0), "jobs"),
+        (dict(system="slurm", jobs=1, cores=2, threads=4), "cores"),
+    ],
+)
 def test_bad_job_queues_name_the_field(kwargs, named):
     with pytest.raises(ValueError, match=named):
         cluster.JobQueue(**kwargs)
@@ -272,6 +322,7 @@ def test_a_scheduler_file_that_is_not_there_is_named(tmp_path):
 
 # ---------------------------------------------------------------- Slurm, through dask-jobqueue
 
+
 def _slurm_partition():
     """The default partition of a Slurm whose node is up, or a reason to skip."""
     if shutil.which("sinfo") is None or shutil.which("sbatch") is None:
@@ -283,8 +334,10 @@ def _slurm_partition():
     rows = [line.split() for line in info.stdout.splitlines() if len(line.split()) == 2]
     up = [p for p, state in rows if state.startswith(("idle", "mixed"))]
     if info.returncode != 0 or not up:
-        return None, (f"Slurm is installed but has no idle node (bash scripts/slurm-local.sh starts one): "
-                      f"{info.stderr.strip() or info.stdout.strip()}")
+        return None, (
+            f"Slurm is installed but has no idle node (bash scripts/slurm-local.sh starts one): "
+            f"{info.stderr.strip() or info.stdout.strip()}"
+        )
     default = [p for p in up if p.endswith("*")]
     return (default or up)[0].rstrip("*"), None
 
@@ -301,8 +354,21 @@ def test_slurm_jobs_through_dask_jobqueue_give_the_pools_bytes(slurm_partition, 
     partition = slurm_partition
     out = tmp_path / "slurm"
     started = time.monotonic()
-    done = run_study_cli(out, SMALL, "--slurm", "2", "--slurm-partition", partition, "--slurm-cores", "1",
-                         "--slurm-memory", "1GB", "--slurm-walltime", "00:10:00", timeout=600)
+    done = run_study_cli(
+        out,
+        SMALL,
+        "--slurm",
+        "2",
+        "--slurm-partition",
+        partition,
+        "--slurm-cores",
+        "1",
+        "--slurm-memory",
+        "1GB",
+        "--slurm-walltime",
+        "00:10:00",
+        timeout=600,
+    )
     seconds = time.monotonic() - started
     assert tree(out / "runs") == tree(reference / "runs")
     assert "on 2 slots" in done.stdout

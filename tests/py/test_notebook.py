@@ -1,4 +1,5 @@
 """docs/tutorial.ipynb runs from top to bottom (on short settings), so it cannot rot."""
+
 from pathlib import Path
 
 import pytest
@@ -21,8 +22,9 @@ def test_the_tutorial_runs_on_short_settings(tmp_path):
     overrides = "".join(f"{k} = {v!r}\n" for k, v in {**SHORT, "out": str(tmp_path / "runs")}.items())
     injected = nbformat.v4.new_code_cell(overrides, metadata={"tags": ["injected-parameters"]})
     nb.cells.insert(tagged[0] + 1, injected)
-    nbclient.NotebookClient(nb, timeout=300, kernel_name="python3",
-                            resources={"metadata": {"path": str(tmp_path)}}).execute()
+    nbclient.NotebookClient(
+        nb, timeout=300, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}
+    ).execute()
     outputs = [o for cell in nb.cells if cell.cell_type == "code" for o in cell.outputs]
     assert not [o for o in outputs if o.output_type == "error"]
     kinds = [kind for o in outputs for kind in o.get("data", {})]

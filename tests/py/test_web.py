@@ -1,11 +1,11 @@
 """The 3-D replay page (devcomp.web, replay --html): its content, and the page in a real headless
 Chromium (skipped, with the reason, where no Chromium is installed)."""
+
 import json
 import os
 import re
 import shutil
 import subprocess
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -77,8 +77,7 @@ def test_the_page_is_self_contained(page):
 
 
 def test_a_bad_environment_is_one_error_line(run_dir, capsys):
-    assert replay.main([str(run_dir), "--html", "--no-animation", "--animate", "3", "--out",
-                        str(run_dir / "bad")]) == 2
+    assert replay.main([str(run_dir), "--html", "--no-animation", "--animate", "3", "--out", str(run_dir / "bad")]) == 2
     assert "environment 3" in capsys.readouterr().err
 
 
@@ -93,19 +92,40 @@ def chromium(tmp_path, url, *mode, budget=15000):
     page's console, through --enable-logging=stderr)."""
     profile = tmp_path / "profile"
     done = subprocess.run(
-        [CHROMIUM, "--headless", "--no-sandbox", "--use-gl=swiftshader", "--enable-unsafe-swiftshader",
-         "--disable-gpu-sandbox", "--no-first-run", "--disable-extensions", "--hide-scrollbars",
-         f"--user-data-dir={profile}", f"--window-size={WIDTH},{HEIGHT}", f"--virtual-time-budget={budget}",
-         "--enable-logging=stderr", "--v=0", *mode, url],
-        capture_output=True, text=True, timeout=180, env={**os.environ, "HOME": str(tmp_path)})
+        [
+            CHROMIUM,
+            "--headless",
+            "--no-sandbox",
+            "--use-gl=swiftshader",
+            "--enable-unsafe-swiftshader",
+            "--disable-gpu-sandbox",
+            "--no-first-run",
+            "--disable-extensions",
+            "--hide-scrollbars",
+            f"--user-data-dir={profile}",
+            f"--window-size={WIDTH},{HEIGHT}",
+            f"--virtual-time-budget={budget}",
+            "--enable-logging=stderr",
+            "--v=0",
+            *mode,
+            url,
+        ],
+        capture_output=True,
+        text=True,
+        timeout=180,
+        env={**os.environ, "HOME": str(tmp_path)},
+    )
     assert done.returncode == 0, done.stderr[-3000:]
     return done.stdout, done.stderr
 
 
 def console_errors(stderr):
     """The page's console errors and uncaught exceptions in Chromium's log."""
-    return [line for line in stderr.splitlines()
-            if "CONSOLE" in line and ("Uncaught" in line or ":ERROR:" in line or "Error" in line)]
+    return [
+        line
+        for line in stderr.splitlines()
+        if "CONSOLE" in line and ("Uncaught" in line or ":ERROR:" in line or "Error" in line)
+    ]
 
 
 def robot_pixels(png):
@@ -113,8 +133,8 @@ def robot_pixels(png):
     rgb = np.asarray(Image.open(png).convert("RGB")).astype(int)
     scene = rgb[:, : int(WIDTH * 0.6)]
     r, g, b = scene[..., 0], scene[..., 1], scene[..., 2]
-    red = (r > 120) & (r - g > 60) & (r - b > 60)                 # the torso, #d62728, shaded
-    saturated = scene.max(axis=-1) - scene.min(axis=-1) > 60      # torso, legs and light box; not the grey ground
+    red = (r > 120) & (r - g > 60) & (r - b > 60)  # the torso, #d62728, shaded
+    saturated = scene.max(axis=-1) - scene.min(axis=-1) > 60  # torso, legs and light box; not the grey ground
     return red, saturated, scene
 
 
@@ -153,8 +173,12 @@ def test_the_error_checks_catch_a_broken_page(page, tmp_path):
     """The two checks above do see a JavaScript error: a copy of the page with one thrown late."""
     broken = tmp_path / "broken.html"
     text = page.read_text(encoding="utf-8")
-    broken.write_text(text.replace('<pre id="errors"', "<script>setTimeout(function () { notAFunction(); }, 10);"
-                                   '</script><pre id="errors"'), encoding="utf-8")
+    broken.write_text(
+        text.replace(
+            '<pre id="errors"', '<script>setTimeout(function () { notAFunction(); }, 10);</script><pre id="errors"'
+        ),
+        encoding="utf-8",
+    )
     dom, log = chromium(tmp_path, broken.resolve().as_uri(), "--dump-dom", budget=5000)
     assert re.search(r'<pre id="errors"[^>]*>[^<]*notAFunction is not defined', dom)
     assert any("notAFunction" in line for line in console_errors(log)), log[-2000:]
