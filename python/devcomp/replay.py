@@ -304,6 +304,12 @@ def build_parser() -> argparse.ArgumentParser:
         default=10,
         help=f"animation frames per second, 1 to {MAX_FPS} (default: 10)",
     )
+    p.add_argument(
+        "--html",
+        action="store_true",
+        help="also write walk-ENV.html, the animated environment in 3-D in one offline page "
+        "(devcomp.web, plotly): play, slider, orbit; --every thins it",
+    )
     return p
 
 
@@ -391,6 +397,10 @@ def _replay(args, out: Path, made: list[Path]) -> int:
     who = "run champion" if champion.generation is None else f"generation {champion.generation} champion"
     title = f"{champion.treatment.name} E={champion.treatment.envs}, {who}"
     files = write_pictures(replayed, out, animate_env, args.every, args.fps, title)
+    if args.html:
+        from . import web  # plotly, only for the page
+
+        files.append(web.write_replay_page(replayed, out, args.animate, args.every, title))
     summary = _summary(champion, replayed, files, out)
     runio.atomic_write(out / SUMMARY, (json.dumps(summary, indent=2) + "\n").encode())
     print(

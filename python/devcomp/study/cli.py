@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .. import mutation as mutation_mod, runio, selection as selection_mod, treatments
+from .. import cluster, mutation as mutation_mod, runio, selection as selection_mod, treatments
 from ..arguments import INT_MAX, add_schedule_arguments, directory, integer_argument as _integer, schedule_config
 from ..runio import RunDirError
 from ..sim import ENVIRONMENTS, SimConfig
@@ -111,6 +111,24 @@ def build_parser() -> argparse.ArgumentParser:
         "(written by `dask scheduler --scheduler-file FILE.json`), or 'local' for a "
         "LocalCluster of --workers processes",
     )
+    # Slurm through dask-jobqueue (devcomp.cluster.JobQueue; unset: dask's jobqueue.slurm config)
+    s = r.add_argument_group(
+        "Slurm",
+        "run on Dask workers submitted as Slurm jobs by dask-jobqueue's SLURMCluster (docs/study.md); "
+        "its scheduler runs in this process",
+    )
+    s.add_argument("--slurm", type=_integer(1), metavar="JOBS", help="batch jobs to keep running")
+    s.add_argument("--slurm-partition", metavar="NAME", help="partition (dask-jobqueue's queue)")
+    s.add_argument("--slurm-account", metavar="NAME")
+    s.add_argument(
+        "--slurm-cores",
+        type=_integer(1),
+        metavar="N",
+        help="CPUs per job, shared out as one worker per run (default 1)",
+    )
+    s.add_argument("--slurm-memory", metavar="SIZE", help="memory per job, e.g. 4GB (default 1GB per core)")
+    s.add_argument("--slurm-walltime", metavar="HH:MM:SS", help="per job (default 00:30:00)")
+    s.add_argument("--slurm-log-directory", type=directory, metavar="DIR", help="jobs' output (default STUDY_DIR/jobs)")
     r.add_argument(
         "--checkpoint-every",
         type=_integer(1),
@@ -185,19 +203,20 @@ def main(argv=None) -> int:
         study = _study_from_args(parser, args)
         interrupt_on_signals()
         mode = "log" if args.quiet or not sys.stderr.isatty() else "bar"
+        dask = cluster.from_args(parser, args)  # --dask ADDRESS, or a JobQueue from --slurm
         summary = run_study(
             study,
             args.out,
             workers=args.workers,
             threads=args.threads,
-            dask=args.dask,
+            dask=dask,
             checkpoint_every=args.checkpoint_every,
             progress=mode,
         )
     except OSError as exc:
         print(f"{PROG}: error: {runio.describe_os_error(exc)}", file=sys.stderr)
         return 2
-    except (RunDirError, ValueError) as exc:
+    except (RunDirError, ValueError, cluster.ClusterError) as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2
     actions = ("skipped", "started", "resumed", "repaired")

@@ -23,7 +23,7 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
 from typing import NamedTuple
 
-from .. import evolution, runio
+from .. import cluster, evolution, runio
 from ..runio import RunDirError
 from ..sim import default_threads
 from ..treatments import make_treatment
@@ -193,8 +193,9 @@ def run_study(
 
     Local pool by default: `workers` processes (default: one per core, at most one
     per run), each run's simulations on `threads` threads (default: the cores
-    shared out among the workers). `dask`: a scheduler address, or "local" for a
-    LocalCluster of `workers` single-threaded processes. `progress`: None, "bar", "log".
+    shared out among the workers). `dask`: a scheduler address or file, "local" for a
+    LocalCluster of `workers` single-threaded processes, or a `cluster.JobQueue`
+    (Slurm, PBS); see devcomp.cluster.connect. `progress`: None, "bar", "log".
     `checkpoint_every`: default, 10 for a new run and what a resumed run was started with.
     """
     study_dir = Path(study_dir)
@@ -304,48 +305,22 @@ class _PoolRunner:
 
 
 class _DaskRunner:
-    """Runs as Dask tasks on a scheduler we are given, or on a LocalCluster we start."""
+    """Runs as Dask tasks, wherever devcomp.cluster.connect puts them (LocalCluster, scheduler, Slurm, PBS)."""
 
-    def __init__(self, address: str, workers: int):
-        from dask.distributed import Client, LocalCluster
-
-        self.cluster = None
-        if address == "local":
-            # processes, one thread each: the simulator threads inside a run are its own.
-            # No fixed port (8787 may be taken: a warning, not an error) and no dashboard.
-            # Logs at ERROR: on Ctrl-C a worker busy in a run cannot stop, and its nanny's
-            # "still alive... killing" and the cancelled tasks' warnings are expected, not news
-            # (the run keeps its last checkpoint; every write is atomic).
-            # Its worker processes inherit SIGINT ignored: a terminal's Ctrl-C reaches the whole
-            # process group, and they would die mid-startup with a traceback; this process stops them.
-            previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
-            try:
-                self.cluster = LocalCluster(
-                    n_workers=workers,
-                    threads_per_worker=1,
-                    processes=True,
-                    dashboard_address=":0",
-                    scheduler_kwargs={"dashboard": False},
-                    silence_logs=logging.ERROR,
-                )
-            finally:
-                signal.signal(signal.SIGINT, previous)
-            self.client = Client(self.cluster)
-        elif address.endswith(".json"):
-            # `dask scheduler --scheduler-file FILE` on a cluster writes its address there
-            self.client = Client(scheduler_file=address)
-        else:
-            self.client = Client(address)
+    def __init__(self, target, workers: int):
+        self.deployment = cluster.connect(target, workers=workers)
+        self.client = self.deployment.client
 
     def slots(self) -> int:
-        return max(1, sum(self.client.nthreads().values()))
+        return self.deployment.slots()
 
     def submit(self, study_dict, study_dir, cell, threads, checkpoint_every):
-        # pure=False: a rerun of the same cell is new work (it may resume further on)
+        # pure=False: a rerun of the same cell is new work (it may resume further on);
+        # absolute: a worker's working directory is its own
         return self.client.submit(
             run_one,
             study_dict,
-            study_dir,
+            os.path.abspath(study_dir),
             cell,
             threads,
             checkpoint_every,
@@ -363,14 +338,12 @@ class _DaskRunner:
 
     def interrupt(self):
         # close() cancels; a killed task loses at most the generations since its checkpoint.
-        # Our LocalCluster's shutdown races with its busy workers: nothing it logs then is news.
-        if self.cluster is not None:
+        # A LocalCluster's shutdown races with its busy workers: nothing it logs then is news.
+        if self.deployment.cluster is not None:
             logging.getLogger("distributed").setLevel(logging.CRITICAL)
 
     def close(self):
-        self.client.close()
-        if self.cluster is not None:
-            self.cluster.close()
+        self.deployment.close()
 
 
 class _Monitor:
