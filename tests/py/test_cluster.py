@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-from devcomp import cluster, study
+from devcomp import cluster, evolution, study
 
 pytest.importorskip("distributed", reason="Dask is the cluster extra: pip install 'devcomp[cluster]'")
 
@@ -235,7 +235,7 @@ def test_a_killed_worker_loses_nothing_finished(dask_processes, tmp_path):
                         break
         finished = {c.name for c in grid.cells() if study.run_status(grid, out, c).state == "finished"}
         before = {name: stamps(out / "runs" / name) for name in finished}
-        checkpointed = study.evolution.load_table(out / "runs" / victim_run)
+        checkpointed = evolution.load_table(out / "runs" / victim_run)
         os.killpg(processes.workers[victim].pid, signal.SIGKILL)
         output = proc.communicate(timeout=180)[0]
     finally:
