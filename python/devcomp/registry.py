@@ -6,7 +6,9 @@ from typing import Generic, Protocol, TypeVar
 
 
 class _Named(Protocol):
-    name: str
+    # read-only, so that frozen dataclasses match
+    @property
+    def name(self) -> str: ...
 
 
 T = TypeVar("T", bound=_Named)
