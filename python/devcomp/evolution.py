@@ -17,10 +17,10 @@ from __future__ import annotations
 import json
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -107,7 +107,8 @@ def select(parent_scores: np.ndarray, child_scores: np.ndarray, mu: int) -> np.n
     """
     scores = np.concatenate([parent_scores, child_scores])
     pool = selection_mod.Pool(scores, scores[:, None], np.zeros(len(scores), dtype=np.int64), 0)
-    return selection_mod.get(selection_mod.DEFAULT).select(pool, mu, None)
+    # truncation draws nothing (its uses_rng is False): the generator only fills the signature
+    return selection_mod.get(selection_mod.DEFAULT).select(pool, mu, np.random.default_rng(0))
 
 
 # ---------------------------------------------------------------- the per-generation table
@@ -163,7 +164,7 @@ class State:
     birth: np.ndarray  # (P,) generation each individual was born in
     evaluations: int
     simulations: int
-    rng_state: dict
+    rng_state: Mapping[str, Any]  # the PCG64 bit generator's state
     rows: tuple
     champions: tuple  # each generation's champion genome, (S, 5, 8)
     champion: int = 0  # index of the generational champion in the population
@@ -214,6 +215,13 @@ class Evolution:
     @property
     def completed(self) -> int:
         return 0 if self.state is None else self.state.generation + 1
+
+    @property
+    def current(self) -> State:
+        """The state after the last completed generation; a RuntimeError before the first."""
+        if self.state is None:
+            raise RuntimeError(f"{self.treatment.name}: no generation completed yet (call step() first)")
+        return self.state
 
     @property
     def trait_names(self) -> tuple:
@@ -358,10 +366,10 @@ class Evolution:
 
     def champion_genomes(self) -> np.ndarray:
         """(generations, S, 5, 8): the champion genome of every completed generation."""
-        return np.array(self.state.champions).reshape((-1,) + self.treatment.genome_shape)
+        return np.array(self.current.champions).reshape((-1,) + self.treatment.genome_shape)
 
     def champion(self) -> Champion:
-        s = self.state
+        s = self.current
         k = s.champion
         return _champion(self.treatment, s.genomes[k], s.fitness[k], s.faults[k], s.birth[k])
 
@@ -379,7 +387,7 @@ class Evolution:
         )
 
     def checkpoint_bytes(self) -> bytes:
-        s = self.state
+        s = self.current
         return runio.checkpoint_bytes(
             self.identity(),
             s.generation,
@@ -394,24 +402,24 @@ class Evolution:
 
     def restore(self, path: Path) -> None:
         """Continue from the checkpoint at `path` (checked to be this run's)."""
-        a = runio.read_checkpoint(path, self.identity(), self.treatment, self.population, self.dtype, self.trait_names)
-        pool = self._pool(a["fitness"], a["scores"], a["traits"], int(a["generation"]))
+        c = runio.read_checkpoint(path, self.identity(), self.treatment, self.population, self.dtype, self.trait_names)
+        pool = self._pool(c.fitness, c.scores, c.traits, c.generation)
         self.state = State(
-            int(a["generation"]),
-            a["genomes"],
-            a["fitness"],
-            a["faults"],
-            a["scores"],
-            a["birth"],
-            int(a["evaluations"]),
-            int(a["simulations"]),
-            a["rng_state"],
-            tuple(a["table"].tolist()),
-            tuple(a["champions"]),
+            c.generation,
+            c.genomes,
+            c.fitness,
+            c.faults,
+            c.scores,
+            c.birth,
+            c.evaluations,
+            c.simulations,
+            c.rng_state,
+            tuple(c.table.tolist()),
+            tuple(c.champions),
             self.selection.champion(pool),
-            a["traits"],
+            c.traits,
         )
-        self.rng.bit_generator.state = a["rng_state"]
+        self.rng.bit_generator.state = c.rng_state
 
 
 # ---------------------------------------------------------------- run directory contents
@@ -639,7 +647,7 @@ def _drive(
         while evo.completed < stop:
             evo.step()
             report.update(evo)
-            if run_dir is not None and evo.state.generation % checkpoint_every == 0:
+            if run_dir is not None and evo.current.generation % checkpoint_every == 0:
                 _save(run_dir, evo)
                 saved = evo.completed
     except KeyboardInterrupt:
@@ -651,7 +659,7 @@ def _drive(
         report.close()
     if run_dir is not None and saved != evo.completed:
         _save(run_dir, evo)
-    s = evo.state
+    s = evo.current
     return RunResult(
         treatment=evo.treatment,
         table=evo.table(),
@@ -672,6 +680,7 @@ class _Progress:
         self.start_time, self.start_evaluations = time.monotonic(), evo.state.evaluations if evo.state else 0
         self.start_completed = evo.completed
         self.every = max(1, target // 20)
+        self.worst_column = (evo.dtype.names or ()).index("fitness_min")
         self.bar = None
         if mode == "bar":
             from tqdm import tqdm
@@ -688,10 +697,10 @@ class _Progress:
     def update(self, evo: Evolution) -> None:
         if self.mode is None:
             return
-        s = evo.state
+        s = evo.current
         elapsed = max(time.monotonic() - self.start_time, 1e-9)
         rate = (s.evaluations - self.start_evaluations) / elapsed
-        worst = s.rows[-1][evo.dtype.names.index("fitness_min")]
+        worst = s.rows[-1][self.worst_column]
         if self.bar is not None:
             self.bar.set_postfix_str(f"evals/s {rate:,.0f}, worst env {worst:.4f}", refresh=False)
             self.bar.update(1)

@@ -23,9 +23,10 @@ import os
 import secrets
 import shlex
 import zipfile
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -367,7 +368,7 @@ def checkpoint_bytes(
     arrays: dict[str, np.ndarray],
     evaluations: int,
     simulations: int,
-    rng_state: dict,
+    rng_state: Mapping[str, Any],
     table: np.ndarray,
     champions: np.ndarray,
     traits: dict[str, np.ndarray],
@@ -388,10 +389,28 @@ def checkpoint_bytes(
     )
 
 
+@dataclass(frozen=True, eq=False)
+class Checkpoint:
+    """What a checkpoint.npz holds, as `read_checkpoint` returns it after its checks."""
+
+    generation: int
+    genomes: np.ndarray
+    fitness: np.ndarray
+    faults: np.ndarray
+    scores: np.ndarray
+    birth: np.ndarray
+    evaluations: int
+    simulations: int
+    rng_state: dict[str, Any]
+    table: np.ndarray
+    champions: np.ndarray
+    traits: dict[str, np.ndarray]
+
+
 def read_checkpoint(
     path: Path, identity: dict, treatment: Treatment, population: int, table_dtype: np.dtype, trait_names: Iterable[str]
-) -> dict:
-    """The checkpoint's arrays, after checking it belongs to the run of `identity` and is whole."""
+) -> Checkpoint:
+    """The checkpoint's contents, after checking it belongs to the run of `identity` and is whole."""
     a = read_npz(path, _CHECKPOINT_ARRAYS)
 
     def bad(problem: str) -> RunDirError:
@@ -447,9 +466,20 @@ def read_checkpoint(
         np.random.PCG64().state = rng_state
     except (TypeError, ValueError, KeyError) as exc:
         raise bad(f"bad random generator state ({exc})") from None
-    a["rng_state"] = rng_state
-    a["traits"] = {name: a[TRAIT_PREFIX + name] for name in trait_names}
-    return a
+    return Checkpoint(
+        generation,
+        a["genomes"],
+        a["fitness"],
+        a["faults"],
+        a["scores"],
+        a["birth"],
+        int(a["evaluations"]),
+        int(a["simulations"]),
+        rng_state,
+        table,
+        a["champions"],
+        {name: a[TRAIT_PREFIX + name] for name in trait_names},
+    )
 
 
 # ---------------------------------------------------------------- champion.npz and champions.npz
@@ -563,7 +593,7 @@ class RunLock:
     so a refused or failed command leaves no trace.
     """
 
-    def __init__(self, run_dir):
+    def __init__(self, run_dir: str | os.PathLike[str]):
         self.run_dir = Path(run_dir)
         self.fd: int | None = None
 
@@ -625,8 +655,9 @@ class RunLock:
         except OSError:
             pass  # best effort: the error being raised matters more
         finally:
-            os.close(self.fd)
-            self.fd = None
+            fd, self.fd = self.fd, None
+            if fd is not None:
+                os.close(fd)
 
     def _wrote_nothing(self) -> bool:
         return set(os.listdir(self.run_dir)) - {LOCK} == self.before
@@ -674,10 +705,13 @@ def memory_needed(population: int, sheets: int, simulations: int, generations: i
 
 
 def _size(n: float) -> str:
-    for unit in ("bytes", "KiB", "MiB", "GiB", "TiB", "PiB", "EiB"):
-        if n < 1024 or unit == "EiB":
-            return f"{n:.0f} {unit}" if unit == "bytes" else f"{n:.1f} {unit}"
+    if n < 1024:
+        return f"{n:.0f} bytes"
+    for unit in ("KiB", "MiB", "GiB", "TiB", "PiB"):
         n /= 1024
+        if n < 1024:
+            return f"{n:.1f} {unit}"
+    return f"{n / 1024:.1f} EiB"
 
 
 def check_memory(population: int, sheets: int, simulations: int, generations: int) -> None:
