@@ -16,7 +16,7 @@ import dataclasses
 import math
 import os
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import NamedTuple, cast
 
 import numpy as np
 
@@ -145,7 +145,9 @@ class SimConfig:
             elif field.name in _SCHEDULE_FIELDS:
                 setattr(native, field.name, value)  # checked in __post_init__
             else:
-                setattr(native, field.name, _exact_number(f"SimConfig.{field.name}", value, field.type))
+                # "int" or "float": annotations are strings under `from __future__ import annotations`
+                kind = cast(str, field.type)
+                setattr(native, field.name, _exact_number(f"SimConfig.{field.name}", value, kind))
         native.validate()
         return native
 
@@ -164,6 +166,18 @@ class SimConfig:
         return d
 
 
+class Recording(NamedTuple):
+    """The per-step arrays of an evaluation run with record=True (`Evaluation.recording()`)."""
+
+    light: np.ndarray  # (T,)
+    touch: np.ndarray  # (T, 4)
+    position: np.ndarray  # (T, 3) torso centre at sensing time
+    joint_angles: np.ndarray  # (T, 8)
+    motors: np.ndarray  # (T, 8)
+    body_positions: np.ndarray  # (T, 10, 3) bodies 0-8 and the light box
+    body_quaternions: np.ndarray  # (T, 10, 4) (w, x, y, z), ODE's order
+
+
 class Evaluation(NamedTuple):
     """One simulation's outcome. The per-step arrays are None unless record=True."""
 
@@ -176,6 +190,25 @@ class Evaluation(NamedTuple):
     motors: np.ndarray | None = None  # (T, 8)
     body_positions: np.ndarray | None = None  # (T, 10, 3) bodies 0-8 and the light box
     body_quaternions: np.ndarray | None = None  # (T, 10, 4) (w, x, y, z), ODE's order
+
+    def recording(self) -> Recording:
+        """The per-step arrays; a ValueError for an evaluation run without record=True."""
+        arrays = [
+            a
+            for a in (
+                self.light,
+                self.touch,
+                self.position,
+                self.joint_angles,
+                self.motors,
+                self.body_positions,
+                self.body_quaternions,
+            )
+            if a is not None
+        ]
+        if len(arrays) != len(Recording._fields):
+            raise ValueError("this evaluation holds no per-step record: evaluate it with record=True")
+        return Recording(*arrays)
 
 
 class BatchResult(NamedTuple):

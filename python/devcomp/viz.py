@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 from matplotlib import animation
@@ -22,6 +23,7 @@ from matplotlib.colors import to_rgba
 from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+from mpl_toolkits.mplot3d.axes3d import Axes3D
 
 from .sim import (
     CAPSULE_LENGTH,
@@ -93,17 +95,16 @@ def rotation_matrices(quaternions) -> np.ndarray:
 
 def capsule_ends(evaluation: Evaluation) -> np.ndarray:
     """(T, 8, 2, 3): the two cap centres of capsules 1..8 at every step, centre -/+ L/2 along body z."""
-    _require_record(evaluation)
-    axis = rotation_matrices(evaluation.body_quaternions[:, 1:9])[..., :, 2]
-    centre = evaluation.body_positions[:, 1:9]
+    r = evaluation.recording()
+    axis = rotation_matrices(r.body_quaternions[:, 1:9])[..., :, 2]
+    centre = r.body_positions[:, 1:9]
     half = 0.5 * CAPSULE_LENGTH * axis
     return np.stack([centre - half, centre + half], axis=2)
 
 
 def environment_of(evaluation: Evaluation) -> Environment | None:
     """The environment a recording ran in, read from the light box's first recorded position."""
-    _require_record(evaluation)
-    start = evaluation.body_positions[0, 9]
+    start = evaluation.recording().body_positions[0, 9]
     for env in ENVIRONMENTS:
         if np.allclose(start, env.light_position, atol=1e-9):
             return env
@@ -111,11 +112,6 @@ def environment_of(evaluation: Evaluation) -> Environment | None:
 
 
 # ---------------------------------------------------------------- inputs
-
-
-def _require_record(evaluation: Evaluation) -> None:
-    if evaluation.light is None:
-        raise ValueError("this evaluation holds no per-step record: evaluate it with record=True")
 
 
 def record(base, target=None, env=0, config: SimConfig | None = None) -> list[Evaluation]:
@@ -135,7 +131,7 @@ def _labelled(behaviour, env, target, config, labels) -> list[tuple[str, Evaluat
     else:
         evaluations = record(behaviour, target, env, config)
     for evaluation in evaluations:
-        _require_record(evaluation)
+        evaluation.recording()  # a ValueError if it has no per-step record
     if labels is None:
         labels = [_env_name(e) for e in evaluations]
     if len(labels) != len(evaluations):
@@ -183,16 +179,18 @@ def trajectory_plot(
     pairs = _labelled(behaviour, env, target, config, labels)
     fig = Figure(figsize=(12, 6.8), layout="constrained")
     arena, zoom = fig.subplots(1, 2)
-    count, lights = {}, {}
+    count: dict[int, int] = {}
+    lights: dict[int, tuple[Environment, str, np.ndarray]] = {}
     for label, evaluation in pairs:
         environment = environment_of(evaluation)
         key = -1 if environment is None else environment.index
         colour = ENV_COLOURS[key % len(ENV_COLOURS)]
         style = LINESTYLES[count.get(key, 0) % len(LINESTYLES)]
         count[key] = count.get(key, 0) + 1
+        position = evaluation.recording().position
         if environment is not None:
-            lights[key] = (environment, colour, evaluation.position[0, :2])
-        path = evaluation.position[:, :2]
+            lights[key] = (environment, colour, position[0, :2])
+        path = position[:, :2]
         for ax in (arena, zoom):
             ax.plot(
                 path[:, 0],
@@ -206,7 +204,7 @@ def trajectory_plot(
             ax.plot(*path[-1], "s", color=colour, markersize=6)
 
     # the zoomed view frames the paths only (at least 10 cm across)
-    every = np.concatenate([e.position[:, :2] for _, e in pairs])
+    every = np.concatenate([e.recording().position[:, :2] for _, e in pairs])
     centre = (every.min(axis=0) + every.max(axis=0)) / 2
     half = max(0.05, 0.6 * float(np.max(every.max(axis=0) - every.min(axis=0))))
     zoom.set_xlim(centre[0] - half, centre[0] + half)
@@ -275,25 +273,26 @@ def timeseries_plot(
     with `weights` ((T, 5, 8), `devcomp.sim.weight_schedule`), a panel of the developing weights:
     the `synapses` that move most, so the program that ran can be seen."""
     evaluation = _one(behaviour, env, target, config)
-    steps = np.arange(len(evaluation.light))
+    r = evaluation.recording()
+    steps = np.arange(len(r.light))
     ratios = [1, 0.8, 1.4, 1.4] + ([1.2] if weights is not None else [])
     fig = Figure(figsize=(9, 9 + 2 * (weights is not None)), layout="constrained")
     axes = fig.subplots(len(ratios), 1, sharex=True, gridspec_kw={"height_ratios": ratios})
     ax_light, ax_gait, ax_angle, ax_motor = axes[:4]
     if weights is not None:
         _weights_panel(axes[4], np.asarray(weights), synapses)
-    ax_light.plot(steps, evaluation.light, color="black", linewidth=1)
+    ax_light.plot(steps, r.light, color="black", linewidth=1)
     ax_light.set_ylabel("light 1/d²")
 
     for k in range(len(TOUCH_NAMES)):
-        ax_gait.broken_barh(_touch_runs(evaluation.touch[:, k]), (k - 0.4, 0.8), color=LEG_COLOURS[k])
+        ax_gait.broken_barh(_touch_runs(r.touch[:, k]), (k - 0.4, 0.8), color=LEG_COLOURS[k])
     ax_gait.set_yticks(range(len(TOUCH_NAMES)), TOUCH_NAMES)
     ax_gait.set_ylim(len(TOUCH_NAMES) - 0.5, -0.5)
     ax_gait.set_ylabel("touching")
 
     for ax, values, unit in (
-        (ax_angle, np.degrees(evaluation.joint_angles), "joint angle (°)"),
-        (ax_motor, evaluation.motors, "motor output"),
+        (ax_angle, np.degrees(r.joint_angles), "joint angle (°)"),
+        (ax_motor, r.motors, "motor output"),
     ):
         for o, name in enumerate(JOINT_NAMES):
             ax.plot(
@@ -369,9 +368,11 @@ class _Scene:
 
     def __init__(self, evaluation: Evaluation, size: float, dpi: int, view: float, title: str):
         self.evaluation = evaluation
+        self.record = evaluation.recording()
         self.view = view
         self.fig = Figure(figsize=(size, size), dpi=dpi)
-        self.ax = ax = self.fig.add_axes((0, 0, 1, 0.92), projection="3d", computed_zorder=False)
+        # add_axes is typed as returning a 2-D Axes; projection="3d" makes an Axes3D
+        self.ax = ax = cast(Axes3D, self.fig.add_axes((0, 0, 1, 0.92), projection="3d", computed_zorder=False))
         ax.set_axis_off()
         ax.view_init(elev=28, azim=-60)
         ax.set_box_aspect((1, 1, 0.5), zoom=1.25)
@@ -394,7 +395,7 @@ class _Scene:
         self.shapes += [(_box_faces(light_size), LIGHT_COLOUR)]
 
     def show(self, t: int) -> None:
-        e = self.evaluation
+        e = self.record
         rotation = rotation_matrices(e.body_quaternions[t])
         faces = [e.body_positions[t, b] + local @ rotation[b].T for b, (local, _) in enumerate(self.shapes)]
         colours = [_shaded(colour, f) for f, (_, colour) in zip(faces, self.shapes)]
@@ -419,8 +420,7 @@ class _Scene:
         v = self.view
         ix = np.arange(np.floor((cx - v) / tile), np.ceil((cx + v) / tile))
         iy = np.arange(np.floor((cy - v) / tile), np.ceil((cy + v) / tile))
-        gx, gy = np.meshgrid(ix, iy, indexing="ij")
-        gx, gy = gx.ravel(), gy.ravel()
+        gx, gy = (g.ravel() for g in np.meshgrid(ix, iy, indexing="ij"))
         # clip the tiles to the view square so the edge tiles are not hidden whole
         x0, x1 = np.clip(gx * tile, cx - v, cx + v), np.clip((gx + 1) * tile, cx - v, cx + v)
         y0, y1 = np.clip(gy * tile, cy - v, cy + v), np.clip((gy + 1) * tile, cy - v, cy + v)
@@ -459,7 +459,7 @@ def pose_plot(
 ) -> Figure:
     """The robot in 3-D at one recorded step (default: the last), as the animation draws it."""
     scene = _scene(behaviour, env, target, config, size, dpi, view, title)
-    scene.show(range(len(scene.evaluation.light))[step])
+    scene.show(range(len(scene.record.light))[step])
     return scene.fig
 
 
@@ -497,6 +497,7 @@ def animate(
     """
     path = Path(path)
     suffix = path.suffix.lower()
+    writer: animation.AbstractMovieWriter
     if suffix == ".gif":
         writer = animation.PillowWriter(fps=fps)
     elif suffix == ".mp4":
@@ -506,7 +507,7 @@ def animate(
     else:
         raise ValueError(f"animation path must end in .gif or .mp4, got {path}")
     scene = _scene(behaviour, env, target, config, size, dpi, view, title)
-    frames = animation_frames(len(scene.evaluation.light), every)
+    frames = animation_frames(len(scene.record.light), every)
     if not frames:
         raise ValueError("nothing to animate: the evaluation recorded no steps")
     with writer.saving(scene.fig, str(path), dpi):

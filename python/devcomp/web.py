@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from . import runio
-from .sim import CAPSULE_LENGTH, CAPSULE_RADIUS, TORSO_SIZE, Evaluation
+from .sim import CAPSULE_LENGTH, CAPSULE_RADIUS, TORSO_SIZE, Evaluation, Recording
 from .viz import (
     LEG_COLOURS,
     LEGS,
@@ -112,11 +112,11 @@ def _bodies(evaluation: Evaluation):
     )
 
 
-def _posed(evaluation: Evaluation, bodies, t: int) -> list:
+def _posed(record: Recording, bodies, t: int) -> list:
     """World vertices of every body at step t, float32 (plotly ships them base64-encoded)."""
-    rotation = rotation_matrices(evaluation.body_quaternions[t])
+    rotation = rotation_matrices(record.body_quaternions[t])
     return [
-        (evaluation.body_positions[t, b] + local @ rotation[b].T).astype(np.float32)
+        (record.body_positions[t, b] + local @ rotation[b].T).astype(np.float32)
         for b, (local, _, _, _) in enumerate(bodies)
     ]
 
@@ -151,17 +151,16 @@ def figure(evaluation: Evaluation, every: int = 10, title: str = "", height: int
     import plotly.graph_objects as go
     from plotly.subplots import make_subplots
 
-    if evaluation.light is None or evaluation.body_positions is None:
-        raise ValueError("this evaluation holds no per-step record: evaluate it with record=True")
-    steps = len(evaluation.light)
+    r = evaluation.recording()
+    steps = len(r.light)
     frames = frame_steps(steps, every)
     if not frames:
         raise ValueError("nothing to show: the evaluation recorded no steps")
     bodies = _bodies(evaluation)
-    path = evaluation.position
+    path = r.position
 
     # The scene holds the whole path and the light box, at true scale (equal axes).
-    light = evaluation.body_positions[:, 9]
+    light = r.body_positions[:, 9]
     lo = np.minimum(path.min(axis=0), light.min(axis=0)) - 0.3
     hi = np.maximum(path.max(axis=0), light.max(axis=0)) + 0.3
     lo[2], hi[2] = 0.0, max(0.35, float(light[:, 2].max()) + 0.2)
@@ -219,7 +218,7 @@ def figure(evaluation: Evaluation, every: int = 10, title: str = "", height: int
         col=1,
     )
     animated = []  # indices of the traces the frames move
-    first = _posed(evaluation, bodies, frames[0])
+    first = _posed(r, bodies, frames[0])
     for (_, triangles, colour, name), vertices in zip(bodies, first):
         animated.append(len(fig.data))
         fig.add_trace(
@@ -244,14 +243,12 @@ def figure(evaluation: Evaluation, every: int = 10, title: str = "", height: int
 
     x = np.arange(steps)
     fig.add_trace(
-        go.Scatter(
-            x=x, y=evaluation.light, mode="lines", line=dict(color="black", width=1), name="light", showlegend=False
-        ),
+        go.Scatter(x=x, y=r.light, mode="lines", line=dict(color="black", width=1), name="light", showlegend=False),
         row=1,
         col=2,
     )
     for k, name in enumerate(TOUCH_NAMES):
-        touching = np.where(evaluation.touch[:, k] > 0, k, np.nan)
+        touching = np.where(r.touch[:, k] > 0, k, np.nan)
         fig.add_trace(
             go.Scatter(
                 x=x,
@@ -265,12 +262,12 @@ def figure(evaluation: Evaluation, every: int = 10, title: str = "", height: int
             row=2,
             col=2,
         )
-    light_range = [float(np.min(evaluation.light)), float(np.max(evaluation.light))]
+    light_range = [float(np.min(r.light)), float(np.max(r.light))]
     pad = 0.05 * max(light_range[1] - light_range[0], 1e-6)
     light_range = [light_range[0] - pad, light_range[1] + 3 * pad]
 
     def cursors(t):
-        caption = f"step {t}: light {evaluation.light[t]:.4f}"
+        caption = f"step {t}: light {r.light[t]:.4f}"
         # the caption on the cursor's side away from the panel's nearer edge
         where = "top right" if t < steps / 2 else "top left"
         return [
@@ -305,7 +302,7 @@ def figure(evaluation: Evaluation, every: int = 10, title: str = "", height: int
         go.Frame(
             name=str(t),
             traces=animated,
-            data=[go.Mesh3d(x=v[:, 0], y=v[:, 1], z=v[:, 2]) for v in _posed(evaluation, bodies, t)] + cursors(t),
+            data=[go.Mesh3d(x=v[:, 0], y=v[:, 1], z=v[:, 2]) for v in _posed(r, bodies, t)] + cursors(t),
         )
         for t in frames
     ]
@@ -431,7 +428,7 @@ devcompShow();
 def to_html(evaluation: Evaluation, every: int = 10, title: str = "") -> str:
     """The whole page as a string: plotly.js inlined, so it needs no network and no server."""
     fig = figure(evaluation, every=every, title=title)
-    steps = frame_steps(len(evaluation.light), every)
+    steps = frame_steps(len(evaluation.recording().light), every)
     body = fig.to_html(
         full_html=False,
         include_plotlyjs=True,
