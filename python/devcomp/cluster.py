@@ -13,6 +13,7 @@ See docs/study.md.
 
 from __future__ import annotations
 
+import argparse
 import importlib
 import logging
 import os
@@ -221,7 +222,7 @@ def connect(target: str | JobQueue, workers: int = 1) -> Deployment:
     return Deployment(distributed.Client(target), description=f"the scheduler at {target}")
 
 
-def from_args(parser, args) -> None | str | JobQueue:
+def from_args(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None | str | JobQueue:
     """The study command's target: None (local pool), its --dask string, or a JobQueue from --slurm."""
     if getattr(args, "slurm", None) is None:
         return args.dask

@@ -605,8 +605,8 @@ def _compare_figure(studies: Sequence[Results], out: Path) -> str:
         ax.set_title(f"{r.study_dir.name}\n{r.study.describe()}", fontsize=8)
         ax.grid(alpha=0.3, axis="y")
     axes[0, 0].set_ylabel("run champion's static fitness")
-    values = np.concatenate([np.ravel(v) for v in everything] + [[stand_still]])
-    lim = stats.robust_limits(values, log=False)
+    pooled = np.concatenate([np.ravel(v) for v in everything] + [[stand_still]])
+    lim = stats.robust_limits(pooled, log=False)
     if not math.isnan(lim.low):
         axes[0, 0].set_ylim(lim.low, lim.high)
     fig.tight_layout()

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import itertools
 import warnings
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import NamedTuple
 
 import numpy as np
@@ -116,17 +116,18 @@ def mann_whitney(a: ArrayLike, b: ArrayLike) -> tuple:
     return float(result.statistic), float(result.pvalue)
 
 
-def pairwise(samples: dict[str, ArrayLike], order: Sequence[str]) -> list[Comparison]:
+def pairwise(samples: Mapping[str, ArrayLike], order: Sequence[str]) -> list[Comparison]:
     """Every pair of the samples (in `order`), Bonferroni-corrected over the pairs compared.
 
     Samples with fewer than 2 values are left out of the family (no test is possible).
     """
-    names = [n for n in order if n in samples and len(samples[n]) >= 2]
+    arrays = {n: np.asarray(samples[n], float) for n in order if n in samples}
+    names = [n for n in order if n in arrays and len(arrays[n]) >= 2]
     pairs = list(itertools.combinations(names, 2))
     family = len(pairs)
     out = []
     for a, b in pairs:
-        x, y = np.asarray(samples[a], float), np.asarray(samples[b], float)
+        x, y = arrays[a], arrays[b]
         u, p = mann_whitney(x, y)
         cl = u / (len(x) * len(y))
         out.append(

@@ -22,6 +22,7 @@ import importlib
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field, replace
 from functools import cache, cached_property
+from typing import Any
 
 import numpy as np
 
@@ -46,7 +47,7 @@ class TreatmentSpec:
     heredity: bool = True  # False: each generation's children are fresh draws (random search)
     selection: str = "truncation"  # default selection method (devcomp.selection)
     mutation: str = "published"  # default mutation operator (devcomp.mutation)
-    sim: dict[str, object] = field(default_factory=dict)  # SimConfig fields it fixes (a schedule)
+    sim: dict[str, Any] = field(default_factory=dict)  # SimConfig fields it fixes (a schedule), checked by SimConfig
     description: str = ""
 
     @property

@@ -164,7 +164,7 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def _study_from_args(parser, args) -> Study:
+def _study_from_args(parser: argparse.ArgumentParser, args: argparse.Namespace) -> Study:
     given_preset = args.preset is not None
     existing = (args.out / STUDY_FILE).exists()
     if existing and not given_preset:

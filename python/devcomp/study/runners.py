@@ -185,7 +185,7 @@ def run_study(
     *,
     workers: int | None = None,
     threads: int | None = None,
-    dask: str | None = None,
+    dask: str | cluster.JobQueue | None = None,
     checkpoint_every: int | None = None,
     progress: str | None = None,
 ) -> Summary:
@@ -307,7 +307,7 @@ class _PoolRunner:
 class _DaskRunner:
     """Runs as Dask tasks, wherever devcomp.cluster.connect puts them (LocalCluster, scheduler, Slurm, PBS)."""
 
-    def __init__(self, target, workers: int):
+    def __init__(self, target: str | cluster.JobQueue, workers: int):
         self.deployment = cluster.connect(target, workers=workers)
         self.client = self.deployment.client
 
@@ -361,7 +361,7 @@ class _Monitor:
         self.target = {c: s.target for c, s in statuses.items()}
         self.completed = {c: s.completed for c, s in statuses.items()}
         self.finished_cells = {c for c, s in statuses.items() if s.state == "finished"}
-        self.failed_cells = set()
+        self.failed_cells: set[Cell] = set()
         self.total = sum(self.cost.values())
         self.start_work = self._work()
         self.started = time.monotonic()
