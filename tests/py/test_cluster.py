@@ -26,15 +26,6 @@ SMALL = [*GRID, "--generations", "8"]
 LONG = [*GRID, "--generations", "160", "--checkpoint-every", "2"]
 
 
-def tree(root):
-    """{relative path: bytes} of every file below root."""
-    return {str(p.relative_to(root)): p.read_bytes() for p in sorted(Path(root).rglob("*")) if p.is_file()}
-
-
-def stamps(root):
-    return {str(p.relative_to(root)): p.stat().st_mtime_ns for p in sorted(Path(root).rglob("*")) if p.is_file()}
-
-
 def study_command(out, settings, *extra):
     return [sys.executable, "-m", "devcomp.study", "run", *settings, "--quiet", "--out", str(out), *extra]
 
@@ -177,7 +168,7 @@ def reference(tmp_path_factory):
     return out
 
 
-def test_scheduler_file_and_tcp_address_give_the_pools_bytes(reference, dask_processes, tmp_path):
+def test_scheduler_file_and_tcp_address_give_the_pools_bytes(reference, dask_processes, tmp_path, tree):
     processes = dask_processes()
     by_file, by_address = tmp_path / "by-file", tmp_path / "by-address"
     run_study_cli(by_file, SMALL, "--dask", str(processes.scheduler_file))
@@ -196,7 +187,7 @@ def test_scheduler_file_and_tcp_address_give_the_pools_bytes(reference, dask_pro
     assert tree(tmp_path / "relative" / "runs") == expected
 
 
-def test_a_killed_worker_loses_nothing_finished(dask_processes, tmp_path):
+def test_a_killed_worker_loses_nothing_finished(dask_processes, tmp_path, tree, stamps):
     """SIGKILL of one of two workers (its nanny too: the node died) while it holds a run that has a
     checkpoint: the study finishes on the other worker, byte-identical to the pool, and what had
     finished is not run again."""
@@ -350,7 +341,7 @@ def slurm_partition():
     return partition
 
 
-def test_slurm_jobs_through_dask_jobqueue_give_the_pools_bytes(slurm_partition, reference, tmp_path):
+def test_slurm_jobs_through_dask_jobqueue_give_the_pools_bytes(slurm_partition, reference, tmp_path, tree):
     partition = slurm_partition
     out = tmp_path / "slurm"
     started = time.monotonic()

@@ -58,21 +58,19 @@ def spec_rows(treatment, envs):
     return [r for e in range(envs) for r in [(e, envs, e, True), (envs, envs, e, False)]]
 
 
-ALL = [(t, e) for t in TREATMENTS for e in (1, 2, 3, 4)]
+# treatment and envs (conftest): every test asking for both runs over the 4 x 4 matrix
 
 
-@pytest.mark.parametrize("name,envs", ALL)
-def test_treatment_table_is_the_spec(name, envs):
-    t = make_treatment(name, envs)
-    assert t.sheets == (1 if name in ("control", "random") else envs + 1)
-    assert [tuple(r) for r in t.simulations.tolist()] == spec_rows(name, envs)
-    assert t.heredity == (name != "random")
+def test_treatment_table_is_the_spec(treatment, envs):
+    t = make_treatment(treatment, envs)
+    assert t.sheets == (1 if treatment in ("control", "random") else envs + 1)
+    assert [tuple(r) for r in t.simulations.tolist()] == spec_rows(treatment, envs)
+    assert t.heredity == (treatment != "random")
 
 
-@pytest.mark.parametrize("name,envs", ALL)
-def test_generation_zero_issues_exactly_the_spec_simulations(name, envs):
+def test_generation_zero_issues_exactly_the_spec_simulations(treatment, envs):
     rec = Recorder()
-    evo = evolution.Evolution(make_treatment(name, envs), 5, seed=3, evaluator=rec)
+    evo = evolution.Evolution(make_treatment(treatment, envs), 5, seed=3, evaluator=rec)
     evo.step()
     assert len(rec.calls) == 1
     bases, targets, env = rec.calls[0]
@@ -83,7 +81,7 @@ def test_generation_zero_issues_exactly_the_spec_simulations(name, envs):
         ((k_t, s_t),) = np.argwhere(np.all(evo.state.genomes == t, axis=(2, 3)))
         assert k_b == k_t
         issued.add((int(k_b), int(s_b), int(s_t), int(e)))
-    expected = {(k, b, t, e) for k in range(5) for b, t, e, _ in spec_rows(name, envs)}
+    expected = {(k, b, t, e) for k in range(5) for b, t, e, _ in spec_rows(treatment, envs)}
     assert issued == expected and len(bases) == len(expected)
     np.testing.assert_array_equal(evo.state.scores, evo.state.fitness.mean(axis=1))
 
@@ -240,9 +238,8 @@ def test_control_children_are_one_weight_from_a_parent():
             assert min(int((child != p).sum()) for p in parents) == 1
 
 
-@pytest.mark.parametrize("name", TREATMENTS)
-def test_reuse_gives_the_same_run_as_simulating_everything(name):
-    kwargs = dict(treatment=name, envs=3, seed=4, population=10, generations=30)
+def test_reuse_gives_the_same_run_as_simulating_everything(treatment):
+    kwargs = dict(treatment=treatment, envs=3, seed=4, population=10, generations=30)
     reused, everything = fast(**kwargs), fast(reuse=False, **kwargs)
     for field in reused.table.dtype.names:
         if field != "simulations":
@@ -251,9 +248,9 @@ def test_reuse_gives_the_same_run_as_simulating_everything(name):
     np.testing.assert_array_equal(reused.champion.fitness, everything.champion.fitness)
     ran, nominal = reused.table["simulations"][-1], reused.table["evaluations"][-1]
     assert everything.table["simulations"][-1] == nominal
-    if name != "random":
+    if treatment != "random":
         assert ran < nominal
-    if name in ("dc", "reverse-dc"):
+    if treatment in ("dc", "reverse-dc"):
         assert ran < 0.6 * nominal  # about 3 / (2 (E + 1)) of the nominal, plus generation 0
 
 
@@ -307,28 +304,24 @@ def test_no_files_without_out(tmp_path, monkeypatch):
 # ---------------------------------------------------------------- run directories
 
 
-def files(run_dir):
-    return {p.name: p.read_bytes() for p in sorted(run_dir.iterdir())}
-
-
 @pytest.mark.parametrize("name", ["control", "dc", "reverse-dc", "random"])
 @pytest.mark.parametrize("stop_at", [1, 4, 7])
-def test_stop_and_resume_equals_uninterrupted(tmp_path, name, stop_at):
+def test_stop_and_resume_equals_uninterrupted(tmp_path, name, stop_at, tree):
     kwargs = dict(treatment=name, envs=2, seed=9, population=6, generations=20, checkpoint_every=3)
     fast(out=tmp_path / "whole", **kwargs)
     part = fast(out=tmp_path / "parts", stop_after=stop_at, **kwargs)
     assert not part.complete and len(part.table) == stop_at
     done = resume(tmp_path / "parts", evaluator=fake_evaluator, checkpoint_every=3)
     assert done.complete
-    assert files(tmp_path / "whole") == files(tmp_path / "parts")
+    assert tree(tmp_path / "whole") == tree(tmp_path / "parts")
 
 
-def test_resume_can_extend_a_run(tmp_path):
+def test_resume_can_extend_a_run(tmp_path, tree):
     kwargs = dict(treatment="dc", envs=2, seed=9, population=6)
     fast(out=tmp_path / "long", generations=20, **kwargs)
     fast(out=tmp_path / "short", generations=10, **kwargs)
     resume(tmp_path / "short", generations=20, evaluator=fake_evaluator)
-    assert files(tmp_path / "long") == files(tmp_path / "short")
+    assert tree(tmp_path / "long") == tree(tmp_path / "short")
     # in the user's units: control-equivalent generations, as --generations takes them
     with pytest.raises(
         runio.RunDirError,
@@ -389,12 +382,12 @@ def test_bad_arguments_write_nothing(tmp_path, bad, message):
     assert not (tmp_path / "run").exists()
 
 
-def test_a_fresh_run_refuses_a_directory_with_results(tmp_path):
+def test_a_fresh_run_refuses_a_directory_with_results(tmp_path, tree):
     fast(treatment="dc", envs=2, population=4, generations=4, out=tmp_path)
-    before = files(tmp_path)
+    before = tree(tmp_path)
     with pytest.raises(runio.RunDirError, match="already holds a run .*resume"):
         fast(treatment="dc", envs=2, population=4, generations=4, out=tmp_path)
-    assert files(tmp_path) == before
+    assert tree(tmp_path) == before
     (tmp_path / "other").mkdir()
     (tmp_path / "other" / "notes.txt").write_text("mine")
     fast(treatment="dc", envs=2, population=4, generations=4, out=tmp_path / "other")  # not results: fine
@@ -448,13 +441,13 @@ def _damage_shape(path):
         (_damage_shape, "genomes has shape"),
     ],
 )
-def test_a_damaged_checkpoint_is_a_clear_error_and_touches_nothing(tmp_path, damage, message):
+def test_a_damaged_checkpoint_is_a_clear_error_and_touches_nothing(tmp_path, damage, message, tree):
     fast(treatment="dc", envs=2, seed=1, population=6, generations=20, stop_after=3, out=tmp_path)
     damage(tmp_path / "checkpoint.npz")
-    before = files(tmp_path)
+    before = tree(tmp_path)
     with pytest.raises(runio.RunDirError, match=f"checkpoint.npz: {message}"):
         resume(tmp_path, evaluator=fake_evaluator)
-    assert files(tmp_path) == before
+    assert tree(tmp_path) == before
 
 
 def test_a_checkpoint_from_another_run_is_refused(tmp_path):

@@ -18,20 +18,14 @@ import pytest
 import devcomp
 from devcomp import evolution
 from devcomp.experiment import main
-from devcomp.treatments import TREATMENTS
 
 SHORT = devcomp.SimConfig(steps=40)
-
-
-def files(run_dir):
-    return {p.name: p.read_bytes() for p in sorted(run_dir.iterdir())}
 
 
 def cli(*args):
     return main([str(a) for a in args])
 
 
-@pytest.mark.parametrize("treatment", TREATMENTS)
 def test_cli_runs_each_treatment(tmp_path, capsys, treatment):
     out = tmp_path / "run"
     assert (
@@ -208,21 +202,21 @@ def real_run(out, **kw):
     return evolution.run(out=out, **kw)
 
 
-def test_same_seed_gives_identical_files_whatever_the_threads(tmp_path):
+def test_same_seed_gives_identical_files_whatever_the_threads(tmp_path, tree):
     real_run(tmp_path / "one", threads=1)
     real_run(tmp_path / "two", threads=2)
     real_run(tmp_path / "other-seed", threads=2, seed=4)
-    assert files(tmp_path / "one") == files(tmp_path / "two")
-    one, other = files(tmp_path / "one"), files(tmp_path / "other-seed")
+    assert tree(tmp_path / "one") == tree(tmp_path / "two")
+    one, other = tree(tmp_path / "one"), tree(tmp_path / "other-seed")
     assert one["generations.csv"] != other["generations.csv"]
     assert one["champion.npz"] != other["champion.npz"]
 
 
 @pytest.mark.parametrize("treatment", ["control", "dc", "reverse-dc"])
-def test_reuse_is_byte_identical_to_simulating_everything_on_the_real_core(tmp_path, treatment):
+def test_reuse_is_byte_identical_to_simulating_everything_on_the_real_core(tmp_path, treatment, tree):
     reused = real_run(tmp_path / "reuse", treatment=treatment, envs=3, generations=16)
     everything = real_run(tmp_path / "all", treatment=treatment, envs=3, generations=16, reuse=False)
-    assert files(tmp_path / "reuse")["champion.npz"] == files(tmp_path / "all")["champion.npz"]
+    assert tree(tmp_path / "reuse")["champion.npz"] == tree(tmp_path / "all")["champion.npz"]
     for field in reused.table.dtype.names:
         if field != "simulations":
             np.testing.assert_array_equal(reused.table[field], everything.table[field], err_msg=field)
@@ -235,10 +229,10 @@ KILL_RUN = dict(treatment="dc", envs=2, seed=5, population=6, generations=200, c
 
 
 @pytest.fixture(scope="module")
-def uninterrupted(tmp_path_factory):
+def uninterrupted(tmp_path_factory, tree):
     out = tmp_path_factory.mktemp("uninterrupted") / "run"
     evolution.run(out=out, checkpoint_every=3, **KILL_RUN)
-    return files(out)
+    return tree(out)
 
 
 def _command(out):
@@ -283,7 +277,7 @@ def _start_and_signal(out, sig):
 
 
 @pytest.mark.slow
-def test_killed_command_resumed_equals_uninterrupted(tmp_path, uninterrupted):
+def test_killed_command_resumed_equals_uninterrupted(tmp_path, uninterrupted, tree):
     out = tmp_path / "run"
     code, _, _ = _start_and_signal(out, signal.SIGKILL)
     assert code == -signal.SIGKILL, "the run finished before it was killed: make it longer"
@@ -295,15 +289,15 @@ def test_killed_command_resumed_equals_uninterrupted(tmp_path, uninterrupted):
         timeout=120,
     )
     assert resumed.returncode == 0, resumed.stderr
-    assert files(out) == uninterrupted  # a temporary file a kill left behind is consumed too
+    assert tree(out) == uninterrupted  # a temporary file a kill left behind is consumed too
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
-def test_interrupted_command_saves_and_resumes_to_the_same_files(tmp_path, uninterrupted, sig):
+def test_interrupted_command_saves_and_resumes_to_the_same_files(tmp_path, uninterrupted, sig, tree):
     out = tmp_path / "run"
     code, _, stderr = _start_and_signal(out, sig)
     assert code == 130, stderr
     assert f"--resume {out}" in stderr and "Traceback" not in stderr
     assert evolution.resume(out, checkpoint_every=3).complete
-    assert files(out) == uninterrupted
+    assert tree(out) == uninterrupted

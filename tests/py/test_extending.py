@@ -18,7 +18,6 @@ from devcomp import analysis, evolution, mutation, replay, report, runio, select
 from devcomp.selection import Pool
 from devcomp.study import PRESETS, Study, Variant, run_study
 
-SHORT = devcomp.SimConfig(steps=30)
 GOLDEN = Path(__file__).parent / "data" / "runs-v0.1"
 
 
@@ -69,7 +68,7 @@ def test_a_registered_treatment_carries_everything_the_package_needs():
         assert expected_share(Variant(name), envs) == pytest.approx(share), name
 
 
-def test_bad_registrations_and_names_are_refused_by_name():
+def test_bad_registrations_and_names_are_refused_by_name(short_sim):
     with pytest.raises(ValueError, match="already registered"):
         treatments.register(treatments.TreatmentSpec("dc", shared_target, "x", "#000000"))
     with pytest.raises(ValueError, match="selection must be one of .*lexicase.*got 'tournament'"):
@@ -85,18 +84,18 @@ def test_bad_registrations_and_names_are_refused_by_name():
     finally:
         treatments.unregister("broken")
     with pytest.raises(ValueError, match="mutation must be one of"):
-        evolution.run("dc", 1, 0, 4, 4, config=SHORT, mutation="gaussian")
+        evolution.run("dc", 1, 0, 4, 4, config=short_sim, mutation="gaussian")
 
 
-def test_the_toy_treatment_goes_through_run_study_analyze_and_replay(tmp_path):
+def test_the_toy_treatment_goes_through_run_study_analyze_and_replay(tmp_path, short_sim):
     # a run
-    result = evolution.run("toy-shared", 2, 0, 4, 6, config=SHORT, out=tmp_path / "run")
+    result = evolution.run("toy-shared", 2, 0, 4, 6, config=short_sim, out=tmp_path / "run")
     assert json.loads((tmp_path / "run" / "config.json").read_text())["plugins"] == [__name__]
     champion = replay.run_champion(tmp_path / "run")
     replayed = replay.replay_champion(champion)  # raises unless every fitness is reproduced
     assert len(replayed) == 4 and result.champion.sheet_names == ("W0", "T")
     # a study on spawned pool workers, which learn the treatment from study.json
-    s = Study(("toy-shared", "control"), (2,), (0, 1), population=4, generations=6, sim=SHORT)
+    s = Study(("toy-shared", "control"), (2,), (0, 1), population=4, generations=6, sim=short_sim)
     summary = run_study(s, tmp_path / "study", workers=2)
     assert not summary.failed, summary.failed
     assert json.loads((tmp_path / "study" / "study.json").read_text())["plugins"] == [__name__]
@@ -190,8 +189,8 @@ def test_afpo_keeps_a_young_individual_only_while_it_is_non_dominated():
     assert afpo.newcomers == 1 and afpo.champion(p) == 0
 
 
-def test_afpo_runs_add_one_newcomer_per_generation_and_carry_lineage_age():
-    evo = evolution.Evolution(devcomp.make_treatment("control", 1), 6, seed=2, config=SHORT, selection="afpo")
+def test_afpo_runs_add_one_newcomer_per_generation_and_carry_lineage_age(short_sim):
+    evo = evolution.Evolution(devcomp.make_treatment("control", 1), 6, seed=2, config=short_sim, selection="afpo")
     for _ in range(5):
         evo.step()
     s = evo.state
@@ -222,11 +221,10 @@ def test_adaptive_mutation_moves_zero_weights_and_self_adapts_its_step():
     "selection_name,mutation_name",
     [("worst-env", None), ("lexicase", None), ("afpo", None), (None, "adaptive"), ("lexicase", "adaptive")],
 )
-def test_new_methods_are_deterministic_and_thread_count_free(selection_name, mutation_name, tmp_path):
+def test_new_methods_are_deterministic_and_thread_count_free(selection_name, mutation_name, tmp_path, short_sim):
     def go(threads, out):
-        return evolution.run(
-            "dc", 2, 4, 6, 8, config=SHORT, threads=threads, out=out, selection=selection_name, mutation=mutation_name
-        )
+        methods = dict(selection=selection_name, mutation=mutation_name)
+        return evolution.run("dc", 2, 4, 6, 8, config=short_sim, threads=threads, out=out, **methods)
 
     one, two = go(1, tmp_path / "one"), go(2, tmp_path / "two")
     for name in (runio.TABLE, runio.CHAMPION, runio.CHAMPIONS, runio.CHECKPOINT):
@@ -238,9 +236,9 @@ def test_new_methods_are_deterministic_and_thread_count_free(selection_name, mut
     assert one.champion.score == one.table["score"][-1]
 
 
-def test_resume_refuses_another_selection_or_mutation_naming_both(tmp_path):
+def test_resume_refuses_another_selection_or_mutation_naming_both(tmp_path, short_sim):
     out = tmp_path / "run"
-    evolution.run("control", 1, 0, 4, 10, config=SHORT, out=out, selection="lexicase", stop_after=3)
+    evolution.run("control", 1, 0, 4, 10, config=short_sim, out=out, selection="lexicase", stop_after=3)
     with pytest.raises(runio.RunDirError, match="uses selection 'lexicase', not 'truncation'"):
         evolution.resume(out, selection="truncation")
     with pytest.raises(runio.RunDirError, match="uses mutation 'published', not 'adaptive'"):
@@ -284,14 +282,14 @@ def test_presets_are_what_their_names_say():
     assert "dc-base-mutation" in PRESETS["base-mutation"].treatments
 
 
-def test_compare_puts_studies_side_by_side_labelled_and_refuses_other_e(tmp_path):
+def test_compare_puts_studies_side_by_side_labelled_and_refuses_other_e(tmp_path, short_sim):
     grids = {
         "small": dict(population=4),
         "large": dict(population=6),
         "prose": dict(population=4, sim=devcomp.SimConfig(steps=30, touch="signed", joint_range=np.pi / 2)),
     }
     for name, kw in grids.items():
-        kw.setdefault("sim", SHORT)
+        kw.setdefault("sim", short_sim)
         s = Study(("dc", "control"), (2,), (0, 1, 2), generations=6, **kw)
         assert not run_study(s, tmp_path / name, workers=2).failed
     out = report.compare([tmp_path / n for n in grids], tmp_path / "side-by-side", resamples=200)
@@ -303,16 +301,15 @@ def test_compare_puts_studies_side_by_side_labelled_and_refuses_other_e(tmp_path
     assert {r["study"] for r in rows(out / "tests.csv")} == set(grids)
     assert (out / "champions-by-study.png").stat().st_size > 0
     assert "touch=signed" in (out / "report.md").read_text()
-    other = Study(("dc", "control"), (1,), (0, 1), population=4, generations=6, sim=SHORT)
+    other = Study(("dc", "control"), (1,), (0, 1), population=4, generations=6, sim=short_sim)
     run_study(other, tmp_path / "e1", workers=2)
     with pytest.raises(ValueError, match="different E.*small: E = 2.*e1: E = 1"):
         report.compare([tmp_path / "small", tmp_path / "e1"], tmp_path / "bad")
 
 
-def test_a_study_grid_of_selections_gives_each_combination_its_own_row(tmp_path):
-    s = Study(
-        ("dc", "control"), (2,), (0, 1), population=4, generations=6, sim=SHORT, selections=("truncation", "lexicase")
-    )
+def test_a_study_grid_of_selections_gives_each_combination_its_own_row(tmp_path, short_sim):
+    selections = ("truncation", "lexicase")
+    s = Study(("dc", "control"), (2,), (0, 1), population=4, generations=6, sim=short_sim, selections=selections)
     assert [v.name for v in s.variants()] == ["dc", "dc+lexicase", "control", "control+lexicase"]
     assert not run_study(s, tmp_path, workers=2).failed
     assert (tmp_path / "runs" / "control+lexicase-E2-seed1" / runio.CHAMPION).is_file()

@@ -16,10 +16,6 @@ from devcomp import evolution, experiment, runio, study
 STEPS = 50
 
 
-def files(run_dir):
-    return {p.name: p.read_bytes() for p in sorted(run_dir.iterdir())}
-
-
 def command(*args):
     return [sys.executable, "-m", "devcomp.experiment", *map(str, args)]
 
@@ -51,7 +47,7 @@ def lone(out, treatment="control", seed=0, generations=30, every=1):
     evolution.run(
         treatment, 1, seed, 4, generations, config=devcomp.SimConfig(steps=STEPS), out=out, checkpoint_every=every
     )
-    return files(out)
+    return out
 
 
 def rows(run_dir):
@@ -102,7 +98,7 @@ CASES = {
 
 
 @pytest.mark.parametrize("case", CASES)
-def test_a_second_writer_is_refused_at_once_and_the_run_ends_as_if_alone(tmp_path, case):
+def test_a_second_writer_is_refused_at_once_and_the_run_ends_as_if_alone(tmp_path, case, tree):
     first, second, run = CASES[case]
     out = tmp_path / "race"
     if case.startswith("resume"):
@@ -121,10 +117,10 @@ def test_a_second_writer_is_refused_at_once_and_the_run_ends_as_if_alone(tmp_pat
         writer.send_signal(signal.SIGCONT)
     stdout, stderr = writer.communicate(timeout=120)
     assert writer.returncode == 0, stderr
-    assert files(out) == lone(tmp_path / "alone", **run)
+    assert tree(out) == tree(lone(tmp_path / "alone", **run))
 
 
-def test_two_writers_started_together_one_proceeds(tmp_path):
+def test_two_writers_started_together_one_proceeds(tmp_path, tree):
     out = tmp_path / "race"
     procs = [
         subprocess.Popen(fresh(out, *who), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -136,31 +132,31 @@ def test_two_writers_started_together_one_proceeds(tmp_path):
     refusal = one_error_line(results[1 - winner][2])
     # normally "another process is writing"; "already holds a run" if the winner was done first
     assert "another process" in refusal or "already holds a run" in refusal, refusal
-    assert files(out) == lone(tmp_path / "alone", *(("control", 0), ("random", 1))[winner])
+    assert tree(out) == tree(lone(tmp_path / "alone", *(("control", 0), ("random", 1))[winner]))
     assert not [name for name in os.listdir(out) if name.endswith(".tmp")]
 
 
-def test_temporaries_cannot_collide_and_those_a_killed_writer_left_are_removed(tmp_path):
+def test_temporaries_cannot_collide_and_those_a_killed_writer_left_are_removed(tmp_path, tree):
     out = tmp_path / "run"
     evolution.run("dc", 1, 0, 4, 6, config=devcomp.SimConfig(steps=20), out=out, stop_after=1)
-    before = files(out)
+    before = tree(out)
     # what writers killed mid-write leave: today's names (any pid) and the old fixed ones
     for name in (f".{runio.CHECKPOINT}.123-abcd0123.tmp", f".{runio.CONFIG}.tmp"):
         (out / name).write_bytes(b"half a file")
     evolution.resume(out)
-    assert sorted(files(out)) == sorted(before)
+    assert sorted(tree(out)) == sorted(before)
     names = {runio._temporary(out / runio.CONFIG).name for _ in range(100)}
     assert len(names) == 100 and all(str(os.getpid()) in n for n in names)
 
 
-def test_the_lock_is_released_when_its_holder_is_killed(tmp_path):
+def test_the_lock_is_released_when_its_holder_is_killed(tmp_path, tree):
     out = tmp_path / "run"
     writer = _stopped_while_writing(fresh(out, generations=60), out, past=1)
     writer.kill()
     writer.communicate(timeout=30)
     assert (out / runio.LOCK).exists()  # a stale file, but no stale lock
     assert evolution.resume(out).complete
-    assert files(out) == lone(tmp_path / "alone", generations=60)
+    assert tree(out) == tree(lone(tmp_path / "alone", generations=60))
 
 
 # ---------------------------------------------------------------- full and read-only disks
@@ -187,7 +183,7 @@ def tmpfs(tmp_path):
         subprocess.run(["umount", "-l", str(where)], capture_output=True)
 
 
-def test_a_full_disk_is_one_line_and_the_resumed_run_is_byte_identical(tmpfs, tmp_path, capsys):
+def test_a_full_disk_is_one_line_and_the_resumed_run_is_byte_identical(tmpfs, tmp_path, capsys, tree):
     disk = tmpfs("300k")
     out = disk / "run"
     args = [
@@ -218,16 +214,16 @@ def test_a_full_disk_is_one_line_and_the_resumed_run_is_byte_identical(tmpfs, tm
     assert not [name for name in os.listdir(out) if name.endswith(".tmp")]
     filler.unlink()
     assert experiment.main(["--resume", str(out), "--quiet"]) == 0
-    assert files(out) == lone(tmp_path / "alone", generations=120)
+    assert tree(out) == tree(lone(tmp_path / "alone", generations=120))
 
 
-def test_a_read_only_directory_is_one_line_leaves_no_trace_and_resumes(tmpfs, tmp_path, capsys):
+def test_a_read_only_directory_is_one_line_leaves_no_trace_and_resumes(tmpfs, tmp_path, capsys, tree):
     disk = tmpfs("1m")
     out = disk / "run"
     evolution.run(
         "control", 1, 0, 4, 30, config=devcomp.SimConfig(steps=STEPS), out=out, checkpoint_every=1, stop_after=3
     )
-    before = files(out)
+    before = tree(out)
     subprocess.run(["mount", "-o", "remount,ro", str(disk)], check=True)
     try:
         assert experiment.main(["--resume", str(out), "--quiet"]) == 2
@@ -241,9 +237,9 @@ def test_a_read_only_directory_is_one_line_leaves_no_trace_and_resumes(tmpfs, tm
         assert f"cannot create {disk / 'new'}: Read-only file system; nothing was written" in err, err
     finally:
         subprocess.run(["mount", "-o", "remount,rw", str(disk)], check=True)
-    assert files(out) == before and not (disk / "new").exists()
+    assert tree(out) == before and not (disk / "new").exists()
     assert experiment.main(["--resume", str(out), "--quiet"]) == 0
-    assert files(out) == lone(tmp_path / "alone")
+    assert tree(out) == tree(lone(tmp_path / "alone"))
 
 
 @pytest.mark.parametrize(
@@ -369,7 +365,7 @@ def crash_at(call):
     return evaluate
 
 
-def test_resume_keeps_checkpoint_every_unless_told_otherwise(tmp_path):
+def test_resume_keeps_checkpoint_every_unless_told_otherwise(tmp_path, tree):
     out = tmp_path / "run"
     kwargs = dict(config=devcomp.SimConfig(steps=20))
     evolution.run("control", 1, 0, 4, 40, out=out, checkpoint_every=3, stop_after=2, **kwargs)
@@ -406,11 +402,11 @@ def test_resume_keeps_checkpoint_every_unless_told_otherwise(tmp_path):
     ]
     # and it is not part of the run's identity: the results are the same bytes whatever K was
     evolution.run("control", 1, 0, 4, 40, out=tmp_path / "default", **kwargs)
-    assert files(out) == files(tmp_path / "default")
+    assert tree(out) == tree(tmp_path / "default")
 
 
 @pytest.mark.slow
-def test_sigint_stops_a_command_started_with_sigint_ignored(tmp_path):
+def test_sigint_stops_a_command_started_with_sigint_ignored(tmp_path, tree):
     """`cmd &` from a script (or nohup) starts the command with SIGINT ignored."""
     out = tmp_path / "run"
     argv = fresh(out, generations=200, every=10)
@@ -432,7 +428,7 @@ def test_sigint_stops_a_command_started_with_sigint_ignored(tmp_path):
     assert "are kept in" in stderr and f"--resume {out}" in stderr and "Traceback" not in stderr
     assert 11 <= rows(out) < 200
     assert evolution.resume(out).complete
-    assert files(out) == lone(tmp_path / "alone", generations=200, every=10)
+    assert tree(out) == tree(lone(tmp_path / "alone", generations=200, every=10))
 
 
 # ---------------------------------------------------------------- analysis
@@ -465,14 +461,14 @@ def test_analyze_into_an_unwritable_place_is_one_line(tmp_path, capsys):
     assert "file" in one_error_line(capsys.readouterr().err)
 
 
-def test_a_replay_onto_a_full_disk_is_one_line(tmpfs, tmp_path, capsys):
+def test_a_replay_onto_a_full_disk_is_one_line(tmpfs, tmp_path, capsys, tree):
     from devcomp import replay
 
     run = tmp_path / "run"
     evolution.run("dc", 2, 0, 4, 4, config=devcomp.SimConfig(steps=60), out=run)
-    before = files(run)
+    before = tree(run)
     out = tmpfs("100k") / "pictures"
     assert replay.main([str(run), "--out", str(out)]) == 2
     err = one_error_line(capsys.readouterr().err)
     assert f"error: cannot write {out}/" in err and "No space left on device; the run directory is only read" in err
-    assert files(run) == before
+    assert tree(run) == before

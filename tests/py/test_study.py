@@ -10,75 +10,58 @@ import time
 
 import pytest
 
-import devcomp
 from devcomp import evolution, runio, study
 from devcomp.study import Cell, Study, run_status, run_study
 
-SHORT = devcomp.SimConfig(steps=20)
-TINY = Study(treatments=("dc", "control"), envs=(2,), seeds=(0, 1, 2), population=4, generations=6, sim=SHORT)
+# conftest's tiny_study, run once with the local pool, is what every other way must reproduce
 
 
-def tree(root):
-    """{relative path: bytes} of every file below root."""
-    return {str(p.relative_to(root)): p.read_bytes() for p in sorted(root.rglob("*")) if p.is_file()}
-
-
-def stamps(root):
-    return {str(p.relative_to(root)): p.stat().st_mtime_ns for p in sorted(root.rglob("*")) if p.is_file()}
-
-
-@pytest.fixture(scope="module")
-def reference(tmp_path_factory):
-    """The tiny study run once with the local pool: what every other way must reproduce."""
-    out = tmp_path_factory.mktemp("reference")
-    summary = run_study(TINY, out, workers=2)
-    assert not summary.failed and not summary.interrupted
-    return out
-
-
-def test_local_pool_runs_every_cell_in_the_experiments_format(reference, tmp_path):
+def test_local_pool_runs_every_cell_in_the_experiments_format(tiny_study, tmp_path, tree):
+    tiny, reference = tiny_study
     runs = sorted(p.name for p in (reference / "runs").iterdir())
-    assert runs == sorted(c.name for c in TINY.cells()) and len(runs) == 6
-    for c in TINY.cells():
-        assert run_status(TINY, reference, c).state == "finished"
+    assert runs == sorted(c.name for c in tiny.cells()) and len(runs) == 6
+    for c in tiny.cells():
+        assert run_status(tiny, reference, c).state == "finished"
     # a study's run directory is exactly what the experiment writes for that cell
     alone = tmp_path / "alone"
-    evolution.run("dc", 2, 1, 4, 6, config=SHORT, out=alone)
+    evolution.run("dc", 2, 1, 4, 6, config=tiny.sim, out=alone)
     assert tree(alone) == tree(reference / "runs" / "dc-E2-seed1")
     assert json.loads((reference / "study.json").read_text())["seeds"] == [0, 1, 2]
     log = study.read_log(reference)
     assert sorted(r["run"] for r in log) == runs and {r["action"] for r in log} == {"started"}
 
 
-def test_dask_local_cluster_gives_byte_identical_run_directories(reference, tmp_path):
-    summary = run_study(TINY, tmp_path, workers=2, dask="local")
+def test_dask_local_cluster_gives_byte_identical_run_directories(tiny_study, tmp_path, tree):
+    tiny, reference = tiny_study
+    summary = run_study(tiny, tmp_path, workers=2, dask="local")
     assert not summary.failed and len(summary.done) == 6
     assert tree(tmp_path / "runs") == tree(reference / "runs")
 
 
-def test_rerun_skips_finished_runs_and_resumes_interrupted_ones(reference, tmp_path):
+def test_rerun_skips_finished_runs_and_resumes_interrupted_ones(tiny_study, tmp_path, tree, stamps):
+    tiny, reference = tiny_study
     work = tmp_path / "study"
     shutil.copytree(reference, work)
     (work / "log.jsonl").unlink()
     # dc seed 1: stopped after 2 of its 3 generations; control seed 2: never started;
     # control seed 0: killed between writing its table and its champion (stale champion.npz)
     shutil.rmtree(work / "runs" / "dc-E2-seed1")
-    evolution.run("dc", 2, 1, 4, 6, config=SHORT, out=work / "runs" / "dc-E2-seed1", stop_after=2)
+    evolution.run("dc", 2, 1, 4, 6, config=tiny.sim, out=work / "runs" / "dc-E2-seed1", stop_after=2)
     shutil.rmtree(work / "runs" / "control-E2-seed2")
     stale = tmp_path / "stale"
-    evolution.run("control", 2, 0, 4, 6, config=SHORT, out=stale, stop_after=1)
+    evolution.run("control", 2, 0, 4, 6, config=tiny.sim, out=stale, stop_after=1)
     shutil.copy(stale / "champion.npz", work / "runs" / "control-E2-seed0" / "champion.npz")
-    assert run_status(TINY, work, Cell("control", 2, 0)).state == "partial"
+    assert run_status(tiny, work, Cell("control", 2, 0)).state == "partial"
     # dc seed 2: killed while its last save had written the table but not yet champions.npz
     short = tmp_path / "short"
-    evolution.run("dc", 2, 2, 4, 6, config=SHORT, out=short, stop_after=2)
+    evolution.run("dc", 2, 2, 4, 6, config=tiny.sim, out=short, stop_after=2)
     shutil.copy(short / "champions.npz", work / "runs" / "dc-E2-seed2" / "champions.npz")
-    assert run_status(TINY, work, Cell("dc", 2, 2)).state == "partial"
+    assert run_status(tiny, work, Cell("dc", 2, 2)).state == "partial"
 
     untouched = ["dc-E2-seed0", "control-E2-seed1"]
     before = {name: stamps(work / "runs" / name) for name in untouched}
     time.sleep(0.01)  # so that a rewrite would show in the nanosecond mtimes
-    summary = run_study(TINY, work, workers=2)
+    summary = run_study(tiny, work, workers=2)
     actions = {r["run"]: r["action"] for r in summary.done}
     assert actions == {
         "dc-E2-seed0": "skipped",
@@ -125,7 +108,7 @@ def cli_study(out, *extra):
 
 
 @pytest.mark.parametrize("how", ["SIGKILL", "SIGTERM"])
-def test_a_killed_study_finishes_on_rerun_without_redoing_finished_runs(tmp_path, how):
+def test_a_killed_study_finishes_on_rerun_without_redoing_finished_runs(tmp_path, how, tree, stamps):
     """SIGKILL of the whole process group (the machine dies) or SIGTERM of the study process."""
     out = tmp_path / "killed"
     proc = subprocess.Popen(cli_study(out), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, start_new_session=True)
@@ -158,29 +141,31 @@ def test_a_killed_study_finishes_on_rerun_without_redoing_finished_runs(tmp_path
     assert tree(out / "runs") == tree(clean / "runs")
 
 
-def test_other_settings_are_refused(reference, tmp_path):
+def test_other_settings_are_refused(tiny_study, tmp_path, tree):
+    tiny, reference = tiny_study
     work = tmp_path / "s"
     shutil.copytree(reference, work)
-    bigger = Study(**{**TINY.__dict__, "population": 5})
+    bigger = Study(**{**tiny.__dict__, "population": 5})
     with pytest.raises(runio.RunDirError, match="other settings.*population 4 there, 5 here"):
         run_study(bigger, work)
     # a run directory left by other settings is named as failed, not overwritten
     (work / "study.json").unlink()
     before = tree(work / "runs")
     summary = run_study(bigger, work, workers=2)
-    assert sorted(summary.failed) == sorted(c.name for c in TINY.cells())
+    assert sorted(summary.failed) == sorted(c.name for c in tiny.cells())
     assert "dc-E2-seed0: a run of other settings (population 4, the study's 5)" in summary.failed["dc-E2-seed0"]
     assert tree(work / "runs") == before
 
 
-def test_a_damaged_run_is_reported_by_name_and_the_others_go_on(reference, tmp_path, capsys):
+def test_a_damaged_run_is_reported_by_name_and_the_others_go_on(tiny_study, tmp_path, capsys):
+    tiny, reference = tiny_study
     work = tmp_path / "s"
     shutil.copytree(reference, work)
     shutil.rmtree(work / "runs" / "dc-E2-seed2")
     # beyond repair: the checkpoint the other files are rebuilt from is damaged too
     (work / "runs" / "control-E2-seed1" / "champion.npz").write_bytes(b"garbage")
     (work / "runs" / "control-E2-seed1" / "checkpoint.npz").write_bytes(b"garbage")
-    summary = run_study(TINY, work, workers=2)
+    summary = run_study(tiny, work, workers=2)
     assert list(summary.failed) == ["control-E2-seed1"]
     assert "checkpoint.npz: corrupt or truncated" in summary.failed["control-E2-seed1"]
     assert [r["run"] for r in summary.done if r["action"] == "started"] == ["dc-E2-seed2"]
@@ -191,15 +176,16 @@ def test_a_damaged_run_is_reported_by_name_and_the_others_go_on(reference, tmp_p
 
 
 @pytest.mark.parametrize("damaged", ["champion.npz", "champions.npz", "generations.csv"])
-def test_a_study_rebuilds_a_damaged_result_file_from_the_checkpoint(reference, tmp_path, capsys, damaged):
+def test_a_study_rebuilds_a_damaged_result_file_from_the_checkpoint(tiny_study, tmp_path, capsys, damaged, tree):
     """What `experiment --resume` does for one run, the study does on its own and says so."""
+    tiny, reference = tiny_study
     work = tmp_path / "s"
     shutil.copytree(reference, work)
     (work / "runs" / "dc-E2-seed1" / damaged).write_bytes(
         b"generation\nx\n" if damaged.endswith(".csv") else b"garbage"
     )
     with pytest.raises(runio.DamagedFileError, match=damaged):
-        run_status(TINY, work, Cell("dc", 2, 1))
+        run_status(tiny, work, Cell("dc", 2, 1))
     assert study.main(["run", "--out", str(work), "--quiet"]) == 0
     out = capsys.readouterr().out
     assert "0 started, 0 resumed, 1 repaired, 5 already finished, 0 failed" in out
@@ -208,20 +194,21 @@ def test_a_study_rebuilds_a_damaged_result_file_from_the_checkpoint(reference, t
     assert [r["action"] for r in study.read_log(work) if r["run"] == "dc-E2-seed1"][-1] == "repaired"
 
 
-def test_the_grid_may_grow(reference, tmp_path):
+def test_the_grid_may_grow(tiny_study, tmp_path):
+    tiny, reference = tiny_study
     work = tmp_path / "s"
     shutil.copytree(reference, work)
-    more = Study(**{**TINY.__dict__, "seeds": (0, 1, 2, 3)})
+    more = Study(**{**tiny.__dict__, "seeds": (0, 1, 2, 3)})
     summary = run_study(more, work, workers=1)
     assert sorted(r["run"] for r in summary.done if r["action"] == "started") == ["control-E2-seed3", "dc-E2-seed3"]
 
 
-def test_one_study_process_at_a_time(tmp_path):
-    study.prepare(TINY, tmp_path)
+def test_one_study_process_at_a_time(tiny_grid, tmp_path):
+    study.prepare(tiny_grid, tmp_path)
     lock = study.runners._Lock(tmp_path)
     try:
         with pytest.raises(runio.RunDirError, match="another `study run` is working on it"):
-            run_study(TINY, tmp_path)
+            run_study(tiny_grid, tmp_path)
     finally:
         lock.release()
 
@@ -245,12 +232,12 @@ def test_bad_arguments_give_one_error_line(capsys, args, named):
     assert "Traceback" not in err and named in err.strip().splitlines()[-1]
 
 
-def test_presets():
+def test_presets(tiny_grid):
     paper = study.PRESETS["paper"]
     assert (paper.population, paper.generations, paper.seeds) == (200, 1500, 100)
     assert set(paper.treatments) == {"dc", "control", "random", "reverse-dc"} and paper.envs == (2, 3, 4)
     # longest expected runs first: control and random simulate about twice what DC does at E = 2
-    assert study.cell_cost(TINY, Cell("control", 2, 0)) > study.cell_cost(TINY, Cell("dc", 2, 0))
+    assert study.cell_cost(tiny_grid, Cell("control", 2, 0)) > study.cell_cost(tiny_grid, Cell("dc", 2, 0))
 
 
 @pytest.mark.slow

@@ -11,7 +11,7 @@ import pytest
 import devcomp
 from devcomp import report, study
 from devcomp.report import Group, Results
-from devcomp.study import Study, run_study
+from devcomp.study import Study
 
 SHORT = devcomp.SimConfig(steps=20)
 
@@ -182,16 +182,11 @@ def test_figures_have_their_panels_and_labels(tmp_path):
     assert "E = 2: run champions per environment" in champions and "front" in champions
 
 
-@pytest.fixture(scope="module")
-def real_study(tmp_path_factory):
-    """All four treatments at E = 2, 3 seeds, on the real core with 20-step simulations."""
-    out = tmp_path_factory.mktemp("study")
-    s = Study(("dc", "control", "random", "reverse-dc"), (2,), (0, 1, 2), population=4, generations=6, sim=SHORT)
-    assert not run_study(s, out, workers=2).failed
-    return out
+# a real study: conftest's tiny study of all four treatments at E = 2, 3 seeds, 20-step simulations
 
 
-def test_analyze_a_real_study_end_to_end_and_deterministically(real_study, tmp_path, capsys):
+def test_analyze_a_real_study_end_to_end_and_deterministically(tiny_study_every_treatment, tmp_path, capsys):
+    _, real_study = tiny_study_every_treatment
     assert study.main(["analyze", str(real_study), "--resamples", "500"]) == 0
     assert "report in" in capsys.readouterr().out
     out = real_study / "report"
@@ -226,7 +221,8 @@ def test_analyze_a_real_study_end_to_end_and_deterministically(real_study, tmp_p
         assert (again / name).read_bytes() == (out / name).read_bytes(), name
 
 
-def test_analysis_of_an_unfinished_study_says_so(real_study, tmp_path):
+def test_analysis_of_an_unfinished_study_says_so(tiny_study_every_treatment, tmp_path):
+    _, real_study = tiny_study_every_treatment
     partial = tmp_path / "partial"
     shutil.copytree(real_study, partial)
     shutil.rmtree(partial / "report", ignore_errors=True)
