@@ -18,7 +18,7 @@ ENVS = (1, 2, 3, 4)
 
 @pytest.fixture(scope="session")
 def short_sim() -> devcomp.SimConfig:
-    """30-step simulations: every code path of a run, a thirtieth of the published cost."""
+    """30-step simulations: every code path of a run at 3% of the published 1000 steps."""
     return devcomp.SimConfig(steps=30)
 
 
