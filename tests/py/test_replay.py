@@ -154,10 +154,7 @@ def test_a_champions_file_that_does_not_match_the_table_is_an_error(dc_copy):
 
 @pytest.mark.parametrize(
     "argv, message",
-    [
-        (["--env", "2"], "environment 2 is not in this run"),
-        (["--generation", "99"], "generation 99 is not recorded"),
-    ],
+    [(["--env", "2"], "environment 2 is not in this run"), (["--generation", "99"], "generation 99 is not recorded")],
 )
 def test_bad_arguments_are_errors_that_say_why(runs, argv, message, capsys):
     assert replay.main([str(runs["dc"]), *argv]) == 2
