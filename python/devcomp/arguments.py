@@ -36,6 +36,28 @@ def directory(text: str) -> Path:
     return Path(text)
 
 
+PLUGIN_HELP = (
+    "import MODULE first: a module that registers treatments, selection methods or mutation "
+    "operators (docs/extending.md); repeatable"
+)
+
+
+def import_plugins(argv) -> None:
+    """Import the --plugin modules of a command line before its parser is built, since the
+    parser's choices (treatments, selections, mutations) come from the registries they fill."""
+    import sys
+
+    from . import treatments
+
+    pre = argparse.ArgumentParser(add_help=False)
+    pre.add_argument("--plugin", action="append", default=[])
+    known, _ = pre.parse_known_args(sys.argv[1:] if argv is None else argv)
+    try:
+        treatments.import_modules(known.plugin)
+    except ValueError as exc:
+        raise SystemExit(f"error: --plugin: {exc}") from None
+
+
 def add_schedule_arguments(p: argparse.ArgumentParser) -> None:
     """--schedule and its parameters: how developing weights move from base to target (SimConfig)."""
     p.add_argument(

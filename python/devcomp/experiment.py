@@ -17,7 +17,15 @@ import time
 from pathlib import Path
 
 from . import evolution, mutation as mutation_mod, runio, selection as selection_mod, treatments
-from .arguments import INT_MAX, add_schedule_arguments, directory, integer_argument, schedule_config
+from .arguments import (
+    INT_MAX,
+    PLUGIN_HELP,
+    add_schedule_arguments,
+    directory,
+    import_plugins,
+    integer_argument,
+    schedule_config,
+)
 from .sim import ENVIRONMENTS, SimConfig, default_threads
 from .study.model import Variant
 from .treatments import make_treatment
@@ -36,6 +44,7 @@ def build_parser() -> argparse.ArgumentParser:
         "generations; dc and reverse-dc simulate twice per environment and run G/2, so every "
         "treatment spends G*P*E nominal simulations.",
     )
+    p.add_argument("--plugin", action="append", metavar="MODULE", help=PLUGIN_HELP)
     p.add_argument("--treatment", choices=treatments.names(), help="required unless --resume")
     p.add_argument(
         "--selection",
@@ -153,6 +162,7 @@ def _resume_arguments(parser, args) -> None:
 
 
 def main(argv=None) -> int:
+    import_plugins(argv)
     parser = build_parser()
     args = parser.parse_args(argv)
     progress = "log" if args.quiet or not sys.stderr.isatty() else "bar"

@@ -304,7 +304,7 @@ def config_bytes(
     for key in ("selection", "mutation"):
         if key in identity:
             d[key] = identity[key]
-    plugins = treatments.plugin_modules([t.name])
+    plugins = treatments.plugin_modules([t.name], *([name] for name in method_names(identity)))
     if plugins:
         d["plugins"] = plugins
     if checkpoint_every != DEFAULT_CHECKPOINT_EVERY:

@@ -103,10 +103,18 @@ def import_modules(modules: Iterable[str]) -> None:
             raise ValueError(f"cannot import {module!r}, which defines a treatment of this run: {exc}") from None
 
 
-def plugin_modules(treatment_names: Iterable[str]) -> list[str]:
-    """The modules outside devcomp that the named treatments come from (none for the built-ins)."""
-    found = {spec(n).module for n in treatment_names}
-    return sorted(m for m in found if m != __name__ and not m.startswith("devcomp."))
+def plugin_modules(
+    treatment_names: Iterable[str], selections: Iterable[str] = (), mutations: Iterable[str] = ()
+) -> list[str]:
+    """The modules outside devcomp that define the named treatments, selection methods and mutation
+    operators (none for the built-ins): what a run or study records for its workers to import.
+    A selection method or mutation operator is found by its class, so define one as a subclass."""
+    from . import mutation, selection
+
+    homes = {spec(n).module for n in treatment_names}
+    homes |= {type(selection.get(n)).__module__ for n in selections}
+    homes |= {type(mutation.get(n)).__module__ for n in mutations}
+    return sorted(m for m in homes if m != "devcomp" and not m.startswith("devcomp."))
 
 
 def _readonly(array: np.ndarray) -> np.ndarray:

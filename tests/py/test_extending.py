@@ -326,3 +326,85 @@ def test_the_docs_table_lists_every_built_in_treatment():
     for name in treatments.names():
         if treatments.spec(name).module.startswith("devcomp"):
             assert f"`{name}`" in table, f"docs/evolution.md's treatment table lacks {name}"
+
+
+PLUGIN = """
+from devcomp import treatments
+
+def one_target(env_names):
+    return ("W0", "T"), [r for e in range(len(env_names)) for r in ((0, 1, e, True), (0, 0, e, False))]
+
+treatments.register(treatments.TreatmentSpec("plug", one_target, "plugged in", "#123456"))
+"""
+# a selection method from a module of its own, used with a built-in treatment
+SELECTION_PLUGIN = '''
+from dataclasses import dataclass
+from devcomp import selection
+
+@dataclass(frozen=True)
+class Reversed(selection.Selection):
+    """Truncation on minus the score: a deliberately bad method that a test can recognise."""
+    def objective(self, pool):
+        return -pool.scores
+
+selection.register(Reversed("worst-first"))
+'''
+
+
+def test_commands_take_plugins_from_a_module_of_ones_own(tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    (tmp_path / "my_devcomp_plugin.py").write_text(PLUGIN)
+    (tmp_path / "my_selection.py").write_text(SELECTION_PLUGIN)
+    env = {**os.environ, "PYTHONPATH": str(tmp_path)}
+
+    def run(*args):
+        done = subprocess.run([sys.executable, "-m", *args], cwd=tmp_path, env=env, capture_output=True, text=True)
+        assert done.returncode == 0, done.stderr[-2000:]
+        return done
+
+    plugin = ["--plugin", "my_devcomp_plugin", "--plugin", "my_selection"]
+    common = ["--envs", "1", "--population", "4", "--generations", "4", "--steps", "30", "--quiet"]
+    run("devcomp.experiment", *plugin, "--treatment", "plug", "--selection", "worst-first", *common, "--out", "r")
+    config = json.loads((tmp_path / "r" / runio.CONFIG).read_text())
+    assert (config["treatment"], config["selection"]) == ("plug", "worst-first")
+    assert config["plugins"] == ["my_devcomp_plugin", "my_selection"]
+    run("devcomp.replay", "r", "--no-animation")  # learns the plugin from config.json
+    run(
+        "devcomp.study",
+        "run",
+        *plugin,
+        "--treatments",
+        "plug",
+        "control",
+        "--selection",
+        "worst-first",
+        "--envs",
+        "1",
+        "--seeds",
+        "1",
+        "--population",
+        "4",
+        "--generations",
+        "4",
+        "--steps",
+        "30",
+        "--out",
+        "s",
+        "--quiet",
+    )
+    for name in ("plug+worst-first", "control+worst-first"):  # control's workers import my_selection too
+        assert (tmp_path / "s" / "runs" / f"{name}-E1-seed0" / runio.CHAMPION).is_file()
+    assert json.loads((tmp_path / "s" / "study.json").read_text())["plugins"] == ["my_devcomp_plugin", "my_selection"]
+    run("devcomp.study", "analyze", "s", "--resamples", "100")  # learns it from study.json
+    assert "plugged in, worst-first" in (tmp_path / "s" / "report" / "report.md").read_text()
+    unknown = subprocess.run(
+        [sys.executable, "-m", "devcomp.experiment", "--plugin", "no_such_module_here"],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+    )
+    assert unknown.returncode != 0 and "no_such_module_here" in unknown.stderr and "Traceback" not in unknown.stderr

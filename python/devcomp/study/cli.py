@@ -13,7 +13,15 @@ import argparse
 import sys
 
 from .. import cluster, mutation as mutation_mod, runio, selection as selection_mod, treatments
-from ..arguments import INT_MAX, add_schedule_arguments, directory, integer_argument as _integer, schedule_config
+from ..arguments import (
+    INT_MAX,
+    PLUGIN_HELP,
+    add_schedule_arguments,
+    directory,
+    import_plugins,
+    integer_argument as _integer,
+    schedule_config,
+)
 from ..runio import RunDirError
 from ..sim import ENVIRONMENTS, SimConfig
 from .model import PRESETS, REPORT, STUDY_FILE, Study, StudyPreset, load_study
@@ -53,6 +61,7 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"the grid and budget ({presets}); the flags "
         "below override it (default: repro-e2; on a rerun: the study's own study.json)",
     )
+    r.add_argument("--plugin", action="append", metavar="MODULE", help=PLUGIN_HELP)
     r.add_argument(
         "--treatments",
         nargs="+",
@@ -195,6 +204,7 @@ def _study_from_args(parser: argparse.ArgumentParser, args: argparse.Namespace) 
 
 
 def main(argv=None) -> int:
+    import_plugins(argv)
     parser = build_parser()
     args = parser.parse_args(argv)
     try:

@@ -279,7 +279,9 @@ class Study:
             d["selections"] = list(self.selections)
         if self.mutations != (None,):
             d["mutations"] = list(self.mutations)
-        plugins = treatments.plugin_modules(self.treatments)
+        plugins = treatments.plugin_modules(
+            self.treatments, [s for s in self.selections if s], [m for m in self.mutations if m]
+        )
         if plugins:
             d["plugins"] = plugins
         return d
