@@ -236,8 +236,17 @@ def test_presets(tiny_grid):
     paper = study.PRESETS["paper"]
     assert (paper.population, paper.generations, paper.seeds) == (200, 1500, 100)
     assert set(paper.treatments) == {"dc", "control", "random", "reverse-dc"} and paper.envs == (2, 3, 4)
-    # longest expected runs first: control and random simulate about twice what DC does at E = 2
+    # control and random simulate about twice what DC does at E = 2
     assert study.cell_cost(tiny_grid, Cell("control", 2, 0)) > study.cell_cost(tiny_grid, Cell("dc", 2, 0))
+
+
+def test_run_order_resumes_first_then_goes_seed_by_seed_longest_first(tiny_grid):
+    statuses = {c: study.RunStatus("new", 0, 6) for c in tiny_grid.cells()}
+    statuses[Cell("control", 2, 0)] = study.RunStatus("finished", 6, 6)
+    statuses[Cell("dc", 2, 2)] = study.RunStatus("partial", 3, 6)
+    order = [(c.treatment, c.seed) for c in study.run_order(tiny_grid, statuses)]
+    # a study stopped part-way holds the same seeds of every treatment
+    assert order == [("dc", 2), ("dc", 0), ("control", 1), ("dc", 1), ("control", 2)]
 
 
 @pytest.mark.slow

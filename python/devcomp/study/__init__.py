@@ -32,6 +32,7 @@ from .model import (
     load_study,
     read_log,
     run_dir,
+    run_order,
     run_status,
 )
 from .runners import Summary, interrupt_on_signals, prepare, run_one, run_study
@@ -61,6 +62,7 @@ __all__ = [
     "read_log",
     "run_dir",
     "run_one",
+    "run_order",
     "run_status",
     "run_study",
 ]

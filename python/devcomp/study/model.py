@@ -316,7 +316,7 @@ class Study:
 
 
 def cell_cost(study: Study, cell: Cell) -> float:
-    """Expected simulations of one run: what the ETA and the longest-first order go by.
+    """Expected simulations of one run: what the ETA and the run order go by.
 
     Generation 0 simulates everything; later ones what a mutation can have changed, from which
     sheets each simulation reads and where the mutation operator lands (clones make it less)."""
@@ -325,6 +325,16 @@ def cell_cost(study: Study, cell: Cell) -> float:
     per_generation = study.population * len(t.simulations)
     share = expected_share(cell.variant, cell.envs)
     return per_generation * (1 + (generations - 1) * share)
+
+
+def run_order(study: Study, statuses: dict[Cell, RunStatus]) -> list[Cell]:
+    """The unfinished runs in the order to start them.
+
+    Runs already under way first (their work is sunk), then seed by seed, longest first
+    within a seed: a study stopped part-way holds the same seeds of every treatment, so
+    its comparisons stay balanced, at the price of a slightly longer tail at the end."""
+    todo = [c for c in study.cells() if statuses[c].state != "finished"]
+    return sorted(todo, key=lambda c: (statuses[c].state != "partial", c.seed, -cell_cost(study, c)))
 
 
 def expected_share(variant: Variant, envs: int) -> float:

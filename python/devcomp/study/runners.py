@@ -27,7 +27,7 @@ from .. import cluster, evolution, runio
 from ..runio import RunDirError
 from ..sim import default_threads
 from ..treatments import make_treatment
-from .model import LOCK, LOG, RUNS, STUDY_FILE, Cell, RunStatus, Study, cell_cost, load_study, run_dir, run_status
+from .model import LOCK, LOG, RUNS, STUDY_FILE, Cell, RunStatus, Study, cell_cost, load_study, run_dir, run_order, run_status
 
 _stopping = False  # set once this process was told to stop
 
@@ -189,7 +189,7 @@ def run_study(
     checkpoint_every: int | None = None,
     progress: str | None = None,
 ) -> Summary:
-    """Run every unfinished cell of `study` into `study_dir`, longest first.
+    """Run every unfinished cell of `study` into `study_dir`, in `run_order`.
 
     Local pool by default: `workers` processes (default: one per core, at most one
     per run), each run's simulations on `threads` threads (default: the cores
@@ -212,7 +212,7 @@ def run_study(
     try:
         prepare(study, study_dir)
         statuses = {c: _status_or_retry(study, study_dir, c) for c in study.cells()}
-        todo = sorted((c for c in study.cells() if statuses[c].state != "finished"), key=lambda c: -cell_cost(study, c))
+        todo = run_order(study, statuses)
         finished = [c for c in study.cells() if statuses[c].state == "finished"]
         monitor = _Monitor(study, study_dir, statuses, progress)
         done = [{"run": c.name, "action": "skipped"} for c in finished]
