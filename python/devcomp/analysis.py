@@ -1,4 +1,4 @@
-"""A study's runs as tables: the paper's table, the tests, faults and cost.
+"""A study's runs as tables: the paper's table, the tests, specialisation, faults and cost.
 
     results = analysis.collect("studies/repro-e2")
     analysis.fitness_table(results, rng, 10000).markdown()
@@ -23,7 +23,7 @@ import numpy as np
 
 from . import evolution, stats
 from .runio import RunDirError
-from .sim import SimConfig
+from .sim import SimConfig, evaluate
 from .study import model
 from .study.model import Cell, Study, Variant
 from .treatments import make_treatment
@@ -294,6 +294,57 @@ def tests_table(results: Results) -> Table:
                     len(comparisons),
                     c.common_language,
                     c.rank_biserial,
+                ]
+            )
+    return Table(columns, rows)
+
+
+def stand_still_fitness(config: SimConfig, envs: int) -> float:
+    """Median over the environments of a robot with all weights 0: it holds its pose (paper: ~0.111)."""
+    zero = np.zeros((5, 8))
+    return float(np.median([evaluate(zero, env=e, config=config).fitness for e in range(envs)]))
+
+
+def specialisation_table(results: Results, stand_still: float) -> Table:
+    """When generational champions forget: per variant and E, how many runs' champions were ever, and
+    are at the end, specialists (worst-environment static fitness below standing still: doing worse
+    somewhere than not moving at all), from which generation, for what share of the run, and how low
+    their worst environment went. Generations are the variant's own (DC runs half as many)."""
+    columns = [
+        "E",
+        "treatment",
+        "runs",
+        "generations",
+        "specialists_at_end",
+        "ever_specialists",
+        "recovered",
+        "median_first_generation",
+        "median_share_of_run",
+        "median_lowest_min",
+    ]
+    rows = []
+    for e in results.study.envs:
+        for v in results.variants:
+            g = results.groups[(v, e)]
+            if g.runs == 0:
+                rows.append([e, v.name, 0, math.nan, 0, 0, 0, math.nan, math.nan, math.nan])
+                continue
+            worst = g.column("fitness_min")  # (runs, generations)
+            below = worst < stand_still
+            ever = below.any(axis=1)
+            first = np.argmax(below, axis=1)[ever]
+            rows.append(
+                [
+                    e,
+                    v.name,
+                    g.runs,
+                    worst.shape[1],
+                    int(below[:, -1].sum()),
+                    int(ever.sum()),
+                    int((ever & ~below[:, -1]).sum()),
+                    float(np.median(first)) if len(first) else math.nan,
+                    float(np.median(below.mean(axis=1))),
+                    float(np.median(worst.min(axis=1))),
                 ]
             )
     return Table(columns, rows)

@@ -29,10 +29,12 @@ from .analysis import (
     cost_table,
     faults_table,
     fitness_table,
+    specialisation_table,
+    stand_still_fitness,
     tests_table,
 )
 from .runio import atomic_write
-from .sim import SimConfig, evaluate
+from .sim import SimConfig
 from .study import model
 from .study.model import Cell, Variant
 from .treatments import make_treatment
@@ -275,6 +277,51 @@ class Figures:
         self.save(fig, "champions")
         return "champions"
 
+    def specialisation(self) -> str:
+        """Every run's generational champion, worst and best environment, over the budget: when a run
+        forgets, and whether it stays that way (the medians of the fitness figure hide both)."""
+        r = self.results
+        envs, variants = r.study.envs, r.variants
+        fig, axes = self.plt.subplots(
+            len(envs),
+            len(variants),
+            figsize=(1.0 + 3.6 * len(variants), 0.6 + 3.4 * len(envs)),
+            squeeze=False,
+            sharey=True,
+        )
+        everything: list = [[self.stand_still]]
+        for i, e in enumerate(envs):
+            for j, v in enumerate(variants):
+                ax, g = axes[i, j], r.groups[(v, e)]
+                colour = r.colours[v]
+                for tab in g.tables:
+                    x = tab["evaluations"].astype(float)
+                    ax.plot(x, tab["fitness_max"], color=colour, lw=0.7, alpha=0.35, ls="--")
+                    specialist = tab["fitness_min"][-1] < self.stand_still
+                    ax.plot(x, tab["fitness_min"], color=colour, lw=1.4 if specialist else 0.8, alpha=0.9)
+                    everything += [tab["fitness_min"], tab["fitness_max"]]
+                if not g.runs:
+                    ax.text(0.5, 0.5, "no finished runs yet", transform=ax.transAxes, ha="center", color="0.4")
+                ax.axhline(self.stand_still, color="0.4", ls=":", lw=1)
+                ax.set_yscale("log")
+                ax.set_title(f"{v.label}, E = {e} (n={g.runs})", fontsize=9)
+                ax.grid(alpha=0.3, which="both")
+                if i == len(envs) - 1:
+                    ax.set_xlabel("evaluations (nominal simulations)")
+                if j == 0:
+                    ax.set_ylabel("champion's static fitness")
+        for ax in axes.flat:
+            self._limits(ax, everything, "specialisation figure")
+            break  # the y axis is shared
+        fig.suptitle(
+            "Every run's generational champion: worst environment (solid; thick if a specialist at "
+            "the end), best (dashed)",
+            fontsize=10,
+        )
+        fig.tight_layout()
+        self.save(fig, "specialisation")
+        return "specialisation"
+
 
 def _plain_log_ticks(ax) -> None:
     """Fitness often spans less than a decade, where a log axis gets one tick or none:
@@ -287,12 +334,6 @@ def _plain_log_ticks(ax) -> None:
         ax.yaxis.set_major_locator(MaxNLocator(7))
         ax.yaxis.set_minor_locator(NullLocator())
     ax.yaxis.set_major_formatter(plain)
-
-
-def stand_still_fitness(config: SimConfig, envs: int) -> float:
-    """Median over the environments of a robot with all weights 0: it holds its pose (paper: ~0.111)."""
-    zero = np.zeros((5, 8))
-    return float(np.median([evaluate(zero, env=e, config=config).fitness for e in range(envs)]))
 
 
 # ---------------------------------------------------------------- the report
@@ -310,9 +351,11 @@ def write_report(results: Results, out: Path, resamples: int = 10000, seed: int 
     out.mkdir(parents=True, exist_ok=True)
     # one stream per purpose, so adding a figure does not move the table's intervals
     table_rng, figure_rng = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
+    figures = Figures(results, out, figure_rng, resamples)
     tables = {
         "table": fitness_table(results, table_rng, resamples),
         "tests": tests_table(results),
+        "specialisation": specialisation_table(results, figures.stand_still),
         "faults": faults_table(results),
     }
     cost, cost_summary = cost_table(results)
@@ -320,8 +363,13 @@ def write_report(results: Results, out: Path, resamples: int = 10000, seed: int 
     for name, t in tables.items():
         atomic_write(out / f"{name}.csv", t.csv())
         atomic_write(out / f"{name}.md", t.markdown().encode())
-    figures = Figures(results, out, figure_rng, resamples)
-    drawn = [figures.fitness(), figures.compression(), figures.dc_vs_reverse(), figures.champions()]
+    drawn = [
+        figures.fitness(),
+        figures.specialisation(),
+        figures.compression(),
+        figures.dc_vs_reverse(),
+        figures.champions(),
+    ]
     text = report_markdown(
         results, tables, cost_summary, [d for d in drawn if d], figures, resamples, seed, figures.best_runs()
     )
@@ -384,6 +432,19 @@ def report_markdown(
     ]
     lines += [_tests_text(tables["tests"], labels), ""]
     lines += [
+        "## When champions forget",
+        "",
+        "A generational champion is a *specialist* when its worst-environment static fitness is below "
+        f"standing still ({drawn.stand_still:.4f}): it does worse in some world than not moving at all. Per "
+        "treatment: runs whose champion is one at the end, runs whose champion ever was one, runs that were "
+        "and are no longer (`recovered`), the median first generation of those that were (the treatment's "
+        "own generations), the median share of a run's generations spent as one, and the median lowest "
+        "worst-environment fitness a champion reached. See the `specialisation` figure for every run.",
+        "",
+        tables["specialisation"].markdown(),
+        "",
+    ]
+    lines += [
         "## Faults",
         "",
         "Simulations the core stopped because a body left the arena or went "
@@ -400,6 +461,8 @@ def report_markdown(
         "to each We; reverse DC: each Be to T), mean over runs with a 95% band.",
         "dc-vs-reverse-dc": "DC against reverse DC at E = 2: median min fitness with 95% bands.",
         "champions": "Run champions' static fitness in each environment, log scale; points are runs.",
+        "specialisation": "Every run's generational champion over the budget: worst environment solid (thick "
+        "for a run that ends as a specialist), best environment dashed; dotted: standing still.",
     }
     for name in figures:
         lines += [f"![{name}]({name}.png)", "", captions[name] + f" ([SVG]({name}.svg))", ""]
@@ -527,9 +590,14 @@ def compare(study_dirs: Sequence, out, resamples: int = 10000, seed: int = 0) ->
     out.mkdir(parents=True, exist_ok=True)
     table_rng, figure_rng = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
     combined: dict[str, Table] = {}
+    stand_still = {r.study_dir.name: stand_still_fitness(r.study.sim, max(r.study.envs)) for r in studies}
     for r in studies:
         label = [r.study_dir.name, r.study.describe()]
-        for name, t in (("table", fitness_table(r, table_rng, resamples)), ("tests", tests_table(r))):
+        for name, t in (
+            ("table", fitness_table(r, table_rng, resamples)),
+            ("tests", tests_table(r)),
+            ("specialisation", specialisation_table(r, stand_still[r.study_dir.name])),
+        ):
             c = combined.setdefault(name, Table(["study", "settings"] + t.columns, []))
             c.rows += [label + row for row in t.rows]
     for name, t in combined.items():
@@ -550,6 +618,7 @@ def compare(study_dirs: Sequence, out, resamples: int = 10000, seed: int = 0) ->
         labels = {v.name: v.label for v in r.variants}
         rows = [row[2:] for row in combined["table"].rows if row[0] == r.study_dir.name]
         tests = [row[2:] for row in combined["tests"].rows if row[0] == r.study_dir.name]
+        forgetting = [row[2:] for row in combined["specialisation"].rows if row[0] == r.study_dir.name]
         finished, total = r.states["finished"], sum(r.states.values())
         lines += [
             f"## `{r.study_dir.name}`: {r.study.describe()}",
@@ -559,6 +628,11 @@ def compare(study_dirs: Sequence, out, resamples: int = 10000, seed: int = 0) ->
             _paper_table(Table(combined["table"].columns[2:], rows), labels),
             "",
             _tests_text(Table(combined["tests"].columns[2:], tests), labels),
+            "",
+            f"Specialists (worst environment below standing still, {stand_still[r.study_dir.name]:.4f}) among "
+            "the generational champions:",
+            "",
+            Table(combined["specialisation"].columns[2:], forgetting).markdown(),
             "",
         ]
     lines += [

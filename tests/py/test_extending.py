@@ -299,6 +299,8 @@ def test_compare_puts_studies_side_by_side_labelled_and_refuses_other_e(tmp_path
     assert settings["small"].startswith("P=4, G=6") and settings["large"].startswith("P=6, G=6")
     assert "touch=signed" in settings["prose"] and "joint_range=1.571" in settings["prose"]
     assert {r["study"] for r in rows(out / "tests.csv")} == set(grids)
+    forgetting = rows(out / "specialisation.csv")
+    assert [(r["study"], r["treatment"]) for r in forgetting] == [(n, t) for n in grids for t in ("dc", "control")]
     assert (out / "champions-by-study.png").stat().st_size > 0
     assert "touch=signed" in (out / "report.md").read_text()
     other = Study(("dc", "control"), (1,), (0, 1), population=4, generations=6, sim=short_sim)

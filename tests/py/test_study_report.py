@@ -191,8 +191,14 @@ def test_analyze_a_real_study_end_to_end_and_deterministically(tiny_study_every_
     assert "report in" in capsys.readouterr().out
     out = real_study / "report"
     names = sorted(p.name for p in out.iterdir())
-    expected = [f"{n}.{x}" for n in ("champions", "compression", "dc-vs-reverse-dc", "fitness") for x in ("png", "svg")]
-    expected += [f"{n}.{x}" for n in ("cost", "faults", "table", "tests") for x in ("csv", "md")] + ["report.md"]
+    expected = [
+        f"{n}.{x}"
+        for n in ("champions", "compression", "dc-vs-reverse-dc", "fitness", "specialisation")
+        for x in ("png", "svg")
+    ]
+    expected += [f"{n}.{x}" for n in ("cost", "faults", "specialisation", "table", "tests") for x in ("csv", "md")] + [
+        "report.md"
+    ]
     expected += [f"best-{t}-E2.{x}" for t in ("dc", "reverse-dc", "control", "random") for x in ("png", "svg")]
     assert names == sorted(expected)
     table = rows(out / "table.csv")
@@ -239,3 +245,35 @@ def test_analysis_of_an_unfinished_study_says_so(tiny_study_every_treatment, tmp
         "control": "2",
         "random": "2",
     }
+
+
+def test_specialisation_table_counts_when_and_how_long_champions_forget(tmp_path):
+    from devcomp.analysis import specialisation_table
+
+    r = synthetic(tmp_path)
+    control = r.groups[(study.Variant("control"), 2)]
+    # worst environment over 20 generations; stand still at 0.1
+    control.tables[0]["fitness_min"] = 0.12  # never a specialist
+    control.tables[1]["fitness_min"] = np.r_[np.full(5, 0.12), np.full(15, 0.08)]  # from 5 on, to the end
+    control.tables[2]["fitness_min"] = np.r_[np.full(10, 0.09), np.full(10, 0.11)]  # 0-9, then recovered
+    control.tables[3]["fitness_min"] = np.r_[np.full(19, 0.11), [0.05]]  # only the last generation
+    control.tables[4]["fitness_min"] = 0.2
+    t = specialisation_table(r, stand_still=0.1)
+    row = dict(zip(t.columns, next(x for x in t.rows if x[1] == "control")))
+    assert (row["runs"], row["generations"]) == (5, 20)
+    assert (row["specialists_at_end"], row["ever_specialists"], row["recovered"]) == (2, 3, 1)
+    assert row["median_first_generation"] == 5  # of 5, 0 and 19
+    assert row["median_share_of_run"] == pytest.approx(1 / 20)  # median of 0, 15, 10, 1 and 0 generations
+    assert row["median_lowest_min"] == pytest.approx(0.09)  # of 0.12, 0.08, 0.09, 0.05, 0.2
+    # every synthetic DC run is above 0.1 in its last generation but starts at half of it
+    dc = dict(zip(t.columns, next(x for x in t.rows if x[1] == "dc")))
+    assert (dc["generations"], dc["specialists_at_end"], dc["ever_specialists"]) == (10, 0, 5)
+    assert dc["recovered"] == 5 and dc["median_first_generation"] == 0
+
+
+def test_report_has_the_specialisation_table_and_figure(tmp_path):
+    out = report.write_report(synthetic(tmp_path), tmp_path / "report", resamples=500)
+    assert "## When champions forget" in (out / "report.md").read_text()
+    assert "![specialisation](specialisation.png)" in (out / "report.md").read_text()
+    assert rows(out / "specialisation.csv")[0]["treatment"] == "dc"
+    assert "control, E = 2 (n=5)" in svg_text(out / "specialisation.svg")

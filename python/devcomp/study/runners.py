@@ -27,7 +27,20 @@ from .. import cluster, evolution, runio
 from ..runio import RunDirError
 from ..sim import default_threads
 from ..treatments import make_treatment
-from .model import LOCK, LOG, RUNS, STUDY_FILE, Cell, RunStatus, Study, cell_cost, load_study, run_dir, run_order, run_status
+from .model import (
+    LOCK,
+    LOG,
+    RUNS,
+    STUDY_FILE,
+    Cell,
+    RunStatus,
+    Study,
+    cell_cost,
+    load_study,
+    run_dir,
+    run_order,
+    run_status,
+)
 
 _stopping = False  # set once this process was told to stop
 
