@@ -46,6 +46,16 @@ PAPER_MAX = {("dc", 2): (0.19, 0.202)}
 PAPER_CLAIM = "DC beats control and random on the run champions' minimum fitness, P < 0.0001 (E = 2, Bonferroni)"
 
 
+def paper_shift(envs: int) -> float:
+    """The paper's DC-over-control effect on minimum fitness at E, in pooled standard deviations (taking
+    its +/- as one): 1.03 at E = 2. What a test here should be able to see."""
+    (dc, dc_sd), (control, control_sd) = PAPER_MIN[("dc", envs)], PAPER_MIN[("control", envs)]
+    return (dc - control) / math.sqrt((dc_sd**2 + control_sd**2) / 2)
+
+
+POWER_TRIALS = 2000
+
+
 # ---------------------------------------------------------------- what a study holds
 
 
@@ -258,7 +268,8 @@ def _std(x: np.ndarray) -> float:
 
 def tests_table(results: Results) -> Table:
     """Mann-Whitney U on the run champions' minimum fitness, every pair of treatments at each E,
-    Bonferroni over the pairs at that E."""
+    Bonferroni over the pairs at that E, and each test's power to see an effect as large as the
+    paper's DC over control (`paper_shift`) at its sample sizes and corrected level."""
     columns = [
         "E",
         "a",
@@ -273,12 +284,18 @@ def tests_table(results: Results) -> Table:
         "pairs",
         "common_language",
         "rank_biserial",
+        "power_at_paper_effect",
     ]
     rows = []
     for e in results.study.envs:
         samples = {v.name: results.groups[(v, e)].min_fitness for v in results.variants}
         comparisons = stats.pairwise(samples, list(samples))
+        shift = paper_shift(e) if ("dc", e) in PAPER_MIN else math.nan
         for c in comparisons:
+            # the same stream for every row, so a row's power depends only on its n and family
+            power = stats.power(
+                shift, min(c.n_a, c.n_b), 0.05 / len(comparisons), np.random.default_rng(0), POWER_TRIALS
+            )
             rows.append(
                 [
                     e,
@@ -294,6 +311,7 @@ def tests_table(results: Results) -> Table:
                     len(comparisons),
                     c.common_language,
                     c.rank_biserial,
+                    power if not math.isnan(shift) else math.nan,
                 ]
             )
     return Table(columns, rows)

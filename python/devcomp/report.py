@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import replay, stats, viz
+from . import analysis, replay, stats, viz
 from .analysis import (
     PAPER_CLAIM,
     PAPER_MAX,
@@ -24,6 +24,7 @@ from .analysis import (
     Results,
     Table,
     _missing,
+    _number,
     _p,
     collect,
     cost_table,
@@ -427,7 +428,10 @@ def report_markdown(
         "",
         "Two-sided, every pair of treatments at each E, Bonferroni-corrected over the pairs at that E. "
         "Common-language effect size CL = U / (n_a n_b), the chance that a run of `a` beats one of `b` "
-        f"(ties count half); rank-biserial r = 2 CL - 1. The paper: {PAPER_CLAIM}.",
+        f"(ties count half); rank-biserial r = 2 CL - 1. The paper: {PAPER_CLAIM}. `power`: the chance "
+        "that the test, at its sample sizes and Bonferroni level, finds an effect as large as the paper's DC "
+        "over control (normal samples shifted by the paper's difference over its pooled spread, 1.03 at "
+        f"E = 2; {analysis.POWER_TRIALS} Monte-Carlo trials): below 0.8, a non-significant result says little.",
         "",
     ]
     lines += [_tests_text(tables["tests"], labels), ""]
@@ -558,14 +562,15 @@ def _tests_text(t: Table, labels: dict[str, str]) -> str:
         return "(No test: fewer than two treatments with at least two finished runs.)"
     i = {c: k for k, c in enumerate(t.columns)}
     rows = [
-        "| E | a vs b | n | median min a, b | U | p | p Bonferroni | CL | r |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| E | a vs b | n | median min a, b | U | p | p Bonferroni | CL | r | power |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in t.rows:
         rows.append(
             f"| {r[i['E']]} | {labels[r[i['a']]]} vs {labels[r[i['b']]]} | {r[i['n_a']]}, {r[i['n_b']]} | "
             f"{r[i['median_min_a']]:.4f}, {r[i['median_min_b']]:.4f} | {r[i['U']]:g} | {_p(r[i['p']])} | "
-            f"{_p(r[i['p_bonferroni']])} | {r[i['common_language']]:.2f} | {r[i['rank_biserial']]:+.2f} |"
+            f"{_p(r[i['p_bonferroni']])} | {r[i['common_language']]:.2f} | {r[i['rank_biserial']]:+.2f} | "
+            f"{'-' if _missing(r[i['power_at_paper_effect']]) else _number(r[i['power_at_paper_effect']], 2)} |"
         )
     return "\n".join(rows)
 

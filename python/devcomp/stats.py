@@ -1,4 +1,5 @@
-"""The statistics of a study: medians with bootstrap intervals, Mann-Whitney U, robust axis limits.
+"""The statistics of a study: medians with bootstrap intervals, Mann-Whitney U and its power, robust
+axis limits.
 
 Fitness is heavy tailed (1/d^2 is unbounded), so everything here is built on
 medians and ranks; means appear only where the paper used them (compression).
@@ -146,6 +147,33 @@ def pairwise(samples: Mapping[str, ArrayLike], order: Sequence[str]) -> list[Com
             )
         )
     return out
+
+
+def power(shift: float, n: int, alpha: float, rng: np.random.Generator, trials: int = 2000) -> float:
+    """Monte-Carlo power of the two-sided Mann-Whitney U test at level `alpha` with `n` runs per side,
+    when one side is the other shifted by `shift` standard deviations (normal samples)."""
+    if n < 2:
+        return 0.0
+    x = rng.standard_normal((trials, n))
+    y = rng.standard_normal((trials, n)) + shift
+    p = _scipy.mannwhitneyu(x, y, alternative="two-sided", axis=1).pvalue
+    return float(np.mean(p < alpha))
+
+
+def runs_for_power(
+    shift: float, alpha: float, rng: np.random.Generator, target: float = 0.8, largest: int = 200
+) -> int:
+    """The fewest runs per side that give `target` power (see `power`); `largest` + 1 if none up to it."""
+    for n in range(2, largest + 1):
+        if power(shift, n, alpha, rng) >= target:
+            return n
+    return largest + 1
+
+
+def normal_shift(common_language: float) -> float:
+    """The normal shift, in standard deviations, whose common-language effect size is `common_language`
+    (CL = Phi(d / sqrt 2))."""
+    return float(np.sqrt(2) * _scipy.norm.ppf(common_language))
 
 
 class Limits(NamedTuple):

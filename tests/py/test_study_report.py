@@ -277,3 +277,27 @@ def test_report_has_the_specialisation_table_and_figure(tmp_path):
     assert "![specialisation](specialisation.png)" in (out / "report.md").read_text()
     assert rows(out / "specialisation.csv")[0]["treatment"] == "dc"
     assert "control, E = 2 (n=5)" in svg_text(out / "specialisation.svg")
+
+
+def test_each_test_says_its_power_to_see_the_papers_effect(tmp_path):
+    from devcomp import analysis, stats
+
+    out = report.write_report(synthetic(tmp_path), tmp_path / "report", resamples=200)
+    tests = rows(out / "tests.csv")
+    # 5 runs a side, Bonferroni over 3 pairs, the paper's 1.03 standard deviations
+    assert analysis.paper_shift(2) == pytest.approx((0.1103 - 0.0781) / np.sqrt((0.024**2 + 0.0372**2) / 2))
+    expected = stats.power(analysis.paper_shift(2), 5, 0.05 / 3, np.random.default_rng(0), analysis.POWER_TRIALS)
+    assert {float(r["power_at_paper_effect"]) for r in tests} == {expected}
+    assert 0.05 < expected < 0.3  # far from the 0.8 a test should have
+
+
+def test_power_of_mann_whitney():
+    from devcomp import stats
+
+    rng = np.random.default_rng(1)
+    assert stats.power(0.0, 20, 0.05, rng) < 0.08  # no effect: about alpha, never much more
+    assert stats.power(3.0, 10, 0.05, rng) > 0.99
+    assert stats.power(1.0, 10, 0.05, rng) < stats.power(1.0, 30, 0.05, rng)
+    n = stats.runs_for_power(1.0, 0.05, np.random.default_rng(2))
+    assert 15 <= n <= 20  # t-test theory gives 17 for d = 1; Mann-Whitney needs about 5% more
+    assert stats.normal_shift(0.5) == 0 and stats.normal_shift(0.76) == pytest.approx(1.0, abs=0.02)
