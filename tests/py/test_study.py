@@ -271,3 +271,29 @@ def test_ctrl_c_of_a_dask_local_study_shuts_its_cluster_down_quietly(tmp_path):
     assert "interrupted: every run keeps its last checkpoint" in output
     # only our own lines: no "Worker process still alive... killing", no cancelled-task warnings
     assert "distributed" not in output and "WARNING" not in output and "Traceback" not in output, output
+
+
+def test_adopt_copies_finished_runs_of_the_same_cells_and_runs_only_the_rest(tiny_study, tmp_path, tree):
+    s, source = tiny_study
+    bigger = Study(("dc", "control"), (2,), (0, 1, 2, 3), population=4, generations=6, sim=s.sim)
+    out = tmp_path / "bigger"
+    summary = run_study(bigger, out, workers=2, adopt_from=(source,))
+    actions = {r["run"]: r["action"] for r in summary.done}
+    assert [n for n, a in actions.items() if a == "adopted"] == [c.name for c in s.cells()]
+    assert {actions["dc-E2-seed3"], actions["control-E2-seed3"]} == {"started"}
+    for cell in s.cells():
+        assert tree(study.run_dir(out, cell)) == tree(study.run_dir(source, cell))
+    log = study.read_log(out)
+    assert {r["run"] for r in log if r.get("adopted_from") == str(source)} == {c.name for c in s.cells()}
+    assert not list((out / study.RUNS).glob("*.adopting"))
+
+
+def test_adopt_leaves_runs_of_other_settings_and_refuses_bad_sources(tiny_study, tmp_path):
+    s, source = tiny_study
+    other = Study(("dc",), (2,), (0,), population=5, generations=6, sim=s.sim)  # another P
+    study.prepare(other, tmp_path / "other")
+    assert study.adopt(other, tmp_path / "other", [source]) == []
+    with pytest.raises(ValueError, match="itself"):
+        study.adopt(other, tmp_path / "other", [tmp_path / "other"])
+    with pytest.raises(runio.RunDirError, match="nowhere"):
+        study.adopt(other, tmp_path / "other", [tmp_path / "nowhere"])

@@ -35,7 +35,7 @@ from .model import (
     run_order,
     run_status,
 )
-from .runners import Summary, interrupt_on_signals, prepare, run_one, run_study
+from .runners import Summary, adopt, interrupt_on_signals, prepare, run_one, run_study
 
 __all__ = [
     "LOCK",
@@ -52,6 +52,7 @@ __all__ = [
     "StudyPreset",
     "Summary",
     "Variant",
+    "adopt",
     "build_parser",
     "cell_cost",
     "expected_share",

@@ -102,6 +102,14 @@ def build_parser() -> argparse.ArgumentParser:
     add_schedule_arguments(r)
     r.add_argument("--out", type=directory, required=True, metavar="STUDY_DIR")
     r.add_argument(
+        "--adopt-from",
+        nargs="+",
+        type=directory,
+        metavar="STUDY_DIR",
+        help="copy in the finished runs of these studies that are cells of this one (same treatment, E, "
+        "seed, methods, P, G, simulator), instead of running them again",
+    )
+    r.add_argument(
         "--workers",
         type=_integer(1),
         metavar="N",
@@ -222,6 +230,7 @@ def main(argv=None) -> int:
             dask=dask,
             checkpoint_every=args.checkpoint_every,
             progress=mode,
+            adopt_from=tuple(args.adopt_from or ()),
         )
     except OSError as exc:
         print(f"{PROG}: error: {runio.describe_os_error(exc)}", file=sys.stderr)
@@ -229,11 +238,12 @@ def main(argv=None) -> int:
     except (RunDirError, ValueError, cluster.ClusterError) as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2
-    actions = ("skipped", "started", "resumed", "repaired")
+    actions = ("skipped", "adopted", "started", "resumed", "repaired")
     counts = {a: sum(r["action"] == a for r in summary.done) for a in actions}
     print(
         f"runs: {counts['started']} started, {counts['resumed']} resumed, "
         + (f"{counts['repaired']} repaired, " if counts["repaired"] else "")
+        + (f"{counts['adopted']} adopted, " if counts["adopted"] else "")
         + f"{counts['skipped']} already finished, {len(summary.failed)} failed",
         flush=True,
     )

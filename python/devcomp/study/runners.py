@@ -14,6 +14,7 @@ import json
 import logging
 import multiprocessing
 import os
+import shutil
 import signal
 import socket
 import sys
@@ -27,6 +28,7 @@ from .. import cluster, evolution, runio
 from ..runio import RunDirError
 from ..sim import default_threads
 from ..treatments import make_treatment
+from . import model
 from .model import (
     LOCK,
     LOG,
@@ -201,6 +203,7 @@ def run_study(
     dask: str | cluster.JobQueue | None = None,
     checkpoint_every: int | None = None,
     progress: str | None = None,
+    adopt_from: tuple = (),
 ) -> Summary:
     """Run every unfinished cell of `study` into `study_dir`, in `run_order`.
 
@@ -210,6 +213,8 @@ def run_study(
     LocalCluster of `workers` single-threaded processes, or a `cluster.JobQueue`
     (Slurm, PBS); see devcomp.cluster.connect. `progress`: None, "bar", "log".
     `checkpoint_every`: default, 10 for a new run and what a resumed run was started with.
+    `adopt_from`: other study directories whose finished runs of the same cells are copied in
+    first (see `adopt`) rather than run again.
     """
     study_dir = Path(study_dir)
     for v in study.variants():
@@ -224,11 +229,12 @@ def run_study(
     lock = _Lock(study_dir)
     try:
         prepare(study, study_dir)
+        adopted = adopt(study, study_dir, adopt_from)
         statuses = {c: _status_or_retry(study, study_dir, c) for c in study.cells()}
         todo = run_order(study, statuses)
         finished = [c for c in study.cells() if statuses[c].state == "finished"]
         monitor = _Monitor(study, study_dir, statuses, progress)
-        done = [{"run": c.name, "action": "skipped"} for c in finished]
+        done = [{"run": c.name, "action": "adopted" if c in adopted else "skipped"} for c in finished]
         failed: dict[str, str] = {}
         if not todo:
             monitor.close()
@@ -274,6 +280,37 @@ def run_study(
         return Summary(done, failed, interrupted)
     finally:
         lock.release()
+
+
+def adopt(study: Study, study_dir: Path, sources) -> list[Cell]:
+    """Copy into `study_dir` every finished run of another study that is one of this study's cells
+    and not started here: the same treatment, E, seed, methods, P, G and simulator (checked from its
+    config.json, as a resume would), hence the same bytes as running it again. Its log lines come
+    along, marked `adopted_from`, so the cost tables still count what it took. Call under the lock."""
+    adopted = []
+    for source in map(Path, sources):
+        if source.resolve() == Path(study_dir).resolve():
+            raise ValueError(f"{source}: a study cannot adopt runs from itself")
+        load_study(source)  # a study directory, or a RunDirError naming it
+        records = model.read_log(source)
+        for cell in study.cells():
+            if cell in adopted or run_status(study, study_dir, cell).state != "new":
+                continue
+            try:
+                if run_status(study, source, cell).state != "finished":
+                    continue
+            except RunDirError:
+                continue  # another setting there (or damaged): not the same run
+            target = run_dir(study_dir, cell)
+            staging = target.with_name(target.name + ".adopting")
+            shutil.rmtree(staging, ignore_errors=True)
+            shutil.copytree(run_dir(source, cell), staging)
+            os.replace(staging, target)  # a run directory appears whole or not at all
+            for r in records:
+                if r.get("run") == cell.name:
+                    _append_log(Path(study_dir), {**r, "adopted_from": str(source)})
+            adopted.append(cell)
+    return adopted
 
 
 def _status_or_retry(study: Study, study_dir: Path, cell: Cell) -> RunStatus:
