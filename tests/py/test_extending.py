@@ -277,6 +277,10 @@ def test_presets_are_what_their_names_say():
     assert devcomp.SimConfig(**p.sim) == devcomp.SimConfig(touch="signed", joint_range=np.pi / 2)
     p = PRESETS["pop20-g1500"]
     assert (p.population, p.generations, p.seeds, set(p.treatments)) == (20, 1500, 5, {"dc", "control"})
+    p = PRESETS["pop20-g120"]
+    assert (p.population, p.generations, p.seeds, set(p.treatments)) == (20, 120, 10, {"dc", "control", "random"})
+    repro = PRESETS["repro-e2"]  # the same cells, so its runs can be adopted
+    assert (repro.population, repro.generations, repro.seeds, repro.sim) == (20, 120, 10, p.sim)
     p = PRESETS["selection-e2"]
     assert set(p.selections) == {"truncation", "worst-env", "lexicase", "afpo"} and p.seeds >= 5
     assert "dc-base-mutation" in PRESETS["base-mutation"].treatments

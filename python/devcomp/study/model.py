@@ -83,6 +83,14 @@ PRESETS = {
         sim=PROSE_SIM,
         description="pop200-g150 with the paper's prose simulator (signed touch, +/-90 deg)",
     ),
+    "pop20-g120": StudyPreset(
+        ("dc", "control", "random"),
+        (2,),
+        10,
+        20,
+        120,
+        description="the small corner: repro-e2 without reverse DC (adopt its runs, or selection-e2's)",
+    ),
     "pop20-g1500": StudyPreset(
         ("dc", "control"), (2,), 5, 20, 1500, description="a small population with the published generations"
     ),
