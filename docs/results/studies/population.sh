@@ -8,8 +8,9 @@
 # PYTHON: the interpreter with devcomp installed (default: python). Use a frozen copy of the
 # code (a git worktree with its own .venv) if you edit the package while this runs.
 set -euo pipefail
-cd "$(dirname "$0")"
 PYTHON=${PYTHON:-python}
+[[ $PYTHON == */* ]] && PYTHON=$(realpath "$PYTHON")  # a path, relative to where it was started
+cd "$(dirname "$0")"
 run() {  # run NAME [study run flags...]
   local name=$1
   shift
