@@ -135,6 +135,13 @@ def test_a_killed_study_finishes_on_rerun_without_redoing_finished_runs(tmp_path
     for name in finished:
         assert stamps(out / "runs" / name) == before[name], name
     assert len(finished_runs(out)) == 6
+    if how == "SIGTERM":
+        # an interrupted attempt logs its work, so the log accounts for every simulation kept
+        log = study.read_log(out)
+        assert any(r["action"] == "interrupted" for r in log)
+        for name in finished_runs(out):
+            final = int(evolution.load_table(out / "runs" / name)["simulations"][-1])
+            assert sum(r["simulations"] for r in log if r["run"] == name) == final, name
 
     clean = tmp_path / "clean"
     assert subprocess.run(cli_study(clean), capture_output=True, timeout=120).returncode == 0

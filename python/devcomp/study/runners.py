@@ -79,8 +79,42 @@ def run_one(study_dict: dict, study_dir: str, cell: tuple, threads: int, checkpo
         return {**record, "action": "skipped", "seconds": 0.0, "simulations": 0}
     before = int(evolution.load_table(d)["simulations"][-1]) if status.completed else 0
     started = time.monotonic()
+    try:
+        result = _run_or_resume(study, d, cell, status, threads, checkpoint_every)
+    except KeyboardInterrupt:
+        # the engine saved its last generation: log what this attempt cost, so a study's measured
+        # core-hours count work done across interruptions too (the study process may be gone)
+        try:
+            done = int(evolution.load_table(d)["simulations"][-1]) if (d / runio.TABLE).exists() else 0
+        except RunDirError:
+            done = 0  # unreadable: the next study run repairs it; the interrupt is what matters
+        if done > before:
+            _append_log(
+                Path(study_dir),
+                {
+                    **record,
+                    "action": "interrupted",
+                    "seconds": time.monotonic() - started,
+                    "simulations": done - before,
+                    "finished_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+                },
+            )
+        raise
+    seconds = time.monotonic() - started
+    action = "started" if status.state == "new" else ("repaired" if damage else "resumed")
+    return {
+        **record,
+        "action": action,
+        "seconds": seconds,
+        "simulations": int(result.table["simulations"][-1]) - before,
+        "evaluations": int(result.table["evaluations"][-1]),
+        "champion_min_fitness": result.champion.min_fitness,
+    }
+
+
+def _run_or_resume(study: Study, d: Path, cell: Cell, status: RunStatus, threads: int, checkpoint_every):
     if status.state == "new":
-        result = evolution.run(
+        return evolution.run(
             cell.treatment,
             cell.envs,
             cell.seed,
@@ -94,18 +128,7 @@ def run_one(study_dict: dict, study_dir: str, cell: tuple, threads: int, checkpo
             selection=cell.variant.selection_name,
             mutation=cell.variant.mutation_name,
         )
-    else:
-        result = evolution.resume(d, threads=threads, checkpoint_every=checkpoint_every)
-    seconds = time.monotonic() - started
-    action = "started" if status.state == "new" else ("repaired" if damage else "resumed")
-    return {
-        **record,
-        "action": action,
-        "seconds": seconds,
-        "simulations": int(result.table["simulations"][-1]) - before,
-        "evaluations": int(result.table["evaluations"][-1]),
-        "champion_min_fitness": result.champion.min_fitness,
-    }
+    return evolution.resume(d, threads=threads, checkpoint_every=checkpoint_every)
 
 
 # ---------------------------------------------------------------- running a study
