@@ -5,12 +5,13 @@
 #
 #   nohup bash docs/results/studies/population.sh >> docs/results/studies/population.log 2>&1 &
 #
-# PYTHON: the interpreter with devcomp installed (default: python). Use a frozen copy of the
-# code (a git worktree with its own .venv) if you edit the package while this runs.
+# PYTHON: the interpreter with devcomp installed (default: python). STUDIES: where the study
+# directories are (default: this script's folder). If you edit the package while this runs, run a
+# frozen copy (a git worktree with its own .venv) with STUDIES pointing back here.
 set -euo pipefail
 PYTHON=${PYTHON:-python}
 [[ $PYTHON == */* ]] && PYTHON=$(realpath "$PYTHON")  # a path, relative to where it was started
-cd "$(dirname "$0")"
+cd "${STUDIES:-$(dirname "$0")}"
 run() {  # run NAME [study run flags...]
   local name=$1
   shift
