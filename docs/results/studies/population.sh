@@ -10,7 +10,7 @@
 # frozen copy (a git worktree with its own .venv) with STUDIES pointing back here.
 set -euo pipefail
 PYTHON=${PYTHON:-python}
-[[ $PYTHON == */* ]] && PYTHON=$(realpath "$PYTHON")  # a path, relative to where it was started
+[[ $PYTHON == */* ]] && PYTHON=$(realpath -s "$PYTHON")  # a path, relative to where it was started
 cd "${STUDIES:-$(dirname "$0")}"
 run() {  # run NAME [study run flags...]
   local name=$1
