@@ -295,11 +295,29 @@ def test_adopt_copies_finished_runs_of_the_same_cells_and_runs_only_the_rest(tin
     assert not list((out / study.RUNS).glob("*.adopting"))
 
 
-def test_adopt_leaves_runs_of_other_settings_and_refuses_bad_sources(tiny_study, tmp_path):
+def test_adopted_shorter_runs_are_extended_to_the_bytes_of_a_longer_study(tiny_study, tmp_path, tree):
+    s, source = tiny_study
+    longer = Study(s.treatments, s.envs, s.seeds, population=4, generations=12, sim=s.sim)
+    summary = run_study(longer, tmp_path / "extended", workers=2, adopt_from=(source,))
+    actions = [(r["run"], r["action"]) for r in summary.done]
+    # adopted at G = 6, then extended
+    assert sorted(actions) == sorted([(c.name, a) for c in s.cells() for a in ("adopted", "resumed")])
+    resumed = [r for r in summary.done if r["action"] == "resumed"]
+    assert {r["from_generation"] for r in resumed} == {3, 6}  # DC runs G / 2 generations
+    run_study(longer, tmp_path / "fresh", workers=2)
+    assert tree(tmp_path / "extended" / "runs") == tree(tmp_path / "fresh" / "runs")
+    # the other way round a run would have to shrink: nothing to adopt, and said so
+    shorter = Study(s.treatments, s.envs, s.seeds, population=4, generations=3, sim=s.sim)
+    with pytest.raises(runio.RunDirError, match="generations 6 there, 3 here"):
+        run_study(shorter, tmp_path / "shorter", adopt_from=(source,))
+
+
+def test_adopt_refuses_studies_of_other_settings_and_bad_sources(tiny_study, tmp_path):
     s, source = tiny_study
     other = Study(("dc",), (2,), (0,), population=5, generations=6, sim=s.sim)  # another P
     study.prepare(other, tmp_path / "other")
-    assert study.adopt(other, tmp_path / "other", [source]) == []
+    with pytest.raises(runio.RunDirError, match="not this study's .population 4 there, 5 here"):
+        study.adopt(other, tmp_path / "other", [source])
     with pytest.raises(ValueError, match="itself"):
         study.adopt(other, tmp_path / "other", [tmp_path / "other"])
     with pytest.raises(runio.RunDirError, match="nowhere"):

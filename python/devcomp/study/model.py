@@ -405,8 +405,11 @@ def run_status(study: Study, study_dir, cell: Cell) -> RunStatus:
         **study.settings(),
     }
     ours["sim"] = treatments.make_treatment(cell.treatment, cell.envs).configure(study.sim).to_dict()
-    if theirs != ours:
-        diff = "; ".join(f"{k} {theirs[k]!r}, the study's {ours[k]!r}" for k in ours if theirs[k] != ours[k])
+    # a shorter run of the same cell (adopted from a study of smaller G) is one this study extends:
+    # the engine's extension is byte-identical to having run the longer budget from the start
+    differ = [k for k in ours if theirs[k] != ours[k] and not (k == "generations" and theirs[k] < ours[k])]
+    if differ:
+        diff = "; ".join(f"{k} {theirs[k]!r}, the study's {ours[k]!r}" for k in differ)
         raise RunDirError(f"{d}: a run of other settings ({diff})")
     if not (d / runio.TABLE).exists():
         return RunStatus("partial", 0, target)

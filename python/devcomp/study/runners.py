@@ -128,7 +128,7 @@ def _run_or_resume(study: Study, d: Path, cell: Cell, status: RunStatus, threads
             selection=cell.variant.selection_name,
             mutation=cell.variant.mutation_name,
         )
-    return evolution.resume(d, threads=threads, checkpoint_every=checkpoint_every)
+    return evolution.resume(d, generations=study.generations, threads=threads, checkpoint_every=checkpoint_every)
 
 
 # ---------------------------------------------------------------- running a study
@@ -257,7 +257,9 @@ def run_study(
         todo = run_order(study, statuses)
         finished = [c for c in study.cells() if statuses[c].state == "finished"]
         monitor = _Monitor(study, study_dir, statuses, progress)
-        done = [{"run": c.name, "action": "adopted" if c in adopted else "skipped"} for c in finished]
+        # an adopted run is listed as such; a shorter one is then also resumed to this study's G
+        done = [{"run": c.name, "action": "adopted"} for c in adopted]
+        done += [{"run": c.name, "action": "skipped"} for c in finished if c not in adopted]
         failed: dict[str, str] = {}
         if not todo:
             monitor.close()
@@ -307,23 +309,36 @@ def run_study(
 
 def adopt(study: Study, study_dir: Path, sources) -> list[Cell]:
     """Copy into `study_dir` every finished run of another study that is one of this study's cells
-    and not started here: the same treatment, E, seed, methods, P, G and simulator (checked from its
-    config.json, as a resume would), hence the same bytes as running it again. Its log lines come
-    along, marked `adopted_from`, so the cost tables still count what it took. Call under the lock."""
+    and not started here: the same treatment, E, seed, methods, P and simulator, and a budget G up
+    to this study's (a shorter run is then extended: the same bytes as running the longer budget
+    from the start, as `evolution.resume` guarantees). Its log lines come along, marked
+    `adopted_from`, so the cost tables still count what it took. Call under the lock."""
     adopted = []
     for source in map(Path, sources):
         if source.resolve() == Path(study_dir).resolve():
             raise ValueError(f"{source}: a study cannot adopt runs from itself")
-        load_study(source)  # a study directory, or a RunDirError naming it
+        theirs = load_study(source)  # a study directory, or a RunDirError naming it
+        ours = study.settings()
+        differ = [
+            k
+            for k in ours
+            if theirs.settings()[k] != ours[k] and not (k == "generations" and theirs.generations < study.generations)
+        ]
+        if differ:
+            raise RunDirError(
+                f"{source}: its runs are not this study's ("
+                + "; ".join(f"{k} {theirs.settings()[k]!r} there, {ours[k]!r} here" for k in differ)
+                + "), so none can be adopted"
+            )
         records = model.read_log(source)
         for cell in study.cells():
             if cell in adopted or run_status(study, study_dir, cell).state != "new":
                 continue
             try:
-                if run_status(study, source, cell).state != "finished":
+                if run_status(theirs, source, cell).state != "finished":
                     continue
             except RunDirError:
-                continue  # another setting there (or damaged): not the same run
+                continue  # damaged there: not worth copying
             target = run_dir(study_dir, cell)
             staging = target.with_name(target.name + ".adopting")
             shutil.rmtree(staging, ignore_errors=True)
