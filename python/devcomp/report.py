@@ -327,14 +327,30 @@ class Figures:
 def _plain_log_ticks(ax) -> None:
     """Fitness often spans less than a decade, where a log axis gets one tick or none:
     put evenly spaced plain ticks (0.105, not 1.05 x 10^-1) on such a narrow log axis."""
-    from matplotlib.ticker import FuncFormatter, MaxNLocator, NullLocator
+    from matplotlib.ticker import FixedLocator, FuncFormatter, MaxNLocator, NullLocator
 
     plain = FuncFormatter(lambda v, _: f"{v:.3g}")
     low, high = ax.get_ylim()
     if high / low < 20:
-        ax.yaxis.set_major_locator(MaxNLocator(7))
+        ticks = _log_ticks(low, high)
+        # a very narrow axis is nearly linear: plain evenly spaced ticks suit it
+        ax.yaxis.set_major_locator(FixedLocator(ticks) if len(ticks) >= 3 else MaxNLocator(7))
         ax.yaxis.set_minor_locator(NullLocator())
     ax.yaxis.set_major_formatter(plain)
+
+
+def _log_ticks(low: float, high: float, most: int = 8) -> list[float]:
+    """Round values between low and high, evenly spread on a log scale (a linear spread would leave
+    the low end, where worst-environment fitness lives, without a tick)."""
+    mantissas = (1, 1.2, 1.5, 2, 2.5, 3, 4, 5, 6, 8)
+    decades = range(math.floor(math.log10(low)) - 1, math.ceil(math.log10(high)) + 1)
+    candidates = [round(m * 10.0**d, 12) for d in decades for m in mantissas if low <= m * 10.0**d <= high]
+    if len(candidates) <= most:
+        return candidates
+    # pick those nearest to `most` evenly log-spaced points
+    targets = np.geomspace(candidates[0], candidates[-1], most)
+    logs = np.log(candidates)
+    return sorted({candidates[int(np.argmin(abs(logs - np.log(t))))] for t in targets})
 
 
 # ---------------------------------------------------------------- the report
