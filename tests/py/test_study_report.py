@@ -301,3 +301,14 @@ def test_power_of_mann_whitney():
     n = stats.runs_for_power(1.0, 0.05, np.random.default_rng(2))
     assert 15 <= n <= 20  # t-test theory gives 17 for d = 1; Mann-Whitney needs about 5% more
     assert stats.normal_shift(0.5) == 0 and stats.normal_shift(0.76) == pytest.approx(1.0, abs=0.02)
+
+
+def test_log_ticks_cover_the_low_end_of_a_narrow_log_axis():
+    from devcomp.report import _log_ticks
+
+    ticks = _log_ticks(0.06, 0.75)
+    assert 3 <= len(ticks) <= 8 and all(0.06 <= t <= 0.75 for t in ticks)
+    assert sum(t < 0.12 for t in ticks) >= 2  # a linear spread would give the bottom third none
+    ratios = np.diff(np.log(ticks))
+    assert ratios.max() < 3 * ratios.min()  # roughly even in log
+    assert len(_log_ticks(0.105, 0.112)) < 3  # too narrow for round values: the caller goes linear
