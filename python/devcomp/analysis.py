@@ -14,6 +14,7 @@ report.md are devcomp.report.
 from __future__ import annotations
 
 import csv
+import functools
 import io
 import math
 from dataclasses import dataclass, field
@@ -291,11 +292,14 @@ def tests_table(results: Results) -> Table:
         samples = {v.name: results.groups[(v, e)].min_fitness for v in results.variants}
         comparisons = stats.pairwise(samples, list(samples))
         shift = paper_shift(e) if ("dc", e) in PAPER_MIN else math.nan
+        level = 0.05 / max(1, len(comparisons))
+        powers: dict[int, float] = {}  # by n: the family, hence the level, is the same for the whole E
         for c in comparisons:
-            # the same stream for every row, so a row's power depends only on its n and family
-            power = stats.power(
-                shift, min(c.n_a, c.n_b), 0.05 / len(comparisons), np.random.default_rng(0), POWER_TRIALS
-            )
+            n = min(c.n_a, c.n_b)
+            if n not in powers:
+                # a fixed stream, so a row's power depends only on its n and family
+                rng = np.random.default_rng(0)
+                powers[n] = math.nan if math.isnan(shift) else stats.power(shift, n, level, rng, POWER_TRIALS)
             rows.append(
                 [
                     e,
@@ -311,14 +315,16 @@ def tests_table(results: Results) -> Table:
                     len(comparisons),
                     c.common_language,
                     c.rank_biserial,
-                    power if not math.isnan(shift) else math.nan,
+                    powers[n],
                 ]
             )
     return Table(columns, rows)
 
 
+@functools.lru_cache(maxsize=32)
 def stand_still_fitness(config: SimConfig, envs: int) -> float:
-    """Median over the environments of a robot with all weights 0: it holds its pose (paper: ~0.111)."""
+    """Median over the environments of a robot with all weights 0: it holds its pose (paper: ~0.111).
+    Cached: a report and a comparison of studies of one simulator ask for it many times."""
     zero = np.zeros((5, 8))
     return float(np.median([evaluate(zero, env=e, config=config).fitness for e in range(envs)]))
 

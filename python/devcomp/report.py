@@ -311,9 +311,7 @@ class Figures:
                     ax.set_xlabel("evaluations (nominal simulations)")
                 if j == 0:
                     ax.set_ylabel("champion's static fitness")
-        for ax in axes.flat:
-            self._limits(ax, everything, "specialisation figure")
-            break  # the y axis is shared
+        self._limits(axes[0, 0], everything, "specialisation figure")  # the y axis is shared
         fig.suptitle(
             "Every run's generational champion: worst environment (solid; thick if a specialist at "
             "the end), best (dashed)",

@@ -372,6 +372,13 @@ class RunStatus(NamedTuple):
     target: int  # generations the study asks of it
 
 
+def unextendable(theirs: dict, ours: dict) -> list[str]:
+    """The settings in which `theirs` (a run's or a study's) differs from `ours`, except a smaller
+    budget G: such a run is one this study extends, and the engine's extension is byte-identical
+    to having run the longer budget from the start."""
+    return [k for k in ours if theirs[k] != ours[k] and not (k == "generations" and theirs[k] < ours[k])]
+
+
 def run_status(study: Study, study_dir, cell: Cell) -> RunStatus:
     """Where a run stands, from its files; a run of other settings is a RunDirError.
 
@@ -405,9 +412,7 @@ def run_status(study: Study, study_dir, cell: Cell) -> RunStatus:
         **study.settings(),
     }
     ours["sim"] = treatments.make_treatment(cell.treatment, cell.envs).configure(study.sim).to_dict()
-    # a shorter run of the same cell (adopted from a study of smaller G) is one this study extends:
-    # the engine's extension is byte-identical to having run the longer budget from the start
-    differ = [k for k in ours if theirs[k] != ours[k] and not (k == "generations" and theirs[k] < ours[k])]
+    differ = unextendable(theirs, ours)
     if differ:
         diff = "; ".join(f"{k} {theirs[k]!r}, the study's {ours[k]!r}" for k in differ)
         raise RunDirError(f"{d}: a run of other settings ({diff})")

@@ -28,7 +28,6 @@ from .. import cluster, evolution, runio
 from ..runio import RunDirError
 from ..sim import default_threads
 from ..treatments import make_treatment
-from . import model
 from .model import (
     LOCK,
     LOG,
@@ -39,9 +38,11 @@ from .model import (
     Study,
     cell_cost,
     load_study,
+    read_log,
     run_dir,
     run_order,
     run_status,
+    unextendable,
 )
 
 _stopping = False  # set once this process was told to stop
@@ -318,19 +319,15 @@ def adopt(study: Study, study_dir: Path, sources) -> list[Cell]:
         if source.resolve() == Path(study_dir).resolve():
             raise ValueError(f"{source}: a study cannot adopt runs from itself")
         theirs = load_study(source)  # a study directory, or a RunDirError naming it
-        ours = study.settings()
-        differ = [
-            k
-            for k in ours
-            if theirs.settings()[k] != ours[k] and not (k == "generations" and theirs.generations < study.generations)
-        ]
+        there, here = theirs.settings(), study.settings()
+        differ = unextendable(there, here)
         if differ:
             raise RunDirError(
                 f"{source}: its runs are not this study's ("
-                + "; ".join(f"{k} {theirs.settings()[k]!r} there, {ours[k]!r} here" for k in differ)
+                + "; ".join(f"{k} {there[k]!r} there, {here[k]!r} here" for k in differ)
                 + "), so none can be adopted"
             )
-        records = model.read_log(source)
+        records = read_log(source)
         for cell in study.cells():
             if cell in adopted or run_status(study, study_dir, cell).state != "new":
                 continue
