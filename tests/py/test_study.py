@@ -322,3 +322,46 @@ def test_adopt_refuses_studies_of_other_settings_and_bad_sources(tiny_study, tmp
         study.adopt(other, tmp_path / "other", [tmp_path / "other"])
     with pytest.raises(runio.RunDirError, match="nowhere"):
         study.adopt(other, tmp_path / "other", [tmp_path / "nowhere"])
+
+
+def test_status_reads_where_every_run_stands_and_what_it_cost(tiny_study, tmp_path, capsys):
+    tiny, reference = tiny_study
+    work = tmp_path / "s"
+    shutil.copytree(reference, work)
+    shutil.rmtree(work / "runs" / "dc-E2-seed1")
+    evolution.run("dc", 2, 1, 4, 6, config=tiny.sim, out=work / "runs" / "dc-E2-seed1", stop_after=2)
+    shutil.rmtree(work / "runs" / "control-E2-seed2")
+    (work / "runs" / "control-E2-seed0" / "generations.csv").write_text("generation\nx\n")
+    before = {p: p.stat().st_mtime_ns for p in work.rglob("*")}
+    p = study.read_progress(work)
+    assert {c.name: s.state for c, s in p.statuses.items()} == {
+        "dc-E2-seed0": "finished",
+        "dc-E2-seed1": "partial",
+        "dc-E2-seed2": "finished",
+        "control-E2-seed1": "finished",
+        "control-E2-seed2": "new",
+    }
+    assert p.statuses[Cell("dc", 2, 1)][1:] == (2, 3)
+    assert list(p.unreadable) == [Cell("control", 2, 0)] and "generations.csv" in p.unreadable[Cell("control", 2, 0)]
+    log = study.read_log(work)
+    assert p.simulations == sum(r["simulations"] for r in log) > 0
+    assert p.core_seconds == pytest.approx(sum(r["seconds"] * r["threads"] for r in log))
+    # what is left: a third of dc seed 1, and all of control seeds 0 (unreadable) and 2
+    costs = {c: study.cell_cost(tiny, c) for c in tiny.cells()}
+    assert p.left == pytest.approx(
+        costs[Cell("dc", 2, 1)] / 3 + costs[Cell("control", 2, 0)] + costs[Cell("control", 2, 2)]
+    )
+
+    assert study.main(["status", str(work)]) == 0
+    out = capsys.readouterr().out
+    assert f"{work}: E 2, P=4, G=6, steps=" in out and "working on it" not in out
+    assert "dc       3 runs: 2 finished, 1 partial (E2 seed 1, generation 2 of 3), 0 not started" in out
+    assert "control  3 runs: 1 finished, 0 partial, 1 not started, 1 unreadable" in out
+    assert f"{p.simulations:,} simulations at {p.core_ms_per_simulation:.1f} ms each" in out
+    assert {p: p.stat().st_mtime_ns for p in work.rglob("*")} == before  # read, not written
+    lock = study.runners._Lock(work)
+    try:
+        study.main(["status", str(work)])
+        assert "; a `study run` is working on it" in capsys.readouterr().out
+    finally:
+        lock.release()

@@ -24,8 +24,8 @@ from ..arguments import (
 )
 from ..runio import RunDirError
 from ..sim import ENVIRONMENTS, SimConfig
-from .model import PRESETS, REPORT, STUDY_FILE, Study, StudyPreset, load_study
-from .runners import interrupt_on_signals, run_study
+from .model import PRESETS, REPORT, STUDY_FILE, Study, StudyPreset, load_study, read_progress
+from .runners import interrupt_on_signals, is_running, run_study
 
 PROG = "python -m devcomp.study"
 
@@ -168,6 +168,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="bootstrap resamples for the table (default: 10000)",
     )
     a.add_argument("--seed", type=_integer(0), default=0, help="bootstrap seed (default: 0)")
+    st = sub.add_parser(
+        "status",
+        help="where each study stands: runs finished, partial and not started, cost so far and left",
+        description="Read studies without touching them (a `study run` may be working on them).",
+    )
+    st.add_argument("study_dirs", type=directory, nargs="+", metavar="STUDY_DIR")
     c = sub.add_parser(
         "compare",
         help="several studies side by side: the paper's table and tests for each, one figure of their run champions",
@@ -218,6 +224,8 @@ def main(argv=None) -> int:
     try:
         if args.command in ("analyze", "compare"):
             return _analyze(args)
+        if args.command == "status":
+            return _status(args.study_dirs)
         study = _study_from_args(parser, args)
         interrupt_on_signals()
         mode = "log" if args.quiet or not sys.stderr.isatty() else "bar"
@@ -260,6 +268,46 @@ def main(argv=None) -> int:
         print(f"after fixing what is named above, continue with\n  {again}", file=sys.stderr)
         return 1
     print(f"analyse it with\n  {PROG} analyze {runio.quote(args.out)}")
+    return 0
+
+
+def _status(dirs) -> int:
+    for d in dirs:
+        p = read_progress(d)
+        study = load_study(d)
+        print(
+            f"{d}: E {' '.join(map(str, study.envs))}, {study.describe()}"
+            + ("; a `study run` is working on it" if is_running(d) else "")
+        )
+        width = max(len(v.name) for v in study.variants())
+        for v in study.variants():
+            cells = [c for c in study.cells() if c.variant == v]
+            states = [p.statuses[c].state for c in cells if c in p.statuses]
+            partial = ", ".join(
+                f"E{c.envs} seed {c.seed}, generation {p.statuses[c].completed} of {p.statuses[c].target}"
+                for c in cells
+                if c in p.statuses and p.statuses[c].state == "partial"
+            )
+            print(
+                f"  {v.name:<{width}}  {len(cells)} runs: {states.count('finished')} finished, "
+                f"{states.count('partial')} partial{f' ({partial})' if partial else ''}, "
+                f"{states.count('new')} not started"
+                + (f", {len(cells) - len(states)} unreadable" if len(states) < len(cells) else "")
+            )
+        for why in p.unreadable.values():
+            print(f"  unreadable: {why}")
+        ms = p.core_ms_per_simulation
+        adopted = f", {p.adopted} adopted runs" if p.adopted else ""
+        print(
+            f"  cost so far: {p.core_seconds / 3600:.2f} core-hours, {p.simulations:,} simulations"
+            + (f" at {ms:.1f} ms each" if p.simulations else "")
+            + f" (log.jsonl: interrupted attempts{adopted} included)"
+        )
+        if p.left:
+            hours = f", about {p.left * ms / 3.6e6:.2f} core-hours at that rate" if p.simulations else ""
+            print(f"  left: about {p.left:,.0f} simulations (expected){hours}")
+        else:
+            print("  left: nothing; every run has finished")
     return 0
 
 

@@ -447,3 +447,40 @@ def read_log(study_dir) -> list[dict]:
         except json.JSONDecodeError:
             pass  # a line cut by a crash; the run itself is in its directory
     return records
+
+
+class Progress(NamedTuple):
+    """Where a whole study stands: every run's status, and what its log says it has cost."""
+
+    statuses: dict  # Cell -> RunStatus, for the runs that could be read
+    unreadable: dict  # Cell -> why not
+    core_seconds: float  # every attempt in log.jsonl: interrupted ones and adopted runs' included
+    simulations: int  # what those attempts simulated
+    adopted: int  # runs copied in from other studies (their cost is counted as the cost tables do)
+    left: float  # expected simulations still to run (cell_cost of the generations not yet done)
+
+    @property
+    def core_ms_per_simulation(self) -> float:
+        return 1000 * self.core_seconds / self.simulations if self.simulations else math.nan
+
+
+def read_progress(study_dir) -> Progress:
+    """Read a study's state without touching it (it may be running meanwhile)."""
+    study = load_study(study_dir)
+    statuses, unreadable = {}, {}
+    for cell in study.cells():
+        try:
+            statuses[cell] = run_status(study, study_dir, cell)
+        except RunDirError as exc:
+            unreadable[cell] = str(exc)
+    attempts = read_log(study_dir)
+    left = sum(cell_cost(study, c) * (1 - s.completed / s.target) for c, s in statuses.items())
+    left += sum(cell_cost(study, c) for c in unreadable)
+    return Progress(
+        statuses,
+        unreadable,
+        sum(r.get("seconds", 0.0) * r.get("threads", 1) for r in attempts),
+        sum(r.get("simulations", 0) for r in attempts),
+        len({r["run"] for r in attempts if r.get("adopted_from")}),
+        left,
+    )

@@ -171,6 +171,18 @@ class _Lock:
         self.file.close()
 
 
+def is_running(study_dir) -> bool:
+    """Whether a `study run` holds the study's lock now (read-only: creates nothing)."""
+    try:
+        with open(Path(study_dir) / LOCK) as f:
+            fcntl.flock(f, fcntl.LOCK_SH | fcntl.LOCK_NB)
+    except FileNotFoundError:
+        return False
+    except BlockingIOError:
+        return True
+    return False
+
+
 def _append_log(study_dir: Path, record: dict) -> None:
     with open(study_dir / LOG, "a") as f:
         f.write(json.dumps(record, sort_keys=True) + "\n")
