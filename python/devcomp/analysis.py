@@ -374,6 +374,55 @@ def specialisation_table(results: Results, stand_still: float) -> Table:
     return Table(columns, rows)
 
 
+def runs_table(results: Results, stand_still: float) -> Table:
+    """Every finished run, one row: its generation-0 and final champions' worst and best environment,
+    the lowest worst environment its champions reached and when, how many of its generations had a
+    specialist champion (below standing still), and its compression at the start and the end."""
+    columns = [
+        "E",
+        "treatment",
+        "seed",
+        "generations",
+        "first_min",
+        "first_max",
+        "champion_min",
+        "champion_max",
+        "lowest_min",
+        "lowest_min_generation",
+        "specialist_generations",
+        "specialist_at_end",
+        "first_compression",
+        "last_compression",
+    ]
+    rows = []
+    for e in results.study.envs:
+        for v in results.variants:
+            g = results.groups[(v, e)]
+            for seed, fitness, t in zip(g.seeds, g.champion_fitness, g.tables):
+                worst = np.asarray(t["fitness_min"], dtype=float)
+                below = worst < stand_still
+                compression = np.asarray(t["compression"], dtype=float)
+                rows.append(
+                    [
+                        e,
+                        v.name,
+                        seed,
+                        len(worst),
+                        float(worst[0]),
+                        float(t["fitness_max"][0]),
+                        float(fitness.min()),
+                        float(fitness.max()),
+                        float(worst.min()),
+                        int(worst.argmin()),
+                        int(below.sum()),
+                        bool(below[-1]),
+                        float(compression[0]),
+                        float(compression[-1]),
+                    ]
+                )
+    return Table(columns, rows)
+
+
 def faults_table(results: Results) -> Table:
     """Faulted simulations (the simulator stopped a blown-up world and scored it 0) per treatment and E."""
     columns = [

@@ -30,6 +30,7 @@ from .analysis import (
     cost_table,
     faults_table,
     fitness_table,
+    runs_table,
     specialisation_table,
     stand_still_fitness,
     tests_table,
@@ -371,6 +372,7 @@ def write_report(results: Results, out: Path, resamples: int = 10000, seed: int 
         "table": fitness_table(results, table_rng, resamples),
         "tests": tests_table(results),
         "specialisation": specialisation_table(results, figures.stand_still),
+        "runs": runs_table(results, figures.stand_still),
         "faults": faults_table(results),
     }
     cost, cost_summary = cost_table(results)
@@ -457,7 +459,10 @@ def report_markdown(
         "treatment: runs whose champion is one at the end, runs whose champion ever was one, runs that were "
         "and are no longer (`recovered`), the median first generation of those that were (the treatment's "
         "own generations), the median share of a run's generations spent as one, and the median lowest "
-        "worst-environment fitness a champion reached. See the `specialisation` figure for every run.",
+        "worst-environment fitness a champion reached. See the `specialisation` figure for every run, and "
+        "[runs.md](runs.md) ([CSV](runs.csv)) for its numbers: per run, the generation-0 and final champions' "
+        "worst and best environment, the lowest worst environment and its generation, the generations spent "
+        "as a specialist, and the compression at the start and the end.",
         "",
         tables["specialisation"].markdown(),
         "",

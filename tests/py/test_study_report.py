@@ -2,6 +2,7 @@
 answers and end to end on a real tiny study."""
 
 import csv
+import math
 import shutil
 from pathlib import Path
 
@@ -196,9 +197,9 @@ def test_analyze_a_real_study_end_to_end_and_deterministically(tiny_study_every_
         for n in ("champions", "compression", "dc-vs-reverse-dc", "fitness", "specialisation")
         for x in ("png", "svg")
     ]
-    expected += [f"{n}.{x}" for n in ("cost", "faults", "specialisation", "table", "tests") for x in ("csv", "md")] + [
-        "report.md"
-    ]
+    expected += [
+        f"{n}.{x}" for n in ("cost", "faults", "runs", "specialisation", "table", "tests") for x in ("csv", "md")
+    ] + ["report.md"]
     expected += [f"best-{t}-E2.{x}" for t in ("dc", "reverse-dc", "control", "random") for x in ("png", "svg")]
     assert names == sorted(expected)
     table = rows(out / "table.csv")
@@ -269,6 +270,28 @@ def test_specialisation_table_counts_when_and_how_long_champions_forget(tmp_path
     dc = dict(zip(t.columns, next(x for x in t.rows if x[1] == "dc")))
     assert (dc["generations"], dc["specialists_at_end"], dc["ever_specialists"]) == (10, 0, 5)
     assert dc["recovered"] == 5 and dc["median_first_generation"] == 0
+
+
+def test_runs_table_has_one_row_per_run_from_its_own_generations(tmp_path):
+    from devcomp.analysis import runs_table
+
+    r = synthetic(tmp_path)
+    control = r.groups[(study.Variant("control"), 2)]
+    control.tables[2]["fitness_min"] = np.r_[np.full(10, 0.09), [0.07], np.full(9, 0.11)]  # dips, recovers
+    t = runs_table(r, stand_still=0.1)
+    assert [(x[1], x[2]) for x in t.rows] == [(v, k) for v in ("dc", "control", "random") for k in range(5)]
+    row = dict(zip(t.columns, next(x for x in t.rows if x[1:3] == ["control", 2])))
+    assert (row["generations"], row["first_min"], row["first_max"]) == (20, 0.09, pytest.approx(0.22 / 2))
+    assert (row["champion_min"], row["champion_max"]) == (0.07, 0.22)  # the run champion's own fitness
+    assert (row["lowest_min"], row["lowest_min_generation"]) == (0.07, 10)
+    assert (row["specialist_generations"], row["specialist_at_end"]) == (11, False)
+    dc = dict(zip(t.columns, t.rows[0]))
+    assert (dc["generations"], dc["first_compression"], dc["last_compression"]) == (10, 3.0, 1.0)
+    assert dc["specialist_generations"] == 8  # 0.055 .. 0.11 in 10 steps: 0.055 .. 0.0978 are below 0.1
+    assert math.isnan(row["first_compression"])  # control has no targets
+    out = report.write_report(r, tmp_path / "report", resamples=500)
+    assert "| 2 | control | 2 | 20 | 0.0900 | 0.1100 | 0.0700 | 0.2200 |" in (out / "runs.md").read_text()
+    assert "[runs.md](runs.md)" in (out / "report.md").read_text()
 
 
 def test_report_has_the_specialisation_table_and_figure(tmp_path):
