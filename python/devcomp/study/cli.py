@@ -274,7 +274,7 @@ def main(argv=None) -> int:
 def _status(dirs) -> int:
     for d in dirs:
         p = read_progress(d)
-        study = load_study(d)
+        study = p.study
         print(
             f"{d}: E {' '.join(map(str, study.envs))}, {study.describe()}"
             + ("; a `study run` is working on it" if is_running(d) else "")

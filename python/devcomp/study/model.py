@@ -452,6 +452,7 @@ def read_log(study_dir) -> list[dict]:
 class Progress(NamedTuple):
     """Where a whole study stands: every run's status, and what its log says it has cost."""
 
+    study: Study
     statuses: dict  # Cell -> RunStatus, for the runs that could be read
     unreadable: dict  # Cell -> why not
     core_seconds: float  # every attempt in log.jsonl: interrupted ones and adopted runs' included
@@ -477,6 +478,7 @@ def read_progress(study_dir) -> Progress:
     left = sum(cell_cost(study, c) * (1 - s.completed / s.target) for c, s in statuses.items())
     left += sum(cell_cost(study, c) for c in unreadable)
     return Progress(
+        study,
         statuses,
         unreadable,
         sum(r.get("seconds", 0.0) * r.get("threads", 1) for r in attempts),
