@@ -341,7 +341,10 @@ def test_status_reads_where_every_run_stands_and_what_it_cost(tiny_study, tmp_pa
         "control-E2-seed1": "finished",
         "control-E2-seed2": "new",
     }
-    assert p.statuses[Cell("dc", 2, 1)][1:] == (2, 3)
+    assert p.statuses[Cell("dc", 2, 1)][1:3] == (2, 3)
+    last = evolution.load_table(work / "runs" / "dc-E2-seed1")[-1]
+    worst, best = p.statuses[Cell("dc", 2, 1)].latest
+    assert (worst, best) == (last["fitness_min"], last["fitness_max"]) and worst <= best
     assert list(p.unreadable) == [Cell("control", 2, 0)] and "generations.csv" in p.unreadable[Cell("control", 2, 0)]
     log = study.read_log(work)
     assert p.simulations == sum(r["simulations"] for r in log) > 0
@@ -355,7 +358,10 @@ def test_status_reads_where_every_run_stands_and_what_it_cost(tiny_study, tmp_pa
     assert study.main(["status", str(work)]) == 0
     out = capsys.readouterr().out
     assert f"{work}: E 2, P=4, G=6, steps=" in out and "working on it" not in out
-    assert "dc       3 runs: 2 finished, 1 partial (E2 seed 1, generation 2 of 3), 0 not started" in out
+    assert (
+        f"dc       3 runs: 2 finished, 1 partial (E2 seed 1, generation 2 of 3: worst {worst:.4f}, best {best:.4f}), "
+        "0 not started" in out
+    )
     assert "control  3 runs: 1 finished, 0 partial, 1 not started, 1 unreadable" in out
     assert f"{p.simulations:,} simulations at {p.core_ms_per_simulation:.1f} ms each" in out
     assert {p: p.stat().st_mtime_ns for p in work.rglob("*")} == before  # read, not written

@@ -271,6 +271,15 @@ def main(argv=None) -> int:
     return 0
 
 
+def _partial(cell, status) -> str:
+    """A partial run: how far it is, and where its latest champion stands (is it forgetting?)."""
+    where = f"E{cell.envs} seed {cell.seed}, generation {status.completed} of {status.target}"
+    if status.latest is None:
+        return where
+    worst, best = status.latest
+    return f"{where}: worst {worst:.4f}, best {best:.4f}"
+
+
 def _status(dirs) -> int:
     for d in dirs:
         p = read_progress(d)
@@ -284,9 +293,7 @@ def _status(dirs) -> int:
             cells = [c for c in study.cells() if c.variant == v]
             states = [p.statuses[c].state for c in cells if c in p.statuses]
             partial = ", ".join(
-                f"E{c.envs} seed {c.seed}, generation {p.statuses[c].completed} of {p.statuses[c].target}"
-                for c in cells
-                if c in p.statuses and p.statuses[c].state == "partial"
+                _partial(c, p.statuses[c]) for c in cells if c in p.statuses and p.statuses[c].state == "partial"
             )
             print(
                 f"  {v.name:<{width}}  {len(cells)} runs: {states.count('finished')} finished, "

@@ -370,6 +370,7 @@ class RunStatus(NamedTuple):
     state: str  # "new", "partial" or "finished"
     completed: int  # generations in its generations.csv
     target: int  # generations the study asks of it
+    latest: tuple | None = None  # (worst, best) static fitness of the latest generation's champion
 
 
 def unextendable(theirs: dict, ours: dict) -> list[str]:
@@ -432,7 +433,8 @@ def run_status(study: Study, study_dir, cell: Cell) -> RunStatus:
     except RunDirError as exc:
         # written from the checkpoint, so resuming rebuilds them (run_one does)
         raise runio.DamagedFileError(str(exc)) from None
-    return RunStatus("partial", len(table), target)
+    latest = (table["fitness_min"][-1], table["fitness_max"][-1]) if len(table) else None
+    return RunStatus("partial", len(table), target, latest)
 
 
 def read_log(study_dir) -> list[dict]:
