@@ -361,12 +361,18 @@ def analyze(study_dir, out=None, resamples: int = 10000, seed: int = 0) -> Path:
     return write_report(collect(study_dir), out, resamples, seed)
 
 
+def _rngs(seed: int) -> tuple[np.random.Generator, np.random.Generator]:
+    """The bootstrap streams of one study's report: its table's, and its figures'."""
+    table, figures = np.random.SeedSequence(seed).spawn(2)
+    return np.random.default_rng(table), np.random.default_rng(figures)
+
+
 def write_report(results: Results, out: Path, resamples: int = 10000, seed: int = 0) -> Path:
     """Tables, figures and report.md of `results` into `out`; the same results give the same bytes."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     # one stream per purpose, so adding a figure does not move the table's intervals
-    table_rng, figure_rng = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
+    table_rng, figure_rng = _rngs(seed)
     figures = Figures(results, out, figure_rng, resamples)
     tables = {
         "table": fitness_table(results, table_rng, resamples),
@@ -612,13 +618,12 @@ def compare(study_dirs: Sequence, out, resamples: int = 10000, seed: int = 0) ->
         )
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    table_rng, figure_rng = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
     combined: dict[str, Table] = {}
     stand_still = {r.study_dir.name: stand_still_fitness(r.study.sim, max(r.study.envs)) for r in studies}
     for r in studies:
         label = [r.study_dir.name, r.study.describe()]
         for name, t in (
-            ("table", fitness_table(r, table_rng, resamples)),
+            ("table", fitness_table(r, _rngs(seed)[0], resamples)),  # the same intervals as its own report
             ("tests", tests_table(r)),
             ("specialisation", specialisation_table(r, stand_still[r.study_dir.name])),
         ):

@@ -38,15 +38,17 @@ def synthetic_table(generations, per_generation, fitness_min, fitness_max, fault
     return t
 
 
-def synthetic(tmp_path, blow_up=False) -> Results:
+def synthetic(tmp_path, blow_up=False, worst=None, name="synthetic") -> Results:
     """Three treatments at E = 2 with run champions chosen so every statistic is known:
-    DC's worst-environment fitness is above every control and random run (Mann-Whitney U = 25)."""
-    s = Study(("dc", "control", "random"), (2,), (0, 1, 2, 3, 4), population=4, generations=20, sim=SHORT)
-    worst = {
+    DC's worst-environment fitness is above every control and random run (Mann-Whitney U = 25).
+    `worst` replaces those values (the same number of runs per treatment)."""
+    worst = worst or {
         "dc": [0.11, 0.12, 0.13, 0.14, 0.15],
         "control": [0.05, 0.06, 0.07, 0.08, 0.09],
         "random": [0.055, 0.065, 0.075, 0.085, 0.095],
     }
+    seeds = tuple(range(len(worst["dc"])))
+    s = Study(("dc", "control", "random"), (2,), seeds, population=4, generations=20, sim=SHORT)
     groups = {}
     for t, values in worst.items():
         g = Group(t, 2, ("front", "back"))
@@ -72,9 +74,9 @@ def synthetic(tmp_path, blow_up=False) -> Results:
     log = [
         {"run": f"{t}-E2-seed{k}", "seconds": 2.0, "threads": 1, "simulations": 40, "action": "started"}
         for t in worst
-        for k in range(5)
+        for k in seeds
     ]
-    return Results(s, tmp_path / "synthetic", groups, {"finished": 15, "partial": 1, "new": 2}, log)
+    return Results(s, tmp_path / name, groups, {"finished": 15, "partial": 1, "new": 2}, log)
 
 
 def rows(path):
@@ -112,6 +114,21 @@ def test_mann_whitney_table_known_outcome_with_bonferroni(tmp_path):
     assert float(tests[("control", "random")]["U"]) == 10
     assert float(tests[("control", "random")]["common_language"]) == pytest.approx(0.4)
     assert float(tests[("control", "random")]["p_bonferroni"]) == 1.0
+
+
+def test_compare_gives_each_study_the_intervals_of_its_own_report(tmp_path):
+    # 40 runs a treatment, so an interval depends on the bootstrap stream (with 5 it is the data's ends)
+    rng = np.random.default_rng(3)
+    worst = {t: list(rng.uniform(0.05, 0.15, 40)) for t in ("dc", "control", "random")}
+    a, b = synthetic(tmp_path, name="a"), synthetic(tmp_path, worst=worst, name="b")
+    side = rows(report.compare([a, b], tmp_path / "side", resamples=500) / "table.csv")
+    own = rows(report.write_report(b, tmp_path / "b-report", resamples=500) / "table.csv")
+    assert [{k: v for k, v in r.items() if k not in ("study", "settings")} for r in side if r["study"] == "b"] == own
+    # and the stream matters here: another seed moves some interval
+    other = rows(report.write_report(b, tmp_path / "b-other", resamples=500, seed=1) / "table.csv")
+    assert [r["min_ci_low"] for r in other] != [r["min_ci_low"] for r in own] or [r["min_ci_high"] for r in other] != [
+        r["min_ci_high"] for r in own
+    ]
 
 
 def test_faults_and_cost(tmp_path):

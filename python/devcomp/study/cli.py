@@ -292,7 +292,7 @@ def _status(dirs) -> int:
         for v in study.variants():
             cells = [c for c in study.cells() if c.variant == v]
             states = [p.statuses[c].state for c in cells if c in p.statuses]
-            partial = ", ".join(
+            partial = "; ".join(
                 _partial(c, p.statuses[c]) for c in cells if c in p.statuses and p.statuses[c].state == "partial"
             )
             print(
