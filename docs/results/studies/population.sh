@@ -29,8 +29,8 @@ main() {  # a function, so bash has read all of it before it starts (the file ma
   run pop20-g120 --preset pop20-g120 --adopt-from selection-e2          # the small corner
   run paper-e2 --preset paper-e2 --adopt-from pop200-g150               # 2: the whole budget
   run prose-g150 --preset prose-g150                                    # 3: the prose simulator
-  run pop20-g1500 --preset pop20-g1500 --adopt-from pop20-g120          # 4: G = 1500 at P = 20
   run base-mutation --preset base-mutation --adopt-from pop200-g150     # 4: W0-only mutation
+  run pop20-g1500 --preset pop20-g1500 --adopt-from pop20-g120          # 4: G = 1500 at P = 20 (last: it gets what time is left)
   echo "== $(date -u +%FT%TZ) all done"
 }
 
