@@ -377,7 +377,8 @@ def specialisation_table(results: Results, stand_still: float) -> Table:
 def runs_table(results: Results, stand_still: float) -> Table:
     """Every finished run, one row: its generation-0 and final champions' worst and best environment,
     the lowest worst environment its champions reached and when, how many of its generations had a
-    specialist champion (below standing still), and its compression at the start and the end."""
+    specialist champion (below standing still), whether it ends as one and since which generation
+    that has held without a break (when it settled), and its compression at the start and the end."""
     columns = [
         "E",
         "treatment",
@@ -391,6 +392,7 @@ def runs_table(results: Results, stand_still: float) -> Table:
         "lowest_min_generation",
         "specialist_generations",
         "specialist_at_end",
+        "settled_generation",
         "first_compression",
         "last_compression",
     ]
@@ -401,6 +403,7 @@ def runs_table(results: Results, stand_still: float) -> Table:
             for seed, fitness, t in zip(g.seeds, g.champion_fitness, g.tables):
                 worst = np.asarray(t["fitness_min"], dtype=float)
                 below = worst < stand_still
+                switches = np.flatnonzero(below != below[-1])  # generations not in the end state
                 compression = np.asarray(t["compression"], dtype=float)
                 rows.append(
                     [
@@ -416,6 +419,7 @@ def runs_table(results: Results, stand_still: float) -> Table:
                         int(worst.argmin()),
                         int(below.sum()),
                         bool(below[-1]),
+                        int(switches[-1] + 1) if len(switches) else 0,
                         float(compression[0]),
                         float(compression[-1]),
                     ]

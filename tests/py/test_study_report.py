@@ -302,6 +302,11 @@ def test_runs_table_has_one_row_per_run_from_its_own_generations(tmp_path):
     assert (row["champion_min"], row["champion_max"]) == (0.07, 0.22)  # the run champion's own fitness
     assert (row["lowest_min"], row["lowest_min_generation"]) == (0.07, 10)
     assert (row["specialist_generations"], row["specialist_at_end"]) == (11, False)
+    assert row["settled_generation"] == 11  # a generalist from generation 11 on
+    control.tables[3]["fitness_min"] = np.r_[np.full(5, 0.11), [0.09], np.full(6, 0.12), np.full(8, 0.08)]
+    row = dict(zip(t.columns, runs_table(r, stand_still=0.1).rows[5 + 3]))
+    assert (row["seed"], row["specialist_generations"], row["specialist_at_end"]) == (3, 9, True)
+    assert row["settled_generation"] == 12  # forgot once at 5, recovered, forgot for good at 12
     dc = dict(zip(t.columns, t.rows[0]))
     assert (dc["generations"], dc["first_compression"], dc["last_compression"]) == (10, 3.0, 1.0)
     assert dc["specialist_generations"] == 8  # 0.055 .. 0.11 in 10 steps: 0.055 .. 0.0978 are below 0.1
