@@ -55,6 +55,7 @@ def paper_shift(envs: int) -> float:
 
 
 POWER_TRIALS = 2000
+CL_RESAMPLES = 10000  # bootstrap resamples of each test's common-language effect size
 
 
 # ---------------------------------------------------------------- what a study holds
@@ -269,8 +270,9 @@ def _std(x: np.ndarray) -> float:
 
 def tests_table(results: Results) -> Table:
     """Mann-Whitney U on the run champions' minimum fitness, every pair of treatments at each E,
-    Bonferroni over the pairs at that E, and each test's power to see an effect as large as the
-    paper's DC over control (`paper_shift`) at its sample sizes and corrected level."""
+    Bonferroni over the pairs at that E, the common-language effect size with a 95% bootstrap
+    interval (is the paper's effect inside it?), and each test's power to see an effect as large as
+    the paper's DC over control (`paper_shift`) at its sample sizes and corrected level."""
     columns = [
         "E",
         "a",
@@ -284,6 +286,8 @@ def tests_table(results: Results) -> Table:
         "p_bonferroni",
         "pairs",
         "common_language",
+        "cl_low",
+        "cl_high",
         "rank_biserial",
         "power_at_paper_effect",
     ]
@@ -300,6 +304,9 @@ def tests_table(results: Results) -> Table:
                 # a fixed stream, so a row's power depends only on its n and family
                 rng = np.random.default_rng(0)
                 powers[n] = math.nan if math.isnan(shift) else stats.power(shift, n, level, rng, POWER_TRIALS)
+            # a fixed stream too: a row's interval depends only on its two samples
+            a, b = samples[c.a], samples[c.b]
+            cl_low, cl_high = stats.common_language_ci(a, b, np.random.default_rng(0), CL_RESAMPLES)
             rows.append(
                 [
                     e,
@@ -314,6 +321,8 @@ def tests_table(results: Results) -> Table:
                     c.p_bonferroni,
                     len(comparisons),
                     c.common_language,
+                    cl_low,
+                    cl_high,
                     c.rank_biserial,
                     powers[n],
                 ]

@@ -582,19 +582,24 @@ def _paper_table(t: Table, labels: dict[str, str]) -> str:
     return "\n".join(rows)
 
 
+def _interval(low: float, high: float) -> str:
+    return "" if _missing(low) else f"[{low:.2f}, {high:.2f}]"
+
+
 def _tests_text(t: Table, labels: dict[str, str]) -> str:
     if not t.rows:
         return "(No test: fewer than two treatments with at least two finished runs.)"
     i = {c: k for k, c in enumerate(t.columns)}
     rows = [
-        "| E | a vs b | n | median min a, b | U | p | p Bonferroni | CL | r | power |",
+        "| E | a vs b | n | median min a, b | U | p | p Bonferroni | CL [95% CI] | r | power |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in t.rows:
         rows.append(
             f"| {r[i['E']]} | {labels[r[i['a']]]} vs {labels[r[i['b']]]} | {r[i['n_a']]}, {r[i['n_b']]} | "
             f"{r[i['median_min_a']]:.4f}, {r[i['median_min_b']]:.4f} | {r[i['U']]:g} | {_p(r[i['p']])} | "
-            f"{_p(r[i['p_bonferroni']])} | {r[i['common_language']]:.2f} | {r[i['rank_biserial']]:+.2f} | "
+            f"{_p(r[i['p_bonferroni']])} | {r[i['common_language']]:.2f} {_interval(r[i['cl_low']], r[i['cl_high']])} | "
+            f"{r[i['rank_biserial']]:+.2f} | "
             f"{'-' if _missing(r[i['power_at_paper_effect']]) else _number(r[i['power_at_paper_effect']], 2)} |"
         )
     return "\n".join(rows)

@@ -149,6 +149,24 @@ def pairwise(samples: Mapping[str, ArrayLike], order: Sequence[str]) -> list[Com
     return out
 
 
+def common_language_ci(a: ArrayLike, b: ArrayLike, rng: np.random.Generator, resamples: int = 10000) -> tuple:
+    """95% percentile-bootstrap interval of the common-language effect size of a over b (the chance a
+    value of a beats one of b, ties 1/2), resampling each sample on its own (the runs are independent).
+    (NaN, NaN) with fewer than 2 values a side."""
+    x, y = np.asarray(a, float), np.asarray(b, float)
+    if len(x) < 2 or len(y) < 2:
+        return float("nan"), float("nan")
+    values = np.empty(resamples)
+    chunk = max(1, 4_000_000 // (len(x) * len(y)))  # resamples per batch, memory bounded
+    for start in range(0, resamples, chunk):
+        k = min(chunk, resamples - start)
+        d = x[rng.integers(0, len(x), (k, len(x)))][:, :, None] - y[rng.integers(0, len(y), (k, len(y)))][:, None, :]
+        values[start : start + k] = ((d > 0).sum((1, 2)) + 0.5 * (d == 0).sum((1, 2))) / (len(x) * len(y))
+    tail = 100 * (1 - CONFIDENCE) / 2
+    low, high = np.percentile(values, [tail, 100 - tail])
+    return float(low), float(high)
+
+
 def power(shift: float, n: int, alpha: float, rng: np.random.Generator, trials: int = 2000) -> float:
     """Monte-Carlo power of the two-sided Mann-Whitney U test at level `alpha` with `n` runs per side,
     when one side is the other shifted by `shift` standard deviations (normal samples)."""

@@ -68,6 +68,26 @@ def test_mann_whitney_exact_small_case_and_ties():
     assert c.rank_biserial == pytest.approx(2 / 6 - 1) and c.p_bonferroni == c.p
 
 
+def test_common_language_interval_separated_seeded_and_covering():
+    rng = np.random.default_rng
+    assert stats.common_language_ci([6, 7, 8, 9], [1, 2, 3], rng(0), 500) == (1.0, 1.0)  # every resample: 1
+    assert all(np.isnan(stats.common_language_ci([1, 2], [3.0], rng(0))))  # one value: no interval
+    x, y = rng(1).normal(0.5, 1, 12), rng(2).normal(0, 1, 9)
+    low, high = stats.common_language_ci(x, y, rng(3), 2000)
+    (c,) = stats.pairwise({"x": x, "y": y}, ["x", "y"])
+    assert low < c.common_language < high and (low, high) == stats.common_language_ci(x, y, rng(3), 2000)
+    assert stats.common_language_ci(y, x, rng(3), 2000) != (low, high)
+    # coverage: normal samples 0.5 sd apart have CL = Phi(0.5 / sqrt 2) = 0.638; 150 studies of 15 a side
+    from scipy.stats import norm
+
+    true, r = norm.cdf(0.5 / np.sqrt(2)), rng(4)
+    hits = [
+        lo <= true <= hi
+        for lo, hi in (stats.common_language_ci(r.normal(0.5, 1, 15), r.normal(0, 1, 15), r, 1000) for _ in range(150))
+    ]
+    assert 0.85 <= np.mean(hits) <= 1.0  # a percentile interval at n = 15 is a little narrow, not badly
+
+
 def test_samples_too_small_are_left_out_of_the_family():
     tests = stats.pairwise({"a": [1, 2, 3], "b": [4, 5, 6], "c": [1.0]}, ["a", "b", "c"])
     assert [(t.a, t.b) for t in tests] == [("a", "b")] and tests[0].p_bonferroni == tests[0].p

@@ -154,7 +154,7 @@ def test_report_says_how_many_runs_and_compares_with_the_paper(tmp_path):
     text = (out / "report.md").read_text()
     assert "**15 of 18 finished** (1 partial, 2 not started)" in text
     assert "| 2 | DC | 5 | 0.1300 [" in text and "0.1103 +/- 0.0240" in text
-    assert "| 2 | DC vs control | 5, 5 | 0.1300, 0.0700 | 25 | 0.0079 | 0.0238 | 1.00 | +1.00 |" in text
+    assert "| 2 | DC vs control | 5, 5 | 0.1300, 0.0700 | 25 | 0.0079 | 0.0238 | 1.00 [1.00, 1.00] | +1.00 |" in text
     for figure in ("fitness", "compression", "champions"):
         assert f"![{figure}]({figure}.png)" in text
     assert "No DC against reverse DC figure" in text
