@@ -60,11 +60,18 @@ class Operator:
         return np.clip(rng.normal(old, np.abs(old)), -1.0, 1.0), {}
 
     def mutate(
-        self, parents: np.ndarray, traits: dict[str, np.ndarray], rng: np.random.Generator, count: int
+        self,
+        parents: np.ndarray,
+        traits: dict[str, np.ndarray],
+        rng: np.random.Generator,
+        count: int,
+        parent: np.ndarray | None = None,
     ) -> Mutation:
+        """`parent`, if given, says whose child each is (a neutral lineage: devcomp.analysis);
+        otherwise each child's parent is drawn uniformly."""
         n_parents, sheets = parents.shape[:2]
         # the draws, in this order, are part of the seed contract (docs/evolution.md)
-        parent = rng.integers(n_parents, size=count)
+        parent = rng.integers(n_parents, size=count) if parent is None else np.asarray(parent)
         sheet = self._sheets(rng, sheets, count)
         row = rng.integers(WEIGHT_SHAPE[0], size=count)
         col = rng.integers(WEIGHT_SHAPE[1], size=count)

@@ -30,6 +30,7 @@ from .analysis import (
     cost_table,
     faults_table,
     fitness_table,
+    neutral_compression,
     runs_table,
     specialisation_table,
     stand_still_fitness,
@@ -174,7 +175,21 @@ class Figures:
         fig, axes = self.plt.subplots(1, len(envs), figsize=(1.5 + 4.6 * len(envs), 4.2), squeeze=False)
         for j, e in enumerate(envs):
             ax = axes[0, j]
-            drawn = self._curves(ax, [r.groups[(v, e)] for v in developmental], "compression", "mean")
+            groups = [r.groups[(v, e)] for v in developmental]
+            drawn = self._curves(ax, groups, "compression", "mean")
+            for g in groups:
+                if g.runs:  # the reference: the same operator, no selection, generation g's champion g mutations
+                    x = g.tables[0]["evaluations"].astype(float)
+                    neutral = neutral_compression(g.variant.treatment, e, len(x) - 1, g.variant.mutation)
+                    ax.plot(
+                        x,
+                        neutral,
+                        color=r.colours[g.variant],
+                        lw=1,
+                        ls="--",
+                        label=f"{g.variant.label}: mutation alone, no selection",
+                    )
+                    drawn.append(neutral)
             self._limits(ax, drawn, f"compression figure, E={e}", log=False)
             ax.set_title(f"E = {e}")
             ax.set_xlabel("evaluations (nominal simulations)")
@@ -598,8 +613,8 @@ def _tests_text(t: Table, labels: dict[str, str]) -> str:
         rows.append(
             f"| {r[i['E']]} | {labels[r[i['a']]]} vs {labels[r[i['b']]]} | {r[i['n_a']]}, {r[i['n_b']]} | "
             f"{r[i['median_min_a']]:.4f}, {r[i['median_min_b']]:.4f} | {r[i['U']]:g} | {_p(r[i['p']])} | "
-            f"{_p(r[i['p_bonferroni']])} | {r[i['common_language']]:.2f} {_interval(r[i['cl_low']], r[i['cl_high']])} | "
-            f"{r[i['rank_biserial']]:+.2f} | "
+            f"{_p(r[i['p_bonferroni']])} | {r[i['common_language']]:.2f} "
+            f"{_interval(r[i['cl_low']], r[i['cl_high']])} | {r[i['rank_biserial']]:+.2f} | "
             f"{'-' if _missing(r[i['power_at_paper_effect']]) else _number(r[i['power_at_paper_effect']], 2)} |"
         )
     return "\n".join(rows)

@@ -243,16 +243,20 @@ class Treatment:
         reads = self.uses.sum(axis=1) / len(self.simulations)
         return float(np.dot(sheet_probabilities, reads))
 
-    def compression(self, genome: np.ndarray) -> float:
+    def compression(self, genome: np.ndarray):
         """Mean Euclidean distance between the two ends of each developing simulation.
 
         DC: between W0 and each We; reverse DC: between each Be and T. NaN without development.
+        A float for one genome (S, 5, 8); an array for a stack of them (..., S, 5, 8).
         """
         developing = self.simulations[self.simulations["developmental"]]
+        genome = np.asarray(genome)
         if len(developing) == 0:
-            return float("nan")
-        diff = genome[developing["base"]] - genome[developing["target"]]
-        return float(np.mean(np.sqrt(np.sum(diff * diff, axis=(1, 2)))))
+            value = np.full(genome.shape[:-3], np.nan)
+        else:
+            diff = genome[..., developing["base"], :, :] - genome[..., developing["target"], :, :]
+            value = np.mean(np.sqrt(np.sum(diff * diff, axis=(-2, -1))), axis=-1)
+        return float(value) if value.ndim == 0 else value
 
 
 def static_config(config: SimConfig) -> SimConfig:

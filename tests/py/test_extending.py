@@ -214,6 +214,48 @@ def test_adaptive_mutation_moves_zero_weights_and_self_adapts_its_step():
     assert not published.changed.any()
 
 
+# ---------------------------------------------------------------- what mutation alone does to compression
+
+
+def test_a_given_parent_makes_each_child_its_own_parents_copy_with_one_change():
+    parents = evolution.initial_genomes(np.random.default_rng(0), 50, 3)
+    m = mutation.get("published").mutate(parents, {}, np.random.default_rng(1), 50, parent=np.arange(50))
+    assert np.array_equal(m.parent, np.arange(50))
+    differs = (m.children != parents).reshape(50, -1).sum(axis=1)
+    assert differs.max() == 1 and differs.sum() == m.changed.sum() > 40
+
+
+def test_compression_of_a_stack_is_each_genomes_compression():
+    t = treatments.make_treatment("dc", 3)
+    stack = evolution.initial_genomes(np.random.default_rng(2), 12, t.sheets).reshape(3, 4, t.sheets, 5, 8)
+    by_one = [[t.compression(g) for g in row] for row in stack]
+    assert isinstance(by_one[0][0], float) and np.array_equal(t.compression(stack), by_one)
+    assert np.isnan(treatments.make_treatment("control", 2).compression(stack[0])).all()
+
+
+def test_neutral_compression_is_the_operators_drift_with_no_selection():
+    curve = analysis.neutral_compression("dc", 2, 750, lineages=3000)
+    # the same process written out by hand: a weight times 1 + N(0, 1), clipped, on one random weight
+    rng = np.random.default_rng(7)
+    g = np.clip(rng.standard_normal((3000, 3, 40)), -1, 1)
+    for _ in range(300):
+        k, s, j = np.arange(3000), rng.integers(0, 3, 3000), rng.integers(0, 40, 3000)
+        g[k, s, j] = np.clip(g[k, s, j] * (1 + rng.standard_normal(3000)), -1, 1)
+    by_hand = np.linalg.norm(g[:, :1] - g[:, 1:], axis=2).mean()
+    assert abs(curve[300] - by_hand) < 0.05  # two Monte-Carlo estimates (sd of each about 0.01)
+    assert curve[0] > 6.2 and curve[300] < curve[0] - 0.8  # weights shrink toward 0: distances fall
+    # W0 alone drifts, the targets keep their initial values: faster at first (every mutation lands
+    # on W0), then it levels off, far above the whole tensor's fall
+    base_only = analysis.neutral_compression("dc-base-mutation", 2, 750, lineages=3000)
+    assert base_only[75] < curve[75] - 0.05 and curve[750] < base_only[750] - 0.3
+    # an operator whose step does not scale with |w| leaves it where it starts
+    adaptive = analysis.neutral_compression("dc", 2, 300, mutation="adaptive", lineages=3000)
+    assert abs(adaptive[300] - adaptive[0]) < 0.15
+    assert np.array_equal(curve, analysis.neutral_compression("dc", 2, 750, lineages=3000, seed=0))
+    with pytest.raises(ValueError):
+        curve[0] = 1.0  # cached: read-only
+
+
 # ---------------------------------------------------------------- runs with the new methods
 
 

@@ -196,6 +196,7 @@ def test_figures_have_their_panels_and_labels(tmp_path):
         assert label in fitness, label
     compression = svg_text(out / "compression.svg")
     assert "DC (n=5)" in compression and "control (n=5)" not in compression
+    assert "DC: mutation alone" in compression and "control: mutation alone" not in compression
     champions = svg_text(out / "champions.svg")
     assert "E = 2: run champions per environment" in champions and "front" in champions
 
