@@ -72,6 +72,7 @@ class Group:
     champion_fitness: list[np.ndarray] = field(default_factory=list)  # (E,) static, per run
     champion_faulted: list[bool] = field(default_factory=list)
     tables: list[np.ndarray] = field(default_factory=list)  # generations.csv per run
+    distinct_genomes: list[int] = field(default_factory=list)  # in each run's final population
 
     def __post_init__(self):
         if isinstance(self.treatment, str):
@@ -155,6 +156,7 @@ def collect(study_dir) -> Results:
             status = model.run_status(s, study_dir, cell)
             if status.state == "finished":
                 champion, table = evolution.load_champion(d), evolution.load_table(d)
+                population = evolution.load_population(d)
         except RunDirError as exc:
             # one damaged run must not hide the others; the report names it
             states["partial"] += 1
@@ -168,6 +170,7 @@ def collect(study_dir) -> Results:
         g.champion_fitness.append(np.asarray(champion.env_fitness, float))
         g.champion_faulted.append(bool(np.any(champion.faults)))
         g.tables.append(table)
+        g.distinct_genomes.append(len(np.unique(population.reshape(len(population), -1), axis=0)))
     return Results(s, study_dir, groups, states, model.read_log(study_dir), problems)
 
 
@@ -414,7 +417,9 @@ def runs_table(results: Results, stand_still: float) -> Table:
     """Every finished run, one row: its generation-0 and final champions' worst and best environment,
     the lowest worst environment its champions reached and when, how many of its generations had a
     specialist champion (below standing still), whether it ends as one and since which generation
-    that has held without a break (when it settled), and its compression at the start and the end."""
+    that has held without a break (when it settled), its compression at the start and the end, and
+    how many distinct genomes its final population holds (1: P copies of one genome, which one-weight
+    mutations of it have stopped improving)."""
     columns = [
         "E",
         "treatment",
@@ -431,12 +436,14 @@ def runs_table(results: Results, stand_still: float) -> Table:
         "settled_generation",
         "first_compression",
         "last_compression",
+        "distinct_genomes",
     ]
     rows = []
     for e in results.study.envs:
         for v in results.variants:
             g = results.groups[(v, e)]
-            for seed, fitness, t in zip(g.seeds, g.champion_fitness, g.tables):
+            distinct = g.distinct_genomes or [math.nan] * g.runs  # a Results built without run directories
+            for seed, fitness, t, n_distinct in zip(g.seeds, g.champion_fitness, g.tables, distinct):
                 worst = np.asarray(t["fitness_min"], dtype=float)
                 below = worst < stand_still
                 switches = np.flatnonzero(below != below[-1])  # generations not in the end state
@@ -458,6 +465,7 @@ def runs_table(results: Results, stand_still: float) -> Table:
                         int(switches[-1] + 1) if len(switches) else 0,
                         float(compression[0]),
                         float(compression[-1]),
+                        n_distinct,
                     ]
                 )
     return Table(columns, rows)

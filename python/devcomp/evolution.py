@@ -456,6 +456,11 @@ def load_champion_genomes(run_dir) -> np.ndarray:
     return runio.read_champions(run_dir)
 
 
+def load_population(run_dir) -> np.ndarray:
+    """(P, S, 5, 8): the genomes of the last checkpointed generation (for a finished run, the last)."""
+    return runio.read_npz(Path(run_dir) / runio.CHECKPOINT, ("genomes",))["genomes"]
+
+
 def load_table(run_dir) -> np.ndarray:
     """The run's generations.csv as a numpy structured array."""
     return runio.read_csv(Path(run_dir) / runio.TABLE)

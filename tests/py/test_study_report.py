@@ -239,6 +239,11 @@ def test_analyze_a_real_study_end_to_end_and_deterministically(tiny_study_every_
     assert f"fitness {champion.env_fitness[0]:.6f}" in svg_text(out / "best-dc-E2.svg")
     dvr = svg_text(out / "dc-vs-reverse-dc.svg")
     assert "DC against reverse DC, E = 2: worst environment" in dvr and "reverse DC (n=3)" in dvr
+    # each run's final population, counted from its checkpoint: random search's are fresh draws
+    for r in rows(out / "runs.csv"):
+        population = np.load(real_study / "runs" / f"{r['treatment']}-E2-seed{r['seed']}" / "checkpoint.npz")["genomes"]
+        assert int(r["distinct_genomes"]) == len({g.tobytes() for g in population})
+        assert r["treatment"] != "random" or int(r["distinct_genomes"]) == len(population)
     # the same study and seed give the same bytes, figures included
     again = tmp_path / "again"
     study.main(["analyze", str(real_study), "--resamples", "500", "--out", str(again)])
@@ -312,6 +317,7 @@ def test_runs_table_has_one_row_per_run_from_its_own_generations(tmp_path):
     assert (dc["generations"], dc["first_compression"], dc["last_compression"]) == (10, 3.0, 1.0)
     assert dc["specialist_generations"] == 8  # 0.055 .. 0.11 in 10 steps: 0.055 .. 0.0978 are below 0.1
     assert math.isnan(row["first_compression"])  # control has no targets
+    assert math.isnan(row["distinct_genomes"])  # a Results made without run directories has no populations
     out = report.write_report(r, tmp_path / "report", resamples=500)
     assert "| 2 | control | 2 | 20 | 0.0900 | 0.1100 | 0.0700 | 0.2200 |" in (out / "runs.md").read_text()
     assert "[runs.md](runs.md)" in (out / "report.md").read_text()
