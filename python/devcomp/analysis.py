@@ -442,7 +442,8 @@ def runs_table(results: Results, stand_still: float) -> Table:
     for e in results.study.envs:
         for v in results.variants:
             g = results.groups[(v, e)]
-            distinct = g.distinct_genomes or [math.nan] * g.runs  # a Results built without run directories
+            # a Results built without run directories has no populations
+            distinct: list[float] = list(g.distinct_genomes) or [math.nan] * g.runs
             for seed, fitness, t, n_distinct in zip(g.seeds, g.champion_fitness, g.tables, distinct):
                 worst = np.asarray(t["fitness_min"], dtype=float)
                 below = worst < stand_still
