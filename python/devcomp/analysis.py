@@ -170,7 +170,7 @@ def collect(study_dir) -> Results:
         g.champion_fitness.append(np.asarray(champion.env_fitness, float))
         g.champion_faulted.append(bool(np.any(champion.faults)))
         g.tables.append(table)
-        g.distinct_genomes.append(len(np.unique(population.reshape(len(population), -1), axis=0)))
+        g.distinct_genomes.append(evolution.distinct_genomes(population))
     return Results(s, study_dir, groups, states, model.read_log(study_dir), problems)
 
 

@@ -461,6 +461,11 @@ def load_population(run_dir) -> np.ndarray:
     return runio.read_npz(Path(run_dir) / runio.CHECKPOINT, ("genomes",))["genomes"]
 
 
+def distinct_genomes(population: np.ndarray) -> int:
+    """How many different genomes a population (P, S, 5, 8) holds: 1 when it has collapsed to copies."""
+    return len(np.unique(population.reshape(len(population), -1), axis=0))
+
+
 def load_table(run_dir) -> np.ndarray:
     """The run's generations.csv as a numpy structured array."""
     return runio.read_csv(Path(run_dir) / runio.TABLE)

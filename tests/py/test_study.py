@@ -358,9 +358,11 @@ def test_status_reads_where_every_run_stands_and_what_it_cost(tiny_study, tmp_pa
     assert study.main(["status", str(work)]) == 0
     out = capsys.readouterr().out
     assert f"{work}: E 2, P=4, G=6, steps=" in out and "working on it" not in out
+    population = evolution.load_population(work / "runs" / "dc-E2-seed1")
+    distinct = len({g.tobytes() for g in population})
     assert (
-        f"dc       3 runs: 2 finished, 1 partial (E2 seed 1, generation 2 of 3: worst {worst:.4f}, best {best:.4f}), "
-        "0 not started" in out
+        f"dc       3 runs: 2 finished, 1 partial (E2 seed 1, generation 2 of 3: worst {worst:.4f}, best {best:.4f}, "
+        f"{distinct} distinct genome{'' if distinct == 1 else 's'} of 4), 0 not started" in out
     )
     assert "control  3 runs: 1 finished, 0 partial, 1 not started, 1 unreadable" in out
     assert f"{p.simulations:,} simulations at {p.core_ms_per_simulation:.1f} ms each" in out

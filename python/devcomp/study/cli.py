@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .. import cluster, mutation as mutation_mod, runio, selection as selection_mod, treatments
+from .. import cluster, evolution, mutation as mutation_mod, runio, selection as selection_mod, treatments
 from ..arguments import (
     INT_MAX,
     PLUGIN_HELP,
@@ -24,6 +24,7 @@ from ..arguments import (
 )
 from ..runio import RunDirError
 from ..sim import ENVIRONMENTS, SimConfig
+from . import model
 from .model import PRESETS, REPORT, STUDY_FILE, Study, StudyPreset, load_study, read_progress
 from .runners import interrupt_on_signals, is_running, run_study
 
@@ -271,13 +272,20 @@ def main(argv=None) -> int:
     return 0
 
 
-def _partial(cell, status) -> str:
-    """A partial run: how far it is, and where its latest champion stands (is it forgetting?)."""
+def _partial(study_dir, cell, status) -> str:
+    """A partial run: how far it is, where its latest champion stands (is it forgetting?) and how
+    many genomes its population still holds (1: collapsed to copies of one, so it has stalled)."""
     where = f"E{cell.envs} seed {cell.seed}, generation {status.completed} of {status.target}"
     if status.latest is None:
         return where
     worst, best = status.latest
-    return f"{where}: worst {worst:.4f}, best {best:.4f}"
+    where += f": worst {worst:.4f}, best {best:.4f}"
+    try:
+        population = evolution.load_population(model.run_dir(study_dir, cell))
+    except RunDirError:
+        return where  # a checkpoint being replaced, or damaged: its resume deals with it
+    n = evolution.distinct_genomes(population)
+    return where + f", {n} distinct genome{'' if n == 1 else 's'} of {len(population)}"
 
 
 def _status(dirs) -> int:
@@ -293,7 +301,7 @@ def _status(dirs) -> int:
             cells = [c for c in study.cells() if c.variant == v]
             states = [p.statuses[c].state for c in cells if c in p.statuses]
             partial = "; ".join(
-                _partial(c, p.statuses[c]) for c in cells if c in p.statuses and p.statuses[c].state == "partial"
+                _partial(d, c, p.statuses[c]) for c in cells if c in p.statuses and p.statuses[c].state == "partial"
             )
             print(
                 f"  {v.name:<{width}}  {len(cells)} runs: {states.count('finished')} finished, "
