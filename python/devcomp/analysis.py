@@ -221,7 +221,9 @@ def _p(p: float) -> str:
 
 def fitness_table(results: Results, rng: np.random.Generator, resamples: int) -> Table:
     """The paper's table: per treatment and E, the median over runs of the run champion's worst- (and
-    best-) environment static fitness, each with a 95% bootstrap interval; the paper's numbers beside."""
+    best-) environment static fitness, each with a 95% bootstrap interval; the paper's numbers beside,
+    and a sign test of our runs against the paper's median worst environment (how many fall below
+    it, and the two-sided exact p that a distribution with the paper's median would give that)."""
     columns = [
         "E",
         "treatment",
@@ -232,6 +234,8 @@ def fitness_table(results: Results, rng: np.random.Generator, resamples: int) ->
         "std_min",
         "paper_median_min",
         "paper_spread_min",
+        "below_paper_min",
+        "sign_test_p",
         "median_max",
         "max_ci_low",
         "max_ci_high",
@@ -247,6 +251,7 @@ def fitness_table(results: Results, rng: np.random.Generator, resamples: int) ->
             hi = stats.median_ci(g.max_fitness, rng, resamples)
             paper_min = PAPER_MIN.get((v.name, e), (math.nan, math.nan))
             paper_max = PAPER_MAX.get((v.name, e), (math.nan, math.nan))
+            sign = stats.sign_test(g.min_fitness, paper_min[0])
             rows.append(
                 [
                     e,
@@ -257,6 +262,8 @@ def fitness_table(results: Results, rng: np.random.Generator, resamples: int) ->
                     lo.high,
                     _std(g.min_fitness),
                     *paper_min,
+                    sign.below if sign.n else math.nan,
+                    sign.p,
                     hi.value,
                     hi.low,
                     hi.high,

@@ -568,8 +568,8 @@ def _paper_table(t: Table, labels: dict[str, str]) -> str:
     i = {c: k for k, c in enumerate(t.columns)}
     rows = [
         "| E | treatment | runs | median min fitness [95% CI] | std | paper: median min +/- spread |"
-        " median max fitness [95% CI] | paper: median max +/- std |",
-        "|---|---|---|---|---|---|---|---|",
+        " runs below the paper's median (sign test p) | median max fitness [95% CI] | paper: median max +/- std |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for r in t.rows:
 
@@ -590,9 +590,14 @@ def _paper_table(t: Table, labels: dict[str, str]) -> str:
             if _missing(r[i["paper_median_max"]])
             else f"{r[i['paper_median_max']]:.2f} +/- {r[i['paper_spread_max']]:.3f}"
         )
+        below = (
+            "-"
+            if _missing(r[i["below_paper_min"]])
+            else f"{r[i['below_paper_min']]} of {r[i['runs']]} ({_p(r[i['sign_test_p']])})"
+        )
         rows.append(
             f"| {r[i['E']]} | {labels[r[i['treatment']]]} | {r[i['runs']]} | {ci('min')} | {std} | "
-            f"{paper} | {ci('max')} | {paper_max} |"
+            f"{paper} | {below} | {ci('max')} | {paper_max} |"
         )
     return "\n".join(rows)
 

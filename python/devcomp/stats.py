@@ -149,6 +149,23 @@ def pairwise(samples: Mapping[str, ArrayLike], order: Sequence[str]) -> list[Com
     return out
 
 
+class SignTest(NamedTuple):
+    below: int  # values strictly below the reference median
+    n: int  # values not equal to it (ties carry no sign)
+    p: float  # two-sided exact binomial p of `below` of `n` at 1/2; NaN with nothing to test
+
+
+def sign_test(values: ArrayLike, median: float) -> SignTest:
+    """Could `values` come from a distribution whose median is `median`? (Our runs against the
+    paper's reported median: under that hypothesis each run falls below it with chance 1/2.)"""
+    x = np.asarray(values, float)
+    if np.isnan(median):
+        return SignTest(0, 0, float("nan"))
+    below, n = int(np.sum(x < median)), int(np.sum(x != median))
+    p = float(_scipy.binomtest(below, n, 0.5).pvalue) if n else float("nan")
+    return SignTest(below, n, p)
+
+
 def common_language_ci(a: ArrayLike, b: ArrayLike, rng: np.random.Generator, resamples: int = 10000) -> tuple:
     """95% percentile-bootstrap interval of the common-language effect size of a over b (the chance a
     value of a beats one of b, ties 1/2), resampling each sample on its own (the runs are independent).

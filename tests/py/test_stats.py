@@ -88,6 +88,17 @@ def test_common_language_interval_separated_seeded_and_covering():
     assert 0.85 <= np.mean(hits) <= 1.0  # a percentile interval at n = 15 is a little narrow, not badly
 
 
+def test_sign_test_against_a_reported_median():
+    # none of 10 below: two-sided exact p = 2 / 2^10
+    t = stats.sign_test(np.linspace(0.2, 0.3, 10), 0.1)
+    assert (t.below, t.n) == (0, 10) and t.p == pytest.approx(2 / 1024)
+    half = stats.sign_test([1, 2, 3, 4, 5, 6], 3.5)
+    assert (half.below, half.n, half.p) == (3, 6, 1.0)
+    tied = stats.sign_test([1, 2, 2, 5], 2)  # ties carry no sign: 1 of 2
+    assert (tied.below, tied.n) == (1, 2) and tied.p == 1.0
+    assert np.isnan(stats.sign_test([1, 2], float("nan")).p)  # no reported median
+
+
 def test_samples_too_small_are_left_out_of_the_family():
     tests = stats.pairwise({"a": [1, 2, 3], "b": [4, 5, 6], "c": [1.0]}, ["a", "b", "c"])
     assert [(t.a, t.b) for t in tests] == [("a", "b")] and tests[0].p_bonferroni == tests[0].p

@@ -98,6 +98,10 @@ def test_table_has_the_known_medians_and_the_papers_numbers(tmp_path):
         assert r["runs"] == "5"
     assert (table["dc"]["paper_median_min"], table["control"]["paper_median_min"]) == ("0.1103", "0.0781")
     assert table["dc"]["paper_median_max"] == "0.19" and table["random"]["paper_median_max"] == ""
+    # sign tests against the paper's medians: DC 0.11..0.15 has 1 of 5 below 0.1103 (p = 2 * 6/32),
+    # control 0.05..0.09 has 3 of 5 below 0.0781 (p = 1)
+    assert table["dc"]["below_paper_min"] == "1" and float(table["dc"]["sign_test_p"]) == pytest.approx(12 / 32)
+    assert table["control"]["below_paper_min"] == "3" and float(table["control"]["sign_test_p"]) == 1.0
     md = (out / "table.md").read_text()
     assert md.startswith("| E | treatment | runs | median_min |") and md.count("\n") == 5
 
@@ -153,7 +157,7 @@ def test_report_says_how_many_runs_and_compares_with_the_paper(tmp_path):
     out = report.write_report(synthetic(tmp_path), tmp_path / "report", resamples=1000)
     text = (out / "report.md").read_text()
     assert "**15 of 18 finished** (1 partial, 2 not started)" in text
-    assert "| 2 | DC | 5 | 0.1300 [" in text and "0.1103 +/- 0.0240" in text
+    assert "| 2 | DC | 5 | 0.1300 [" in text and "0.1103 +/- 0.0240 | 1 of 5 (0.3750) |" in text
     assert "| 2 | DC vs control | 5, 5 | 0.1300, 0.0700 | 25 | 0.0079 | 0.0238 | 1.00 [1.00, 1.00] | +1.00 |" in text
     for figure in ("fitness", "compression", "champions"):
         assert f"![{figure}]({figure}.png)" in text
