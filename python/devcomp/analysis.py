@@ -379,7 +379,9 @@ def specialisation_table(results: Results, stand_still: float) -> Table:
     """When generational champions forget: per variant and E, how many runs' champions were ever, and
     are at the end, specialists (worst-environment static fitness below standing still: doing worse
     somewhere than not moving at all), from which generation, for what share of the run, and how low
-    their worst environment went. Generations are the variant's own (DC runs half as many)."""
+    their worst environment went; and whether the search is still going: how many runs end with a
+    collapsed population (P copies of one genome) and the median of distinct genomes at the end.
+    Generations are the variant's own (DC runs half as many)."""
     columns = [
         "E",
         "treatment",
@@ -391,14 +393,18 @@ def specialisation_table(results: Results, stand_still: float) -> Table:
         "median_first_generation",
         "median_share_of_run",
         "median_lowest_min",
+        "collapsed_at_end",
+        "median_distinct_genomes",
     ]
     rows = []
     for e in results.study.envs:
         for v in results.variants:
             g = results.groups[(v, e)]
             if g.runs == 0:
-                rows.append([e, v.name, 0, math.nan, 0, 0, 0, math.nan, math.nan, math.nan])
+                rows.append([e, v.name, 0, math.nan, 0, 0, 0, math.nan, math.nan, math.nan, math.nan, math.nan])
                 continue
+            # NaN: a Results built without run directories has no populations
+            distinct = np.array(g.distinct_genomes, dtype=float) if g.distinct_genomes else np.full(g.runs, math.nan)
             worst = g.column("fitness_min")  # (runs, generations)
             below = worst < stand_still
             ever = below.any(axis=1)
@@ -415,6 +421,8 @@ def specialisation_table(results: Results, stand_still: float) -> Table:
                     float(np.median(first)) if len(first) else math.nan,
                     float(np.median(below.mean(axis=1))),
                     float(np.median(worst.min(axis=1))),
+                    int((distinct == 1).sum()) if g.distinct_genomes else math.nan,
+                    float(np.median(distinct)),
                 ]
             )
     return Table(columns, rows)

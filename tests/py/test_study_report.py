@@ -248,6 +248,13 @@ def test_analyze_a_real_study_end_to_end_and_deterministically(tiny_study_every_
         population = np.load(real_study / "runs" / f"{r['treatment']}-E2-seed{r['seed']}" / "checkpoint.npz")["genomes"]
         assert int(r["distinct_genomes"]) == len({g.tobytes() for g in population})
         assert r["treatment"] != "random" or int(r["distinct_genomes"]) == len(population)
+    per_run = {}
+    for r in rows(out / "runs.csv"):
+        per_run.setdefault(r["treatment"], []).append(int(r["distinct_genomes"]))
+    for r in rows(out / "specialisation.csv"):
+        mine = per_run[r["treatment"]]
+        assert int(r["collapsed_at_end"]) == mine.count(1)
+        assert float(r["median_distinct_genomes"]) == np.median(mine)
     # the same study and seed give the same bytes, figures included
     again = tmp_path / "again"
     study.main(["analyze", str(real_study), "--resamples", "500", "--out", str(again)])
