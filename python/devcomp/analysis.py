@@ -94,6 +94,11 @@ class Group:
     def max_fitness(self) -> np.ndarray:
         return np.array([f.max() for f in self.champion_fitness])
 
+    @property
+    def distinct(self) -> np.ndarray:
+        """distinct_genomes per run, as floats: NaN for a Group built without run directories."""
+        return np.array(self.distinct_genomes, dtype=float) if self.distinct_genomes else np.full(self.runs, math.nan)
+
     def column(self, name: str) -> np.ndarray:
         """(runs, generations) of one generations.csv column (finished runs all have the same length)."""
         return np.array([t[name] for t in self.tables], dtype=float)
@@ -403,8 +408,6 @@ def specialisation_table(results: Results, stand_still: float) -> Table:
             if g.runs == 0:
                 rows.append([e, v.name, 0, math.nan, 0, 0, 0, math.nan, math.nan, math.nan, math.nan, math.nan])
                 continue
-            # NaN: a Results built without run directories has no populations
-            distinct = np.array(g.distinct_genomes, dtype=float) if g.distinct_genomes else np.full(g.runs, math.nan)
             worst = g.column("fitness_min")  # (runs, generations)
             below = worst < stand_still
             ever = below.any(axis=1)
@@ -421,8 +424,8 @@ def specialisation_table(results: Results, stand_still: float) -> Table:
                     float(np.median(first)) if len(first) else math.nan,
                     float(np.median(below.mean(axis=1))),
                     float(np.median(worst.min(axis=1))),
-                    int((distinct == 1).sum()) if g.distinct_genomes else math.nan,
-                    float(np.median(distinct)),
+                    int((g.distinct == 1).sum()) if g.distinct_genomes else math.nan,
+                    float(np.median(g.distinct)),
                 ]
             )
     return Table(columns, rows)
@@ -457,9 +460,7 @@ def runs_table(results: Results, stand_still: float) -> Table:
     for e in results.study.envs:
         for v in results.variants:
             g = results.groups[(v, e)]
-            # a Results built without run directories has no populations
-            distinct: list[float] = list(g.distinct_genomes) or [math.nan] * g.runs
-            for seed, fitness, t, n_distinct in zip(g.seeds, g.champion_fitness, g.tables, distinct):
+            for seed, fitness, t, n_distinct in zip(g.seeds, g.champion_fitness, g.tables, g.distinct):
                 worst = np.asarray(t["fitness_min"], dtype=float)
                 below = worst < stand_still
                 switches = np.flatnonzero(below != below[-1])  # generations not in the end state
@@ -481,7 +482,7 @@ def runs_table(results: Results, stand_still: float) -> Table:
                         int(switches[-1] + 1) if len(switches) else 0,
                         float(compression[0]),
                         float(compression[-1]),
-                        n_distinct,
+                        n_distinct if math.isnan(n_distinct) else int(n_distinct),
                     ]
                 )
     return Table(columns, rows)
