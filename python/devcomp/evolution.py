@@ -64,6 +64,7 @@ class Preset(NamedTuple):
 PRESETS = {"quick": Preset(population=30, generations=130), "paper": Preset(population=200, generations=1500)}
 
 Evaluator = Callable[..., tuple]
+Threads = int | Callable[[], int] | None  # a count, every core, or asked before each batch
 
 
 # ---------------------------------------------------------------- randomness
@@ -181,7 +182,7 @@ class Evolution:
         seed: int,
         config: SimConfig | None = None,
         evaluator: Evaluator | None = None,
-        threads: int | None = None,
+        threads: Threads = None,
         reuse: bool = True,
         state: State | None = None,
         selection: str | None = None,
@@ -347,7 +348,7 @@ class Evolution:
                 genomes[k, spec["target"][j]],
                 spec["env"][j].astype(np.int32),
                 config=config,
-                threads=self.threads,
+                threads=self.threads() if callable(self.threads) else self.threads,
                 **extra,
             )
             got_fitness, got_faults = (np.asarray(a) for a in result)
@@ -521,7 +522,7 @@ def run(
     generations: int | None = None,
     *,
     config: SimConfig | None = None,
-    threads: int | None = None,
+    threads: Threads = None,
     evaluator: Evaluator | None = None,
     reuse: bool = True,
     out=None,
@@ -540,6 +541,8 @@ def run(
     `stop_after`: stop once that many generations are complete (resume later).
     `selection`, `mutation`: by name (devcomp.selection, devcomp.mutation); None: the
     treatment's own (the published truncation and one-weight mutation for the paper's four).
+    `threads`: simulator threads, None for every core, or a function asked before each batch
+    (a study pool shares its cores this way); results do not depend on it.
     While it writes `out`, the run holds `out`/.lock: a second writer is refused.
     """
     checkpoint_every = CHECKPOINT_EVERY if checkpoint_every is None else checkpoint_every
@@ -571,7 +574,7 @@ def resume(
     run_dir,
     *,
     generations: int | None = None,
-    threads: int | None = None,
+    threads: Threads = None,
     evaluator: Evaluator | None = None,
     checkpoint_every: int | None = None,
     progress: str | None = None,

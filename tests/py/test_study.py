@@ -1,6 +1,7 @@
 """Studies on the real core (short simulations, tiny budgets): local pool, Dask, interruption."""
 
 import json
+import multiprocessing
 import os
 import shutil
 import signal
@@ -11,7 +12,7 @@ import time
 import pytest
 
 from devcomp import evolution, runio, study
-from devcomp.study import Cell, Study, run_status, run_study
+from devcomp.study import Cell, Study, run_status, run_study, runners
 
 # conftest's tiny_study, run once with the local pool, is what every other way must reproduce
 
@@ -29,6 +30,27 @@ def test_local_pool_runs_every_cell_in_the_experiments_format(tiny_study, tmp_pa
     assert json.loads((reference / "study.json").read_text())["seeds"] == [0, 1, 2]
     log = study.read_log(reference)
     assert sorted(r["run"] for r in log) == runs and {r["action"] for r in log} == {"started"}
+
+
+def test_pool_runs_share_the_cores_and_take_up_those_a_finished_run_frees(monkeypatch):
+    clock = iter(float(t) for t in range(100)).__next__
+    monkeypatch.setattr(runners, "_pool_cores", (4, multiprocessing.get_context("spawn").Value("i", 0)))
+    a, b = runners._Cores(None, clock), runners._Cores(None, clock)
+    with a:  # t = 0: alone, all 4 cores
+        assert a.threads == 4 and a() == 4  # t = 1
+        with b:  # t = 2
+            assert b.threads == 2 and a() == 2  # t = 3: a's 2 s at 4 threads charged, then half each
+            assert b() == 2  # t = 4
+        # b left at t = 5
+        assert a() == 4  # t = 6: a's 3 s at 2 threads charged, then all 4 again
+    # a left at t = 7: 3 s at 4 threads, 3 s at 2, 1 s at 4
+    assert a.core_seconds == 12 + 6 + 4 and a.mean == pytest.approx(22 / 7)
+    assert b.core_seconds == 3 * 2 and runners._pool_cores[1].value == 0
+    with runners._Cores(3, clock) as fixed:
+        assert fixed() == 3 and fixed.mean == 3.0
+    monkeypatch.setattr(runners, "_pool_cores", None)
+    with pytest.raises(RuntimeError, match="pool"):
+        runners._Cores(None)
 
 
 def test_dask_local_cluster_gives_byte_identical_run_directories(tiny_study, tmp_path, tree):

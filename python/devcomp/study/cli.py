@@ -120,7 +120,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--threads",
         type=_integer(1, INT_MAX),
         metavar="N",
-        help="simulator threads per run (default: cores / workers locally, 1 on Dask)",
+        help="simulator threads per run (default: locally, the cores shared among the runs going; 1 on Dask)",
     )
     r.add_argument(
         "--dask",

@@ -22,7 +22,7 @@ import threading
 import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 from .. import cluster, evolution, runio
 from ..runio import RunDirError
@@ -46,13 +46,70 @@ from .model import (
 )
 
 _stopping = False  # set once this process was told to stop
+_pool_cores: tuple[int, Any] | None = None  # in a pool worker: (the pool's cores, a shared count of its runs going)
 
 
-def run_one(study_dict: dict, study_dir: str, cell: tuple, threads: int, checkpoint_every: int) -> dict:
+class _Cores:
+    """The simulator threads of one run: a fixed count, or a share of a local pool's cores.
+
+    A shared run asks before each batch of simulations, so when one run ends the runs still
+    going take up its cores from their next generation (results do not depend on threads).
+    It also measures the core-seconds given to the run, which the study log's cost counts.
+    """
+
+    def __init__(self, threads: int | None, clock=time.monotonic):
+        if threads is not None:
+            self.cores, self.running = threads, None
+        elif _pool_cores is None:
+            raise RuntimeError("threads=None shares a local pool's cores: give a count outside a pool worker")
+        else:
+            self.cores, self.running = _pool_cores
+        self.clock = clock
+        self.core_seconds = 0.0
+
+    def __enter__(self):
+        self._count(+1)
+        self.started = self.since = self.clock()
+        self.threads = self._share()
+        return self
+
+    def __call__(self) -> int:
+        self._charge()
+        self.threads = self._share()
+        return self.threads
+
+    def __exit__(self, *exc):
+        self._charge()
+        self._count(-1)
+
+    @property
+    def mean(self) -> float:
+        """Threads on average so far: seconds x this is the core-seconds given."""
+        elapsed = self.since - self.started
+        return self.core_seconds / elapsed if elapsed > 0 else float(self.threads)
+
+    def _share(self) -> int:
+        if self.running is None:
+            return self.cores
+        return max(1, self.cores // max(1, self.running.value))
+
+    def _count(self, step: int):
+        if self.running is not None:
+            with self.running.get_lock():
+                self.running.value += step
+
+    def _charge(self):
+        now = self.clock()
+        self.core_seconds += (now - self.since) * self.threads
+        self.since = now
+
+
+def run_one(study_dict: dict, study_dir: str, cell: tuple, threads: int | None, checkpoint_every: int) -> dict:
     """Bring one run to completion: start it, resume it, or see that it is done.
 
     The unit of work of both the local pool and Dask (a top-level function of
     plain arguments, so it pickles). Returns what the study log records.
+    `threads`: a count, or None in a local pool worker: a share of the pool's cores.
     """
     if _stopping:
         # an interrupted pool worker may still be handed the call queued behind its run
@@ -67,10 +124,11 @@ def run_one(study_dict: dict, study_dir: str, cell: tuple, threads: int, checkpo
         # (byte for byte, as `experiment --resume` does), or fails naming the checkpoint
         damage = str(exc)
         status = RunStatus("partial", 0, make_treatment(cell.treatment, cell.envs).generations(study.generations))
+    cores = _Cores(threads)
     record = {
         "run": cell.name,
         "host": socket.gethostname(),
-        "threads": threads,
+        "threads": threads or 1,
         "from_generation": status.completed,
         "generations": status.target,
     }
@@ -81,8 +139,10 @@ def run_one(study_dict: dict, study_dir: str, cell: tuple, threads: int, checkpo
     before = int(evolution.load_table(d)["simulations"][-1]) if status.completed else 0
     started = time.monotonic()
     try:
-        result = _run_or_resume(study, d, cell, status, threads, checkpoint_every)
+        with cores:
+            result = _run_or_resume(study, d, cell, status, cores, checkpoint_every)
     except KeyboardInterrupt:
+        record["threads"] = cores.mean
         # the engine saved its last generation: log what this attempt cost, so a study's measured
         # core-hours count work done across interruptions too (the study process may be gone)
         try:
@@ -105,6 +165,7 @@ def run_one(study_dict: dict, study_dir: str, cell: tuple, threads: int, checkpo
     action = "started" if status.state == "new" else ("repaired" if damage else "resumed")
     return {
         **record,
+        "threads": cores.mean,
         "action": action,
         "seconds": seconds,
         "simulations": int(result.table["simulations"][-1]) - before,
@@ -113,7 +174,7 @@ def run_one(study_dict: dict, study_dir: str, cell: tuple, threads: int, checkpo
     }
 
 
-def _run_or_resume(study: Study, d: Path, cell: Cell, status: RunStatus, threads: int, checkpoint_every):
+def _run_or_resume(study: Study, d: Path, cell: Cell, status: RunStatus, threads: evolution.Threads, checkpoint_every):
     if status.state == "new":
         return evolution.run(
             cell.treatment,
@@ -206,12 +267,15 @@ def interrupt_on_signals() -> None:
     signal.signal(signal.SIGTERM, stop)
 
 
-def _worker_init(parent: int) -> None:
-    """Pool worker initializer: stop (saving the last generation) if the study process dies.
+def _worker_init(parent: int, cores: int, running) -> None:
+    """Pool worker initializer: share the pool's `cores` among its `running` runs (a shared
+    count), and stop (saving the last generation) if the study process dies.
 
     An orphaned worker would go on writing a run that the next `study run` also
     resumes. SIGINT makes the engine save and exit; a few seconds later, exit anyway.
     """
+    global _pool_cores
+    _pool_cores = (cores, running)
     interrupt_on_signals()
 
     def watch():
@@ -244,8 +308,9 @@ def run_study(
     """Run every unfinished cell of `study` into `study_dir`, in `run_order`.
 
     Local pool by default: `workers` processes (default: one per core, at most one
-    per run), each run's simulations on `threads` threads (default: the cores
-    shared out among the workers). `dask`: a scheduler address or file, "local" for a
+    per run), each run's simulations on `threads` threads (default: the cores shared
+    out among the runs going at the time, so the last runs of a study use the cores
+    the finished ones freed). `dask`: a scheduler address or file, "local" for a
     LocalCluster of `workers` single-threaded processes, or a `cluster.JobQueue`
     (Slurm, PBS); see devcomp.cluster.connect. `progress`: None, "bar", "log".
     `checkpoint_every`: default, 10 for a new run and what a resumed run was started with.
@@ -280,13 +345,13 @@ def run_study(
         cores = default_threads()
         if dask is None:
             workers = workers or max(1, min(cores, len(todo)))
-            threads = threads or max(1, cores // workers)
-            runner: _PoolRunner | _DaskRunner = _PoolRunner(workers)
+            runner: _PoolRunner | _DaskRunner = _PoolRunner(workers, cores)
         else:
             workers = workers or cores
             threads = threads or 1
             runner = _DaskRunner(dask, workers)
-        monitor.start(runner.slots(), threads)
+        sharing = f"{threads} simulator thread(s) each" if threads else f"{cores} cores shared among the runs going"
+        monitor.start(runner.slots(), sharing)
         interrupted = False
         try:
             pending = {
@@ -373,10 +438,11 @@ def _status_or_retry(study: Study, study_dir: Path, cell: Cell) -> RunStatus:
 class _PoolRunner:
     """A local pool of spawned processes (a fresh interpreter: no forked threads or ODE state)."""
 
-    def __init__(self, workers: int):
+    def __init__(self, workers: int, cores: int):
         self.workers = workers
+        context = multiprocessing.get_context("spawn")
         self.pool = ProcessPoolExecutor(
-            workers, mp_context=multiprocessing.get_context("spawn"), initializer=_worker_init, initargs=(os.getpid(),)
+            workers, mp_context=context, initializer=_worker_init, initargs=(os.getpid(), cores, context.Value("i", 0))
         )
 
     def slots(self) -> int:
@@ -466,12 +532,12 @@ class _Monitor:
         self.slots, self.bar = 1, None
         self._mtimes: dict[Cell, int] = {}
 
-    def start(self, slots: int, threads: int) -> None:
+    def start(self, slots: int, sharing: str) -> None:
         self.slots = slots
         left = len(self.cost) - len(self.finished_cells)
         self._say(
             f"study {self.study_dir}: {len(self.cost)} runs, {len(self.finished_cells)} finished, "
-            f"{left} to run on {slots} slots x {threads} simulator thread(s)"
+            f"{left} to run on {slots} slots, {sharing}"
         )
         if self.mode == "bar":
             from tqdm import tqdm
