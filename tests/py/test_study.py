@@ -388,6 +388,9 @@ def test_status_reads_where_every_run_stands_and_what_it_cost(tiny_study, tmp_pa
     )
     assert "control  3 runs: 1 finished, 0 partial, 1 not started, 1 unreadable" in out
     assert f"{p.simulations:,} simulations at {p.core_ms_per_simulation:.1f} ms each" in out
+    left = p.left * p.core_ms_per_simulation / 3.6e6
+    cores = study.runners.default_threads()
+    assert f"about {left:.2f} core-hours at that rate ({left / cores:.1f} h on this machine's {cores} cores)" in out
     assert {p: p.stat().st_mtime_ns for p in work.rglob("*")} == before  # read, not written
     lock = study.runners._Lock(work)
     try:

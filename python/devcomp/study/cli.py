@@ -23,7 +23,7 @@ from ..arguments import (
     schedule_config,
 )
 from ..runio import RunDirError
-from ..sim import ENVIRONMENTS, SimConfig
+from ..sim import ENVIRONMENTS, SimConfig, default_threads
 from . import model
 from .model import PRESETS, REPORT, STUDY_FILE, Study, StudyPreset, load_study, read_progress
 from .runners import interrupt_on_signals, is_running, run_study
@@ -319,7 +319,15 @@ def _status(dirs) -> int:
             + f" (log.jsonl: interrupted attempts{adopted} included)"
         )
         if p.left:
-            hours = f", about {p.left * ms / 3.6e6:.2f} core-hours at that rate" if p.simulations else ""
+            core_hours = p.left * ms / 3.6e6
+            # the local pool shares every core among the runs going, to the last one
+            cores = default_threads()
+            hours = (
+                f", about {core_hours:.2f} core-hours at that rate ({core_hours / cores:.1f} h on this machine's "
+                f"{cores} cores)"
+                if p.simulations
+                else ""
+            )
             print(f"  left: about {p.left:,.0f} simulations (expected){hours}")
         else:
             print("  left: nothing; every run has finished")
