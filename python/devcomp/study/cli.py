@@ -319,15 +319,12 @@ def _status(dirs) -> int:
             + f" (log.jsonl: interrupted attempts{adopted} included)"
         )
         if p.left:
-            core_hours = p.left * ms / 3.6e6
-            # the local pool shares every core among the runs going, to the last one
-            cores = default_threads()
-            hours = (
-                f", about {core_hours:.2f} core-hours at that rate ({core_hours / cores:.1f} h on this machine's "
-                f"{cores} cores)"
-                if p.simulations
-                else ""
-            )
+            hours = ""
+            if p.simulations:
+                core_hours, cores = p.left * ms / 3.6e6, default_threads()
+                # the local pool shares every core among the runs going, to the last one
+                wall = f"{core_hours / cores:.1f} h on this machine's {cores} cores"
+                hours = f", about {core_hours:.2f} core-hours at that rate ({wall})"
             print(f"  left: about {p.left:,.0f} simulations (expected){hours}")
         else:
             print("  left: nothing; every run has finished")
