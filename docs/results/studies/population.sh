@@ -30,7 +30,7 @@ main() {  # a function, so bash has read all of it before it starts (the file ma
   run paper-e2 --preset paper-e2 --adopt-from pop200-g150               # 2: the whole budget
   run base-mutation --preset base-mutation --adopt-from pop200-g150     # 4: W0-only mutation
   # 3: the prose simulator. The issue asks for it only if control does not specialise at the whole
-  # budget; it does (study 2), so it comes after the W0-only mutation study, which asks about compression.
+  # budget; it does (study 2), so it comes after the W0-only mutation study (the compression question).
   run prose-g150 --preset prose-g150
   run pop20-g1500 --preset pop20-g1500 --adopt-from pop20-g120          # 4: G = 1500 at P = 20 (last: it gets what time is left)
   echo "== $(date -u +%FT%TZ) all done"
