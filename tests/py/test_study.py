@@ -354,6 +354,10 @@ def test_status_reads_where_every_run_stands_and_what_it_cost(tiny_study, tmp_pa
     evolution.run("dc", 2, 1, 4, 6, config=tiny.sim, out=work / "runs" / "dc-E2-seed1", stop_after=2)
     shutil.rmtree(work / "runs" / "control-E2-seed2")
     (work / "runs" / "control-E2-seed0" / "generations.csv").write_text("generation\nx\n")
+    # the latest attempt, on a slower machine: 120 ms a simulation, and enough of them to set the ETA
+    late = {"action": "interrupted", "run": "dc-E2-seed1", "seconds": 3000.0, "simulations": 25_000, "threads": 1.0}
+    with open(work / "log.jsonl", "a") as f:
+        f.write(json.dumps(late) + "\n")
     before = {p: p.stat().st_mtime_ns for p in work.rglob("*")}
     p = study.read_progress(work)
     assert {c.name: s.state for c, s in p.statuses.items()} == {
@@ -371,6 +375,9 @@ def test_status_reads_where_every_run_stands_and_what_it_cost(tiny_study, tmp_pa
     log = study.read_log(work)
     assert p.simulations == sum(r["simulations"] for r in log) > 0
     assert p.core_seconds == pytest.approx(sum(r["seconds"] * r["threads"] for r in log))
+    assert study.RECENT_SIMULATIONS <= 25_000 < p.simulations
+    assert (p.recent_simulations, p.recent_core_ms_per_simulation) == (25_000, pytest.approx(120.0))
+    assert p.core_ms_per_simulation < 120.0  # the tiny robot's earlier attempts
     # what is left: a third of dc seed 1, and all of control seeds 0 (unreadable) and 2
     costs = {c: study.cell_cost(tiny, c) for c in tiny.cells()}
     assert p.left == pytest.approx(
@@ -388,9 +395,12 @@ def test_status_reads_where_every_run_stands_and_what_it_cost(tiny_study, tmp_pa
     )
     assert "control  3 runs: 1 finished, 0 partial, 1 not started, 1 unreadable" in out
     assert f"{p.simulations:,} simulations at {p.core_ms_per_simulation:.1f} ms each" in out
-    left = p.left * p.core_ms_per_simulation / 3.6e6
+    left = p.left * 120.0 / 3.6e6
     cores = study.runners.default_threads()
-    assert f"about {left:.2f} core-hours at that rate ({left / cores:.1f} h on this machine's {cores} cores)" in out
+    assert (
+        f"about {left:.2f} core-hours at 120.0 ms each, the rate of the latest 25,000 simulations "
+        f"({left / cores:.1f} h on this machine's {cores} cores)" in out
+    )
     assert {p: p.stat().st_mtime_ns for p in work.rglob("*")} == before  # read, not written
     lock = study.runners._Lock(work)
     try:

@@ -320,11 +320,13 @@ def _status(dirs) -> int:
         )
         if p.left:
             hours = ""
-            if p.simulations:
-                core_hours, cores = p.left * ms / 3.6e6, default_threads()
+            if p.recent_simulations:
+                recent = p.recent_core_ms_per_simulation
+                core_hours, cores = p.left * recent / 3.6e6, default_threads()
                 # the local pool shares every core among the runs going, to the last one
                 wall = f"{core_hours / cores:.1f} h on this machine's {cores} cores"
-                hours = f", about {core_hours:.2f} core-hours at that rate ({wall})"
+                rate = f"{recent:.1f} ms each, the rate of the latest {p.recent_simulations:,} simulations"
+                hours = f", about {core_hours:.2f} core-hours at {rate} ({wall})"
             print(f"  left: about {p.left:,.0f} simulations (expected){hours}")
         else:
             print("  left: nothing; every run has finished")

@@ -461,10 +461,25 @@ class Progress(NamedTuple):
     simulations: int  # what those attempts simulated
     adopted: int  # runs copied in from other studies (their cost is counted as the cost tables do)
     left: float  # expected simulations still to run (cell_cost of the generations not yet done)
+    recent_core_seconds: float  # the latest attempts holding RECENT_SIMULATIONS: what the ETA goes by
+    recent_simulations: int
 
     @property
     def core_ms_per_simulation(self) -> float:
         return 1000 * self.core_seconds / self.simulations if self.simulations else math.nan
+
+    @property
+    def recent_core_ms_per_simulation(self) -> float:
+        return 1000 * self.recent_core_seconds / self.recent_simulations if self.recent_simulations else math.nan
+
+
+# The ETA's rate comes from the latest attempts only: a study resumed on a slower (or busier)
+# machine than its first sessions' would otherwise be promised their speed.
+RECENT_SIMULATIONS = 20_000
+
+
+def _core_seconds(attempt: dict) -> float:
+    return attempt.get("seconds", 0.0) * attempt.get("threads", 1)
 
 
 def read_progress(study_dir) -> Progress:
@@ -479,12 +494,19 @@ def read_progress(study_dir) -> Progress:
     attempts = read_log(study_dir)
     left = sum(cell_cost(study, c) * (1 - s.completed / s.target) for c, s in statuses.items())
     left += sum(cell_cost(study, c) for c in unreadable)
+    recent: list[dict] = []
+    for attempt in reversed(attempts):  # the log is appended to as attempts end
+        if sum(r.get("simulations", 0) for r in recent) >= RECENT_SIMULATIONS:
+            break
+        recent.append(attempt)
     return Progress(
         study,
         statuses,
         unreadable,
-        sum(r.get("seconds", 0.0) * r.get("threads", 1) for r in attempts),
+        sum(map(_core_seconds, attempts)),
         sum(r.get("simulations", 0) for r in attempts),
         len({r["run"] for r in attempts if r.get("adopted_from")}),
         left,
+        sum(map(_core_seconds, recent)),
+        sum(r.get("simulations", 0) for r in recent),
     )
