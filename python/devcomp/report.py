@@ -109,22 +109,9 @@ class Figures:
         self.files += save_figure(fig, self.out, name)
 
     def _limits(self, ax, values, where: str, log: bool = True) -> None:
-        values = np.concatenate([np.ravel(np.asarray(v, float)) for v in values]) if values else np.array([])
-        lim = stats.robust_limits(values, log=log)
-        if math.isnan(lim.low):
-            return
-        ax.set_ylim(lim.low, lim.high)
-        if log:
-            _plain_log_ticks(ax)
-        said = []
-        if lim.above:
-            said.append(f"{lim.above} value(s) above the axis (largest {lim.largest:.3g})")
-        if lim.below:
-            said.append(f"{lim.below} value(s) below it" + (" (incl. faulted, scored 0)" if log else ""))
-        if said:
-            text = "clipped: " + "; ".join(said)
-            ax.text(0.01, 0.01, text, transform=ax.transAxes, fontsize=7, va="bottom", color="0.3")
-            self.notes.append(f"{where}: {text}")
+        clipped = _set_limits(ax, values, log)
+        if clipped:
+            self.notes.append(f"{where}: {clipped}")
 
     def _curves(self, ax, groups, column: str, statistic: str = "median") -> list:
         """One line and band per group over the evaluation budget; returns every value drawn."""
@@ -336,6 +323,27 @@ class Figures:
         fig.tight_layout()
         self.save(fig, "specialisation")
         return "specialisation"
+
+
+def _set_limits(ax, values, log: bool = True) -> str | None:
+    """Robust y limits for `ax`; what they leave out is written on the axis and returned."""
+    values = np.concatenate([np.ravel(np.asarray(v, float)) for v in values]) if len(values) else np.array([])
+    lim = stats.robust_limits(values, log=log)
+    if math.isnan(lim.low):
+        return None
+    ax.set_ylim(lim.low, lim.high)
+    if log:
+        _plain_log_ticks(ax)
+    said = []
+    if lim.above:
+        said.append(f"{lim.above} value(s) above the axis (largest {lim.largest:.3g})")
+    if lim.below:
+        said.append(f"{lim.below} value(s) below it" + (" (incl. faulted, scored 0)" if log else ""))
+    if not said:
+        return None
+    text = "clipped: " + "; ".join(said)
+    ax.text(0.01, 0.01, text, transform=ax.transAxes, fontsize=7, va="bottom", color="0.3")
+    return text
 
 
 def _plain_log_ticks(ax) -> None:
@@ -657,7 +665,7 @@ def compare(study_dirs: Sequence, out, resamples: int = 10000, seed: int = 0) ->
     for name, t in combined.items():
         atomic_write(out / f"{name}.csv", t.csv())
         atomic_write(out / f"{name}.md", t.markdown().encode())
-    figure = _compare_figure(studies, out)
+    figure, clipped = _compare_figure(studies, out)
     lines = [
         "# Studies side by side",
         "",
@@ -692,15 +700,15 @@ def compare(study_dirs: Sequence, out, resamples: int = 10000, seed: int = 0) ->
     lines += [
         f"![run champions]({figure}.png)",
         "",
-        "Run champions' worst (left box of each pair) and best environment, study by study; points are runs; "
-        "dotted: standing still.",
+        "Run champions' worst (left box of each pair) and best environment, study by study, log scale; points "
+        f"are runs; dotted: standing still. {f'The axis {clipped}.' if clipped else 'No value was clipped.'}",
         "",
     ]
     atomic_write(out / "report.md", "\n".join(lines).encode())
     return out
 
 
-def _compare_figure(studies: Sequence[Results], out: Path) -> str:
+def _compare_figure(studies: Sequence[Results], out: Path) -> tuple[str, str | None]:
     fig, axes = _pyplot().subplots(1, len(studies), figsize=(1.5 + 3.2 * len(studies), 4.6), squeeze=False, sharey=True)
     stand_still = stand_still_fitness(studies[0].study.sim, max(studies[0].study.envs))
     everything = []
@@ -732,11 +740,10 @@ def _compare_figure(studies: Sequence[Results], out: Path) -> str:
         ax.set_xticks(ticks, labels, fontsize=7)
         ax.set_title(f"{r.study_dir.name}\n{r.study.describe()}", fontsize=8)
         ax.grid(alpha=0.3, axis="y")
-    axes[0, 0].set_ylabel("run champion's static fitness")
-    pooled = np.concatenate([np.ravel(v) for v in everything] + [[stand_still]])
-    lim = stats.robust_limits(pooled, log=False)
-    if not math.isnan(lim.low):
-        axes[0, 0].set_ylim(lim.low, lim.high)
+    axes[0, 0].set_ylabel("run champion's static fitness (log scale)")
+    # a log axis, as the study report's champions figure: walkers score several times standing still
+    axes[0, 0].set_yscale("log")
+    clipped = _set_limits(axes[0, 0], [*everything, [stand_still]])
     fig.tight_layout()
     save_figure(fig, out, "champions-by-study")
-    return "champions-by-study"
+    return "champions-by-study", clipped

@@ -348,7 +348,9 @@ def test_compare_puts_studies_side_by_side_labelled_and_refuses_other_e(tmp_path
     forgetting = rows(out / "specialisation.csv")
     assert [(r["study"], r["treatment"]) for r in forgetting] == [(n, t) for n in grids for t in ("dc", "control")]
     assert (out / "champions-by-study.png").stat().st_size > 0
-    assert "touch=signed" in (out / "report.md").read_text()
+    text = (out / "report.md").read_text()
+    assert "touch=signed" in text
+    assert "log scale" in text and "No value was clipped." in text  # every run champion is on the axis
     other = Study(("dc", "control"), (1,), (0, 1), population=4, generations=6, sim=short_sim)
     run_study(other, tmp_path / "e1", workers=2)
     with pytest.raises(ValueError, match="different E.*small: E = 2.*e1: E = 1"):
@@ -456,3 +458,18 @@ def test_commands_take_plugins_from_a_module_of_ones_own(tmp_path):
         text=True,
     )
     assert unknown.returncode != 0 and "no_such_module_here" in unknown.stderr and "Traceback" not in unknown.stderr
+
+
+def test_figure_limits_say_what_they_leave_out():
+    import matplotlib.pyplot as plt
+
+    fig, (ax, bx) = plt.subplots(1, 2)
+    try:
+        ordinary = np.linspace(0.08, 0.3, 30)
+        said = report._set_limits(ax, [ordinary, [50.0]])
+        assert said == "clipped: 1 value(s) above the axis (largest 50)" and 0.3 < ax.get_ylim()[1] < 50
+        assert report._set_limits(bx, [ordinary]) is None
+        low, high = bx.get_ylim()
+        assert low < 0.08 and high > 0.3
+    finally:
+        plt.close(fig)
