@@ -356,8 +356,10 @@ def test_status_reads_where_every_run_stands_and_what_it_cost(tiny_study, tmp_pa
     (work / "runs" / "control-E2-seed0" / "generations.csv").write_text("generation\nx\n")
     # the latest attempt, on a slower machine: 120 ms a simulation, and enough of them to set the ETA
     late = {"action": "interrupted", "run": "dc-E2-seed1", "seconds": 3000.0, "simulations": 25_000, "threads": 1.0}
+    # and a run adopted after it, whose record is its source's cost at another rate
+    adopted = {**late, "run": "dc-E2-seed0", "seconds": 300.0, "simulations": 30_000, "adopted_from": "elsewhere"}
     with open(work / "log.jsonl", "a") as f:
-        f.write(json.dumps(late) + "\n")
+        f.write(json.dumps(late) + "\n" + json.dumps(adopted) + "\n")
     before = {p: p.stat().st_mtime_ns for p in work.rglob("*")}
     p = study.read_progress(work)
     assert {c.name: s.state for c, s in p.statuses.items()} == {

@@ -473,7 +473,7 @@ class Progress(NamedTuple):
         return 1000 * self.recent_core_seconds / self.recent_simulations if self.recent_simulations else math.nan
 
 
-# The ETA's rate comes from the latest attempts only: a study resumed on a slower (or busier)
+# The ETA's rate comes from the latest attempts run here only: a study resumed on a slower (or busier)
 # machine than its first sessions' would otherwise be promised their speed.
 RECENT_SIMULATIONS = 20_000
 
@@ -495,7 +495,8 @@ def read_progress(study_dir) -> Progress:
     left = sum(cell_cost(study, c) * (1 - s.completed / s.target) for c, s in statuses.items())
     left += sum(cell_cost(study, c) for c in unreadable)
     recent: list[dict] = []
-    for attempt in reversed(attempts):  # the log is appended to as attempts end
+    # the log is appended to as attempts end; an adopted run's record (its source's cost) is no rate of ours
+    for attempt in reversed([r for r in attempts if not r.get("adopted_from")]):
         if sum(r.get("simulations", 0) for r in recent) >= RECENT_SIMULATIONS:
             break
         recent.append(attempt)
