@@ -28,11 +28,13 @@ main() {  # a function, so bash has read all of it before it starts (the file ma
   run pop200-g150 --preset pop200-g150                                  # 1: a tenth of the budget
   run pop20-g120 --preset pop20-g120 --adopt-from selection-e2          # the small corner
   run paper-e2 --preset paper-e2 --adopt-from pop200-g150               # 2: the whole budget
+  # Issue 8 ended here, over its 15 hours of wall time: the three below were cut (population.md),
+  # and stay queued for whoever has the hours; starting the script again resumes them.
   run base-mutation --preset base-mutation --adopt-from pop200-g150     # 4: W0-only mutation
   # 3: the prose simulator. The issue asks for it only if control does not specialise at the whole
   # budget; it does (study 2), so it comes after the W0-only mutation study (the compression question).
   run prose-g150 --preset prose-g150
-  run pop20-g1500 --preset pop20-g1500 --adopt-from pop20-g120          # 4: G = 1500 at P = 20 (last: it gets what time is left)
+  run pop20-g1500 --preset pop20-g1500 --adopt-from pop20-g120          # 4: G = 1500 at P = 20
   echo "== $(date -u +%FT%TZ) all done"
 }
 
