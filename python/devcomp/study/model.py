@@ -466,11 +466,11 @@ class Progress(NamedTuple):
 
     @property
     def core_ms_per_simulation(self) -> float:
-        return 1000 * self.core_seconds / self.simulations if self.simulations else math.nan
+        return _ms_per_simulation(self.core_seconds, self.simulations)
 
     @property
     def recent_core_ms_per_simulation(self) -> float:
-        return 1000 * self.recent_core_seconds / self.recent_simulations if self.recent_simulations else math.nan
+        return _ms_per_simulation(self.recent_core_seconds, self.recent_simulations)
 
 
 # The ETA's rate comes from the latest attempts run here only: a study resumed on a slower (or busier)
@@ -478,8 +478,16 @@ class Progress(NamedTuple):
 RECENT_SIMULATIONS = 20_000
 
 
+def _ms_per_simulation(core_seconds: float, simulations: int) -> float:
+    return 1000 * core_seconds / simulations if simulations else math.nan
+
+
 def _core_seconds(attempt: dict) -> float:
     return attempt.get("seconds", 0.0) * attempt.get("threads", 1)
+
+
+def _simulations(attempt: dict) -> int:
+    return attempt.get("simulations", 0)
 
 
 def read_progress(study_dir) -> Progress:
@@ -497,7 +505,7 @@ def read_progress(study_dir) -> Progress:
     recent: list[dict] = []
     # the log is appended to as attempts end; an adopted run's record (its source's cost) is no rate of ours
     for attempt in reversed([r for r in attempts if not r.get("adopted_from")]):
-        if sum(r.get("simulations", 0) for r in recent) >= RECENT_SIMULATIONS:
+        if sum(map(_simulations, recent)) >= RECENT_SIMULATIONS:
             break
         recent.append(attempt)
     return Progress(
@@ -505,9 +513,9 @@ def read_progress(study_dir) -> Progress:
         statuses,
         unreadable,
         sum(map(_core_seconds, attempts)),
-        sum(r.get("simulations", 0) for r in attempts),
+        sum(map(_simulations, attempts)),
         len({r["run"] for r in attempts if r.get("adopted_from")}),
         left,
         sum(map(_core_seconds, recent)),
-        sum(r.get("simulations", 0) for r in recent),
+        sum(map(_simulations, recent)),
     )
