@@ -1,0 +1,44 @@
+"""Tasks: the body a run evolves a controller for, as a registry like treatments, selection and
+mutation (docs/extending.md). `quadruped` (the published robot) is the default; `cheetah-dir` and
+`ant-dir` are MuJoCo bodies through Gymnasium (the `tasks` extra), registered always and refused
+with the install to run when Gymnasium is missing.
+
+    from devcomp.tasks import Task, register
+    register(MyTask())
+"""
+
+from __future__ import annotations
+
+from ..registry import Registry
+from .base import Replay, Task, TaskUnavailable
+from .quadruped import QUADRUPED
+
+DEFAULT = "quadruped"
+
+_REGISTRY: Registry[Task] = Registry("task", Task)
+
+
+def register(task: Task) -> Task:
+    """Add a task; the same name again is refused unless it is the same definition."""
+    if not task.name or not task.env_names:
+        raise ValueError(f"a task needs a name and at least one environment, got {task.name!r}, {task.env_names!r}")
+    return _REGISTRY.register(task)
+
+
+def unregister(name: str) -> None:
+    """Remove a task (for tests that register a toy one)."""
+    _REGISTRY.unregister(name)
+
+
+def get(name: str) -> Task:
+    """The registered task `name`; a ValueError naming the registered ones otherwise."""
+    return _REGISTRY.get(name)
+
+
+def names() -> tuple[str, ...]:
+    return _REGISTRY.names()
+
+
+register(QUADRUPED)
+
+__all__ = ["DEFAULT", "Replay", "Task", "TaskUnavailable", "get", "names", "register", "unregister"]

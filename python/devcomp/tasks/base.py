@@ -1,0 +1,92 @@
+"""What a task is: the body, its environments and its controller's shape, and how one simulation runs.
+
+A task turns a genome's (base, target) sheets, an environment and a developmental schedule into a
+fitness. The published quadruped (`devcomp.tasks.quadruped`) is one; the MuJoCo bodies
+(`devcomp.tasks.mujoco`) are others. Everything above the simulator (treatments, evolution,
+studies, reports, replay) asks the run's task, never the quadruped, for these facts.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from ..sim import BatchResult, SimConfig
+
+
+class TaskUnavailable(ValueError):
+    """The task needs software that is not installed; the message names the install."""
+
+
+class Replay(NamedTuple):
+    """One simulation re-run with its per-step record (`Task.replay`)."""
+
+    fitness: float
+    fault: str | None
+    steps: int  # the steps taken (fewer than config.steps when an episode ends early)
+    arrays: dict[str, np.ndarray]  # per-step arrays, by name; each task says which
+
+
+class Task:
+    """A task. Subclass it and register an instance (`devcomp.tasks.register`).
+
+    `name` is its registry key and the `--task` of the command lines; `label` is how reports name
+    it; `env_names` are all its environments in order (E environments use the first E); `accepts`
+    are the SimConfig fields a run may set away from their defaults (the others are the quadruped's
+    body and are refused by `check_config`).
+    """
+
+    name: str = ""
+    label: str = ""
+    env_names: tuple[str, ...] = ()
+    accepts: frozenset[str] = frozenset()
+    #: whether a run's report sets the paper's numbers beside it (only the published robot)
+    published: bool = False
+
+    @property
+    def max_envs(self) -> int:
+        return len(self.env_names)
+
+    def check_available(self) -> None:
+        """Raise TaskUnavailable (naming the install) when the task cannot run here."""
+
+    def shape(self, envs: int) -> tuple[int, int]:
+        """(inputs, outputs) of the controller at E = `envs`: one genome sheet's shape."""
+        raise NotImplementedError
+
+    def evaluate_batch(
+        self, envs: int, bases, targets, env, config: SimConfig, threads: int | None = None, timings=None
+    ) -> BatchResult:
+        """N simulations at E = `envs`: `bases`, `targets`, `timings` are (N, inputs, outputs), `env`
+        an int or (N,) ints; bit-identical to N single simulations whatever `threads` is."""
+        raise NotImplementedError
+
+    def replay(self, envs: int, base, target, env: int, config: SimConfig, timing=None) -> Replay:
+        """One simulation with its per-step record, its fitness bit-identical to evaluate_batch's."""
+        raise NotImplementedError
+
+    def baseline(self, envs: int, config: SimConfig) -> np.ndarray:
+        """(E,) the fitness of a zero controller (every weight 0) in each environment: the
+        standing-still score that reports measure specialists and generalists against."""
+        zero = np.zeros((envs,) + self.shape(envs))
+        return np.asarray(self.evaluate_batch(envs, zero, None, np.arange(envs), config, threads=1).fitness)
+
+    def check_config(self, config: SimConfig, named: Sequence[str] = ()) -> None:
+        """Refuse a SimConfig field this task does not take, set off its default or named on a
+        command line: a one-line ValueError naming the field and the fields it takes."""
+        default = SimConfig()
+        for field in SimConfig.__dataclass_fields__:
+            if field in self.accepts:
+                continue
+            if field in named or getattr(config, field) != getattr(default, field):
+                takes = ", ".join(sorted(self.accepts)) or "none"
+                raise ValueError(
+                    f"task {self.name} does not take SimConfig.{field} (it belongs to the quadruped's body); "
+                    f"the fields it takes: {takes}"
+                )
+
+    def describe(self) -> dict[str, Any]:
+        """What `--list-tasks` and the docs show."""
+        return {"name": self.name, "label": self.label, "environments": list(self.env_names)}
