@@ -1,7 +1,8 @@
 """devcomp: developmental compression against catastrophic forgetting (Beaulieu, Kriegman, Bongard, GECCO 2018).
 
-`devcomp.sim` simulates (the native core), `devcomp.treatments`, `devcomp.selection`
-and `devcomp.mutation` are the registries a researcher extends (docs/extending.md),
+`devcomp.sim` simulates (the native core), `devcomp.tasks`, `devcomp.treatments`,
+`devcomp.selection` and `devcomp.mutation` are the registries a researcher extends
+(docs/extending.md),
 `devcomp.evolution` evolves, `devcomp.study` runs many runs and `devcomp.analysis` /
 `devcomp.report` analyse them, `devcomp.viz` draws (imported on its own, so that
 `import devcomp` needs no matplotlib).
@@ -12,7 +13,8 @@ tests/py/test_layers.py, which holds this list as its table):
 
 0. the simulator and what everything shares: `_core` (the native core), `sim`, `registry`
    (named plug-ins), `stats` (bootstrap intervals and tests), `_version`.
-1. the plug-ins a researcher adds to: `selection`, `mutation`, `treatments`.
+1. the plug-ins a researcher adds to: `tasks` (the body: the quadruped, MuJoCo bodies), `selection`,
+   `mutation`, `treatments`.
 2. the run files: `runio` (every file of a run directory, its names, the writer's lock).
 3. the evolution engine: `evolution` (one run: evolve, checkpoint, resume), and `interrupt`
    (SIGINT and SIGTERM as Ctrl-C, which the engine answers by saving its last generation).

@@ -15,7 +15,7 @@ import sys
 import time
 from pathlib import Path
 
-from . import evolution, mutation as mutation_mod, runio, selection as selection_mod, treatments
+from . import evolution, mutation as mutation_mod, runio, selection as selection_mod, tasks, treatments
 from .arguments import (
     INT_MAX,
     PLUGIN_HELP,
@@ -47,6 +47,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plugin", action="append", metavar="MODULE", help=PLUGIN_HELP)
     p.add_argument("--treatment", choices=treatments.names(), help="required unless --resume")
     p.add_argument(
+        "--task",
+        choices=tasks.names(),
+        help=f"the body (default: {tasks.DEFAULT}, the published robot); cheetah-dir and ant-dir are MuJoCo "
+        "bodies through Gymnasium (pip install 'devcomp[tasks]'; docs/tasks.md)",
+    )
+    p.add_argument(
         "--selection",
         choices=selection_mod.names(),
         help="selection method (default: the treatment's own; the published one is truncation)",
@@ -61,7 +67,7 @@ def build_parser() -> argparse.ArgumentParser:
         type=integer_argument(1, len(ENVIRONMENTS)),
         metavar="E",
         help=f"number of environments, 1-{len(ENVIRONMENTS)}: uses environments 0..E-1 "
-        f"({', '.join(e.name for e in ENVIRONMENTS)}) (default: 2)",
+        f"({', '.join(e.name for e in ENVIRONMENTS)} on the quadruped; a task may have fewer) (default: 2)",
     )
     p.add_argument("--seed", type=integer_argument(0), metavar="S", help="determines the whole run (default: 0)")
     p.add_argument(
@@ -136,6 +142,7 @@ def _resume_arguments(parser, args) -> None:
         args.population = preset.population if args.population is None else args.population
         args.generations = preset.generations if args.generations is None else args.generations
     given = {
+        "task": args.task,
         "treatment": args.treatment,
         "envs": args.envs,
         "seed": args.seed,
@@ -144,6 +151,7 @@ def _resume_arguments(parser, args) -> None:
         "no-reuse": args.no_reuse or None,
     }
     have = {
+        "task": saved.get("task", tasks.DEFAULT),
         "treatment": saved.get("treatment"),
         "envs": saved.get("envs"),
         "seed": saved.get("seed"),
@@ -195,13 +203,18 @@ def main(argv=None) -> int:
             preset = evolution.PRESETS[preset_name]
             population = args.population or preset.population
             budget = args.generations or preset.generations
-            treatment = make_treatment(args.treatment, envs)
+            task = args.task or tasks.DEFAULT
+            try:
+                treatment = make_treatment(args.treatment, envs, task)
+            except ValueError as exc:
+                parser.error(f"argument --envs: {exc}")
             try:
                 generations = evolution.target_generations(treatment, budget)
             except ValueError as exc:
                 parser.error(f"argument --generations: {exc}")
             methods = runio.variant_methods(args.treatment, args.selection, args.mutation)
-            out = args.out or Path("runs") / runio.run_name(args.treatment, envs, seed, *methods)
+            name = runio.run_name(args.treatment, envs, seed, *methods)
+            out = args.out or (Path("runs") / name if task == tasks.DEFAULT else Path("runs") / task / name)
             config = schedule_config(SimConfig() if args.steps is None else SimConfig(steps=args.steps), args)
             treatment.check_config(config, schedule_flags(args))
             _describe(treatment, population, budget, generations, seed, threads, out, preset_name, args.steps)
@@ -219,6 +232,7 @@ def main(argv=None) -> int:
                 progress=progress,
                 selection=args.selection,
                 mutation=args.mutation,
+                task=task,
             )
     except KeyboardInterrupt:
         print(f"\ninterrupted: {_kept(out)}", file=sys.stderr, flush=True)
@@ -284,7 +298,8 @@ def _describe(treatment, population, budget, generations, seed, threads, out, pr
     paper = evolution.PRESETS["paper"]
     per = len(treatment.simulations) // treatment.envs
     print(
-        f"{treatment.name}, E={treatment.envs} ({', '.join(treatment.env_names)}), seed {seed}: "
+        ("" if treatment.task.published else f"task {treatment.task.name}: ")
+        + f"{treatment.name}, E={treatment.envs} ({', '.join(treatment.env_names)}), seed {seed}: "
         f"{generations} generations of {population}"
         + (f" (half of the {budget}-generation control-equivalent budget)" if per == 2 else "")
         + f", {budget * population * treatment.envs:,} nominal simulations, {threads} threads",
@@ -298,9 +313,8 @@ def _describe(treatment, population, budget, generations, seed, threads, out, pr
             flush=True,
         )
     if steps is not None and steps != SimConfig().steps:
-        print(
-            f"--steps {steps}: simulations of {steps} steps, not the published robot's {SimConfig().steps}", flush=True
-        )
+        body = "the published robot's" if treatment.task.published else "the task's"
+        print(f"--steps {steps}: simulations of {steps} steps, not {body} {SimConfig().steps}", flush=True)
     print(f"writing to {out}", flush=True)
 
 

@@ -25,7 +25,6 @@ from typing import NamedTuple
 import numpy as np
 
 from .registry import Registry
-from .sim import WEIGHT_SHAPE
 
 
 class Mutation(NamedTuple):
@@ -34,7 +33,7 @@ class Mutation(NamedTuple):
     parents, every sheet that differs from the parent's reported in `changed`, and traits the run
     carries, one per child."""
 
-    children: np.ndarray  # (n, S, 5, 8)
+    children: np.ndarray  # (n, S, inputs, outputs): 5 x 8 for the quadruped
     parent: np.ndarray  # (n,) index of each child's parent
     sheet: np.ndarray  # (n,) where the one mutation landed (for one-weight operators)
     row: np.ndarray
@@ -79,8 +78,9 @@ class Operator:
         # the draws, in this order, are part of the seed contract (docs/evolution.md)
         parent = rng.integers(n_parents, size=count) if parent is None else np.asarray(parent)
         sheet = self._sheets(rng, sheets, count)
-        row = rng.integers(WEIGHT_SHAPE[0], size=count)
-        col = rng.integers(WEIGHT_SHAPE[1], size=count)
+        rows, cols = parents.shape[-2:]  # the task's controller shape (5 x 8 for the quadruped)
+        row = rng.integers(rows, size=count)
+        col = rng.integers(cols, size=count)
         children = parents[parent]
         child = np.arange(count)
         old = children[child, sheet, row, col]

@@ -1,6 +1,7 @@
 """Treatments: one registered object says everything about a treatment.
 
-A genome is S sheets of 5x8 weights. A treatment's *layout* says, for E
+A genome is S sheets of weights, each of the task's controller shape (5x8 for the published
+quadruped; devcomp.tasks). A treatment's *layout* says, for E
 environments, the sheet names and the simulations one individual runs:
 (base sheet, target sheet, environment, developmental). The individual's score
 is the plain mean over all of them; the static (non-developmental) ones are the
@@ -25,9 +26,10 @@ from typing import Any
 
 import numpy as np
 
-from . import mutation as mutation_mod, selection as selection_mod
+from . import mutation as mutation_mod, selection as selection_mod, tasks as tasks_mod
 from .registry import Registry
-from .sim import ENVIRONMENTS, WEIGHT_SHAPE, SimConfig
+from .sim import SimConfig
+from .tasks import Task
 
 #: numpy dtype of one row of a treatment's simulation table.
 SIMULATION_DTYPE = np.dtype([("base", np.int64), ("target", np.int64), ("env", np.int64), ("developmental", np.bool_)])
@@ -94,7 +96,7 @@ def _readonly(array: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class Treatment:
-    """One treatment at one number of environments E."""
+    """One treatment at one number of environments E of one task."""
 
     name: str
     envs: int
@@ -102,6 +104,7 @@ class Treatment:
     simulations: np.ndarray  # SIMULATION_DTYPE, one row per simulation of one individual
     spec: TreatmentSpec
     timing_sheet: np.ndarray  # (n_simulations,) the sheet of per-synapse onsets each reads, -1 none
+    task: Task = tasks_mod.get(tasks_mod.DEFAULT)
 
     @property
     def heredity(self) -> bool:
@@ -117,7 +120,16 @@ class Treatment:
 
     @property
     def genome_shape(self) -> tuple:
-        return (self.sheets,) + WEIGHT_SHAPE
+        return (self.sheets,) + self.sheet_shape
+
+    @property
+    def sheet_shape(self) -> tuple[int, int]:
+        """One sheet's shape: the task's controller, (inputs, outputs) at this E."""
+        return self.task.shape(self.envs)
+
+    def evaluate_batch(self, bases, targets, envs, config: SimConfig, threads=None, **extra):
+        """The task's simulations at this E (devcomp.sim.evaluate_batch for the quadruped)."""
+        return self.task.evaluate_batch(self.envs, bases, targets, envs, config, threads, extra.get("timings"))
 
     @property
     def developmental(self) -> bool:
@@ -125,7 +137,7 @@ class Treatment:
 
     @property
     def env_names(self) -> tuple[str, ...]:
-        return tuple(ENVIRONMENTS[e].name for e in range(self.envs))
+        return self.task.env_names[: self.envs]
 
     @cached_property
     def static_simulation(self) -> np.ndarray:
@@ -171,6 +183,7 @@ class Treatment:
         timing sheets has). A field counts as asked when it is not the default, or is in `named`
         (the fields a command line gave: `--schedule linear` to dc-timed is refused too). A
         schedule merely without effect is allowed: control has no developing simulation."""
+        self.task.check_config(config, named)
         if self.spec.sim:
             own, default = SimConfig(**self.spec.sim), SimConfig()
             for name in self.spec.sim:
@@ -190,7 +203,7 @@ class Treatment:
             )
 
     def onsets(self, genomes: np.ndarray, individual, simulation) -> np.ndarray:
-        """(n, 5, 8) per-synapse onsets in [0, 1] of genomes[individual] in simulation(s) `simulation`:
+        """(n, inputs, outputs) per-synapse onsets in [0, 1] of genomes[individual] in simulation(s) `simulation`:
         an onset gene g in [-1, 1] (initialised and mutated like a weight) is the onset (g + 1) / 2."""
         return (genomes[individual, self.timing_sheet[simulation]] + 1.0) / 2.0
 
@@ -236,7 +249,9 @@ class Treatment:
         """Mean Euclidean distance between the two ends of each developing simulation.
 
         DC: between W0 and each We; reverse DC: between each Be and T. NaN without development.
-        A float for one genome (S, 5, 8); an array for a stack of them (..., S, 5, 8).
+        A float for one genome (S, inputs, outputs); an array for a stack of them (..., S, inputs, outputs).
+        Every weight counts, also one whose input is always 0 in an environment (a MuJoCo task's idle
+        direction cue, docs/tasks.md), as every weight of the quadruped does.
         """
         developing = self.simulations[self.simulations["developmental"]]
         genome = np.asarray(genome)
@@ -258,25 +273,24 @@ def static_config(config: SimConfig) -> SimConfig:
     )
 
 
-def check_envs(envs) -> int:
-    if (
-        isinstance(envs, (bool, np.bool_))
-        or not isinstance(envs, (int, np.integer))
-        or not 1 <= envs <= len(ENVIRONMENTS)
-    ):
-        raise ValueError(f"envs must be an integer from 1 to {len(ENVIRONMENTS)}, got {envs!r}")
+def check_envs(envs, task: str = tasks_mod.DEFAULT) -> int:
+    most = tasks_mod.get(task).max_envs
+    if isinstance(envs, (bool, np.bool_)) or not isinstance(envs, (int, np.integer)) or not 1 <= envs <= most:
+        on = "" if task == tasks_mod.DEFAULT else f" on task {task}"
+        raise ValueError(f"envs must be an integer from 1 to {most}{on}, got {envs!r}")
     return int(envs)
 
 
-def make_treatment(name: str, envs: int) -> Treatment:
-    """The registered treatment `name` over environments 0..envs-1."""
-    return _build(spec(name).name, check_envs(envs))
+def make_treatment(name: str, envs: int, task: str = tasks_mod.DEFAULT) -> Treatment:
+    """The registered treatment `name` over environments 0..envs-1 of `task` (the quadruped unless given)."""
+    return _build(spec(name).name, check_envs(envs, task), tasks_mod.get(task).name)
 
 
 @cache
-def _build(name: str, envs: int) -> Treatment:
+def _build(name: str, envs: int, task_name: str) -> Treatment:
     s = spec(name)
-    env_names = tuple(ENVIRONMENTS[e].name for e in range(envs))
+    task = tasks_mod.get(task_name)
+    env_names = task.env_names[:envs]
     sheet_names, rows = s.layout(env_names)
     sheet_names = tuple(sheet_names)
     rows = [tuple(r) for r in rows]
@@ -303,6 +317,7 @@ def _build(name: str, envs: int) -> Treatment:
         simulations=_readonly(simulations),
         spec=s,
         timing_sheet=_readonly(timing),
+        task=task,
     )
 
 

@@ -27,7 +27,7 @@ def neutral_compression(
     t = make_treatment(treatment, envs)
     operator = mutation_mod.get(t.spec.mutation if mutation is None else mutation)
     rng = np.random.default_rng(seed)
-    genomes = evolution.initial_genomes(rng, lineages, t.sheets)
+    genomes = evolution.initial_genomes(rng, lineages, t.sheets, t.sheet_shape)
     curve = np.empty(generations + 1)
     curve[0] = np.mean(t.compression(genomes))
     for g, later in enumerate(neutral_lineages(operator, genomes, rng, generations), start=1):

@@ -19,7 +19,6 @@ from .. import evolution, runio
 from ..runio import RunDirError
 from ..study import model
 from ..study.model import Study, Variant
-from ..treatments import make_treatment
 
 
 @dataclass
@@ -115,7 +114,7 @@ def collect(study_dir) -> Results:
     groups, states, problems = {}, {"finished": 0, "partial": 0, "new": 0}, []
     for v in s.variants():
         for e in s.envs:
-            groups[(v, e)] = Group(v, e, make_treatment(v.treatment, e).env_names)
+            groups[(v, e)] = Group(v, e, s.treatment(v.treatment, e).env_names)
     for cell in s.cells():
         d = model.run_dir(study_dir, cell)
         try:

@@ -11,7 +11,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .. import runio
+from .. import runio, tasks
 from ..runio import Champion, RunDirError
 from ..sim import SimConfig
 from ..treatments import Treatment, make_treatment
@@ -86,6 +86,7 @@ def run(
     selection: str | None = None,
     mutation: str | None = None,
     on_save: OnSave | None = None,
+    task: str = tasks.DEFAULT,
 ) -> RunResult:
     """Run one experiment from generation 0.
 
@@ -101,10 +102,12 @@ def run(
     While it writes `out`, the run holds `out`/.lock: a second writer is refused.
     `on_save(generation, genomes)` is called after each checkpoint is written (a study logs the
     population's distinct genomes with it); it sees the state, never changes it.
+    `task`: the body (devcomp.tasks), the published quadruped unless given.
     """
     checkpoint_every = CHECKPOINT_EVERY if checkpoint_every is None else checkpoint_every
     _check_driving(checkpoint_every, progress, stop_after)
-    t = make_treatment(treatment, envs)
+    tasks.get(task).check_available()
+    t = make_treatment(treatment, envs, task)
     population = PRESETS["quick"].population if population is None else population
     budget = PRESETS["quick"].generations if generations is None else generations
     target = target_generations(t, budget)

@@ -19,7 +19,7 @@ import numpy as np
 
 from .. import mutation as mutation_mod, runio, selection as selection_mod
 from ..runio import Champion, RunState
-from ..sim import WEIGHT_SHAPE, SimConfig, evaluate_batch
+from ..sim import WEIGHT_SHAPE, SimConfig
 from ..treatments import Treatment, static_config
 from .contract import call_plugin, checked_champion, checked_mutation, checked_survivors, checked_traits, readonly
 
@@ -43,9 +43,11 @@ def make_rng(seed: int) -> np.random.Generator:
     return np.random.Generator(np.random.PCG64(np.random.SeedSequence(int(seed))))
 
 
-def initial_genomes(rng: np.random.Generator, count: int, sheets: int) -> np.ndarray:
-    """(count, sheets, 5, 8) weights, each clip(N(0, 1), -1, 1)."""
-    return np.clip(rng.standard_normal((count, sheets) + WEIGHT_SHAPE), -1.0, 1.0)
+def initial_genomes(
+    rng: np.random.Generator, count: int, sheets: int, shape: tuple[int, int] = WEIGHT_SHAPE
+) -> np.ndarray:
+    """(count, sheets, *shape) weights, each clip(N(0, 1), -1, 1); shape is the task's sheet (5 x 8)."""
+    return np.clip(rng.standard_normal((count, sheets) + tuple(shape)), -1.0, 1.0)
 
 
 def distinct_genomes(population: np.ndarray) -> int:
@@ -160,7 +162,7 @@ class Evolution:
         self.selection = selection_mod.get(treatment.spec.selection if selection is None else selection)
         self.mutation = mutation_mod.get(treatment.spec.mutation if mutation is None else mutation)
         check_population(self.population, self.selection)
-        self.evaluator = evaluate_batch if evaluator is None else evaluator
+        self.evaluator = treatment.evaluate_batch if evaluator is None else evaluator
         self.threads = threads
         self.reuse = bool(reuse)
         self.rng = make_rng(seed)
@@ -208,7 +210,7 @@ class Evolution:
             traits = {k: v[m.parent] for k, v in previous.traits.items()}
             traits.update(m.traits)
             if fresh:
-                genomes = np.concatenate([genomes, initial_genomes(self.rng, fresh, t.sheets)])
+                genomes = np.concatenate([genomes, initial_genomes(self.rng, fresh, t.sheets, t.sheet_shape)])
                 fitness = np.concatenate([fitness, np.empty((fresh, n))])
                 faults = np.concatenate([faults, np.empty((fresh, n), dtype=bool)])
                 rerun = np.concatenate([rerun, np.ones((fresh, n), dtype=bool)])
@@ -216,7 +218,7 @@ class Evolution:
                 traits = {k: np.concatenate([v, new[k]]) for k, v in traits.items()}
         else:
             # generation 0, and every generation of random search: fresh draws
-            genomes = initial_genomes(self.rng, p, t.sheets)
+            genomes = initial_genomes(self.rng, p, t.sheets, t.sheet_shape)
             fitness, faults = np.empty((p, n)), np.empty((p, n), dtype=bool)
             rerun = np.ones((p, n), dtype=bool)
             traits = self._fresh_traits(p, generation)
@@ -366,6 +368,7 @@ class Evolution:
             self.config,
             self.selection.name,
             self.mutation.name,
+            self.treatment.task.name,
         )
 
     def checkpoint_bytes(self) -> bytes:

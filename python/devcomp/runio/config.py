@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import mutation as mutation_mod, registry, selection as selection_mod, treatments
+from .. import mutation as mutation_mod, registry, selection as selection_mod, tasks, treatments
 from .._version import __version__
 from ..sim import SimConfig
 from ..treatments import Treatment
@@ -26,12 +26,22 @@ DEFAULT_CHECKPOINT_EVERY = 10
 
 
 def run_identity(
-    treatment: str, envs: int, seed: int, population: int, reuse: bool, sim: SimConfig, selection: str, mutation: str
+    treatment: str,
+    envs: int,
+    seed: int,
+    population: int,
+    reuse: bool,
+    sim: SimConfig,
+    selection: str,
+    mutation: str,
+    task: str = tasks.DEFAULT,
 ) -> dict:
     """What determines a run's trajectory; a checkpoint must match it exactly. The published
-    selection and mutation are left out, so runs made before they were choices keep their identity."""
+    selection and mutation, and the quadruped task, are left out, so runs made before they were
+    choices keep their identity."""
     identity = {
         "format": RUN_FORMAT,
+        **({} if task == tasks.DEFAULT else {"task": task}),
         "treatment": treatment,
         "envs": int(envs),
         "seed": int(seed),
@@ -102,6 +112,7 @@ class RunConfig:
             self.sim,
             self.selection,
             self.mutation,
+            self.treatment.task.name,
         )
 
 
@@ -111,6 +122,7 @@ def config_bytes(identity: dict, treatment: Treatment, budget: int, checkpoint_e
         "format": RUN_FORMAT,
         "devcomp_version": __version__,
         "numpy_version": np.__version__,
+        **({} if t.task.name == tasks.DEFAULT else {"task": t.task.name}),
         "treatment": t.name,
         "envs": t.envs,
         "environments": list(t.env_names),
@@ -137,7 +149,9 @@ def config_bytes(identity: dict, treatment: Treatment, budget: int, checkpoint_e
         if key in identity:
             d[key] = identity[key]
     chosen_selection, chosen_mutation = method_names(identity)
-    plugins = registry.plugin_modules(treatment=[t.name], selection=[chosen_selection], mutation=[chosen_mutation])
+    plugins = registry.plugin_modules(
+        treatment=[t.name], selection=[chosen_selection], mutation=[chosen_mutation], task=[t.task.name]
+    )
     if plugins:
         d["plugins"] = plugins
     if checkpoint_every != DEFAULT_CHECKPOINT_EVERY:
@@ -152,8 +166,9 @@ def read_config(run_dir: Path) -> RunConfig:
         raise RunDirError(f"{path}: format {d.get('format')!r}, expected {RUN_FORMAT!r}")
     try:
         selection, mutation = method_names(d)
+        task = d.get("task", tasks.DEFAULT)
         registry.import_modules(
-            d.get("plugins", []), treatment=[d["treatment"]], selection=[selection], mutation=[mutation]
+            d.get("plugins", []), treatment=[d["treatment"]], selection=[selection], mutation=[mutation], task=[task]
         )
         selection_mod.get(selection)
         mutation_mod.get(mutation)
@@ -165,7 +180,7 @@ def read_config(run_dir: Path) -> RunConfig:
                 f"correct it, or delete it for the default ({DEFAULT_CHECKPOINT_EVERY})"
             )
         return RunConfig(
-            treatment=treatments.make_treatment(d["treatment"], d["envs"]),
+            treatment=treatments.make_treatment(d["treatment"], d["envs"], task),
             seed=d["seed"],
             population=d["population"],
             budget=d["budget_generations"],

@@ -14,7 +14,7 @@ import os
 import sys
 from pathlib import Path
 
-from .. import cluster, evolution, mutation as mutation_mod, runio, selection as selection_mod, treatments
+from .. import cluster, evolution, mutation as mutation_mod, runio, selection as selection_mod, tasks, treatments
 from ..arguments import (
     INT_MAX,
     PLUGIN_HELP,
@@ -90,6 +90,11 @@ def build_parser() -> argparse.ArgumentParser:
         choices=mutation_mod.names(),
         metavar="M",
         help=f"mutation operators, likewise, from {', '.join(mutation_mod.names())}",
+    )
+    r.add_argument(
+        "--task",
+        choices=tasks.names(),
+        help=f"the body (default: the preset's, {tasks.DEFAULT} for the paper's presets; docs/tasks.md)",
     )
     r.add_argument("--envs", nargs="+", type=_integer(1), metavar="E", help=f"values of E, 1-{len(ENVIRONMENTS)}")
     r.add_argument("--seeds", type=_integer(1, MAX_SEEDS), metavar="N", help="seeds 0..N-1 per treatment and E")
@@ -207,7 +212,13 @@ def _study_from_args(parser: argparse.ArgumentParser, args: argparse.Namespace) 
     if existing and not given_preset:
         base = load_study(args.out)
         preset = StudyPreset(
-            base.treatments, base.envs, len(base.seeds), base.population, base.generations, selections=base.selections
+            base.treatments,
+            base.envs,
+            len(base.seeds),
+            base.population,
+            base.generations,
+            selections=base.selections,
+            task=base.task,
         )
         sim, mutations = base.sim, base.mutations
     else:
@@ -226,6 +237,7 @@ def _study_from_args(parser: argparse.ArgumentParser, args: argparse.Namespace) 
             sim=sim,
             selections=tuple(args.selection or preset.selections),
             mutations=tuple(args.mutation or mutations),
+            task=args.task or preset.task,
         )
         # a schedule flag must apply to every treatment of the grid (the study's own cells are
         # checked when study.json is written: `prepare`)

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import NamedTuple
 
-from .. import evolution, mutation as mutation_mod, registry, runio, selection as selection_mod, treatments
+from .. import evolution, mutation as mutation_mod, registry, runio, selection as selection_mod, tasks, treatments
 from ..runio import RunDirError
 from ..sim import SimConfig
 
@@ -41,6 +41,7 @@ class StudyPreset(NamedTuple):
     sim: dict = {}  # SimConfig fields that differ from the published robot
     selections: tuple = (None,)
     description: str = ""
+    task: str = tasks.DEFAULT
 
 
 PRESETS = {
@@ -224,6 +225,7 @@ class Study:
     selections: tuple = (None,)  # None: each treatment's own
     mutations: tuple = (None,)
     checkpoint_every: int | None = None  # what its runs checkpoint at; None: the default, 10
+    task: str = tasks.DEFAULT  # the body its runs evolve for (devcomp.tasks)
 
     def __post_init__(self):
         object.__setattr__(self, "selections", _optional_names(self.selections, "selections"))
@@ -234,8 +236,9 @@ class Study:
             values = getattr(self, what)
             if len(set(values)) != len(values):
                 raise ValueError(f"{what} repeat a value: {list(values)}")
+        tasks.get(self.task)  # names the registered tasks
         for e in self.envs:
-            treatments.check_envs(e)
+            treatments.check_envs(e, self.task)
         if any(isinstance(s, bool) or not isinstance(s, int) or s < 0 for s in self.seeds):
             raise ValueError(f"seeds must be non-negative integers, got {list(self.seeds)}")
         if not isinstance(self.reuse, bool):
@@ -251,8 +254,12 @@ class Study:
                 "treatment's own); name each once"
             )
         for v in variants:
-            evolution.target_generations(treatments.make_treatment(v.treatment, 1), self.generations)
+            evolution.target_generations(self.treatment(v.treatment, 1), self.generations)
             evolution.check_population(self.population, selection_mod.get(v.selection_name))
+
+    def treatment(self, name: str, envs: int) -> treatments.Treatment:
+        """The treatment `name` at E = `envs` on the study's task."""
+        return treatments.make_treatment(name, envs, self.task)
 
     def variants(self) -> list[Variant]:
         """Every combination, in report order."""
@@ -271,6 +278,8 @@ class Study:
     def settings(self) -> dict:
         """What every run shares; runs made with other settings do not belong to this study."""
         return {
+            # only when not the quadruped, so that every study made before tasks keeps its study.json
+            **({} if self.task == tasks.DEFAULT else {"task": self.task}),
             "population": self.population,
             "generations": self.generations,
             "sim": self.sim.to_dict(),
@@ -296,6 +305,7 @@ class Study:
             treatment=self.treatments,
             selection=[s for s in self.selections if s],
             mutation=[m for m in self.mutations if m],
+            task=[self.task],
         )
         if plugins:
             d["plugins"] = plugins
@@ -309,6 +319,7 @@ class Study:
             treatment=d.get("treatments", []),
             selection=[s for s in d.get("selections", []) if s],
             mutation=[m for m in d.get("mutations", []) if m],
+            task=[d.get("task", tasks.DEFAULT)],
         )
         return cls(
             treatments=tuple(d["treatments"]),
@@ -321,6 +332,7 @@ class Study:
             selections=tuple(d.get("selections", [None])),
             mutations=tuple(d.get("mutations", [None])),
             checkpoint_every=d.get("checkpoint_every"),
+            task=d.get("task", tasks.DEFAULT),
         )
 
     def describe(self) -> str:
@@ -334,7 +346,10 @@ class Study:
                 if SimConfig().to_dict().get(k) != v
             )
         )
-        return f"P={self.population}, G={self.generations}, {sim}"
+        on = "" if self.task == tasks.DEFAULT else f"task {self.task}, "
+        if self.task != tasks.DEFAULT and self.sim == SimConfig():
+            sim = "default settings"
+        return f"{on}P={self.population}, G={self.generations}, {sim}"
 
 
 def check_growth(old: Study, new: Study) -> None:
@@ -370,7 +385,7 @@ def check_cells(study: Study, cells, named=()) -> None:
     treatment cannot apply; `named`: the fields a command line gave.) For the cells a study is
     made or grown with, never those it has, so that every study made so far still resumes."""
     for treatment, envs in sorted({(c.treatment, c.envs) for c in cells}):
-        treatments.make_treatment(treatment, envs).check_config(study.sim, named)
+        study.treatment(treatment, envs).check_config(study.sim, named)
 
 
 def cell_cost(study: Study, cell: Cell) -> float:
@@ -378,7 +393,7 @@ def cell_cost(study: Study, cell: Cell) -> float:
 
     Generation 0 simulates everything; later ones what a mutation can have changed, from which
     sheets each simulation reads and where the mutation operator lands (clones make it less)."""
-    t = treatments.make_treatment(cell.treatment, cell.envs)
+    t = study.treatment(cell.treatment, cell.envs)
     generations = t.generations(study.generations)
     per_generation = study.population * len(t.simulations)
     share = expected_share(cell.variant, cell.envs)
@@ -439,11 +454,12 @@ def run_status(study: Study, study_dir, cell: Cell) -> RunStatus:
     between two of them has stale files, which its resume rewrites.)
     """
     d = run_dir(study_dir, cell)
-    target = treatments.make_treatment(cell.treatment, cell.envs).generations(study.generations)
+    target = study.treatment(cell.treatment, cell.envs).generations(study.generations)
     if not (d / runio.CONFIG).exists():
         return RunStatus("new", 0, target)
     config = runio.read_config(d)
     theirs = {
+        "task": config.treatment.task.name,
         "treatment": config.treatment.name,
         "envs": config.treatment.envs,
         "seed": config.seed,
@@ -455,6 +471,7 @@ def run_status(study: Study, study_dir, cell: Cell) -> RunStatus:
         "reuse": config.reuse,
     }
     ours = {
+        "task": study.task,
         "treatment": cell.treatment,
         "envs": cell.envs,
         "seed": cell.seed,
@@ -462,7 +479,7 @@ def run_status(study: Study, study_dir, cell: Cell) -> RunStatus:
         "mutation": cell.variant.mutation_name,
         **study.settings(),
     }
-    ours["sim"] = treatments.make_treatment(cell.treatment, cell.envs).configure(study.sim).to_dict()
+    ours["sim"] = study.treatment(cell.treatment, cell.envs).configure(study.sim).to_dict()
     differ = unextendable(theirs, ours)
     if differ:
         diff = "; ".join(f"{k} {theirs[k]!r}, the study's {ours[k]!r}" for k in differ)

@@ -14,10 +14,9 @@ from dataclasses import replace
 from pathlib import Path
 from typing import NamedTuple
 
-from .. import cluster, evolution, runio
+from .. import cluster, evolution, runio, tasks
 from ..runio import RunDirError
 from ..sim import default_threads
-from ..treatments import make_treatment
 from .lock import StudyLock
 from .model import (
     LOCK,
@@ -101,13 +100,14 @@ def run_study(
     first (see `adopt`) rather than run again.
     """
     study_dir = Path(study_dir)
+    tasks.get(study.task).check_available()  # a MuJoCo task without Gymnasium: the install, before anything
     if checkpoint_every is not None:
         if study.checkpoint_every not in (None, checkpoint_every):
             raise ValueError(f"checkpoint_every {checkpoint_every} contradicts the study's {study.checkpoint_every}")
         study = replace(study, checkpoint_every=checkpoint_every)
     for v in study.variants():
         for e in study.envs:
-            t = make_treatment(v.treatment, e)
+            t = study.treatment(v.treatment, e)
             evolution.check_memory(study.population, t.sheets, len(t.simulations), t.generations(study.generations))
     # nothing is written before the lock is held, and what is written before the first run starts
     # is taken back if the command fails by then: a refused `study run` leaves no trace
@@ -283,5 +283,5 @@ def _status_or_retry(study: Study, study_dir: Path, cell: Cell) -> RunStatus:
     try:
         return run_status(study, study_dir, cell)
     except RunDirError:
-        target = make_treatment(cell.treatment, cell.envs).generations(study.generations)
+        target = study.treatment(cell.treatment, cell.envs).generations(study.generations)
         return RunStatus("partial", 0, target)

@@ -20,7 +20,6 @@ from typing import Any
 from .. import evolution, runio
 from ..interrupt import interrupt_on_signals, stopping
 from ..runio import RunDirError
-from ..treatments import make_treatment
 from .model import Cell, RunStatus, Study, append_log, run_dir, run_status
 
 _pool_cores: tuple[int, Any] | None = None  # in a pool worker: (the pool's cores, a shared count of its runs going)
@@ -100,7 +99,7 @@ def run_one(study_dict: dict, study_dir: str, cell: tuple, threads: int | None, 
         # a table or champion file is unreadable: the resume below rewrites it from the checkpoint
         # (byte for byte, as `experiment --resume` does), or fails naming the checkpoint
         damage = str(exc)
-        status = RunStatus("partial", 0, make_treatment(cell.treatment, cell.envs).generations(study.generations))
+        status = RunStatus("partial", 0, study.treatment(cell.treatment, cell.envs).generations(study.generations))
     cores = Cores(threads)
     record = {
         "run": cell.name,
@@ -211,6 +210,7 @@ def _run_or_resume(
             selection=cell.variant.selection_name,
             mutation=cell.variant.mutation_name,
             on_save=on_save,
+            task=study.task,
         )
     return evolution.resume(
         d, generations=study.generations, threads=threads, checkpoint_every=checkpoint_every, on_save=on_save
