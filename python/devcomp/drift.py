@@ -21,7 +21,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from . import mutation as mutation_mod
+from . import mutation as mutation_mod, tasks
 from .treatments import make_treatment
 
 CONFIDENCE = 0.95
@@ -50,13 +50,18 @@ def drift(
     mutation: str | None = None,
     lineages: int = 2000,
     seed: int = 0,
+    task: str = tasks.DEFAULT,
 ) -> Drift:
-    """`lineages` independent lineages from the genome `start` (S, 5, 8), each taking `mutations`
-    mutations of the run's operator (`mutation`; None: the treatment's own), with no selection."""
-    t = make_treatment(treatment, envs)
+    """`lineages` independent lineages from the genome `start` (S sheets of `task`'s controller
+    shape: (S, 5, 8) on the quadruped), each taking `mutations` mutations of the run's operator
+    (`mutation`; None: the treatment's own), with no selection."""
+    t = make_treatment(treatment, envs, task)
     start = np.asarray(start, dtype=float)
-    if start.shape != (t.sheets, *start.shape[1:]) or start.ndim != 3:
-        raise ValueError(f"start should be one genome of shape ({t.sheets}, 5, 8) for {treatment}, got {start.shape}")
+    if start.shape != t.genome_shape:
+        raise ValueError(
+            f"start should be one genome of shape {t.genome_shape} for {treatment} on task {t.task.name}, "
+            f"got {start.shape}"
+        )
     if mutations < 0:
         raise ValueError(f"mutations must be at least 0, got {mutations}")
     operator = mutation_mod.get(t.spec.mutation if mutation is None else mutation)
@@ -71,7 +76,7 @@ def drift(
 
 
 def neutral_lineages(operator, genomes: np.ndarray, rng: np.random.Generator, mutations: int) -> Iterator[np.ndarray]:
-    """Each of `genomes` (n, S, 5, 8) as its own lineage under `operator` with no selection: the
+    """Each of `genomes` (n, S, inputs, outputs) as its own lineage under `operator` with no selection: the
     genomes after each of `mutations` mutations, one a lineage at a time."""
     traits = operator.initial_traits(len(genomes))
     itself = np.arange(len(genomes))
@@ -99,13 +104,13 @@ class LineageMutations(NamedTuple):
 
 
 def lineage_mutations(champions: np.ndarray, first: int, last: int) -> LineageMutations:
-    """The bounds between generations `first` and `last` of a run's champions (G, S, 5, 8).
+    """The bounds between generations `first` and `last` of a run's champions (G, S, inputs, outputs).
 
     A champion replaced by an unrelated individual counts every weight it differs in, so the
     upper bound may overcount; a weight mutated twice, or back, between two champions undercounts
     the lower ones. Each champion change is at least one mutation of its lineage."""
     c = np.asarray(champions)[first : last + 1]
-    step = c[1:] != c[:-1]  # (G-1, S, 5, 8)
+    step = c[1:] != c[:-1]  # (G-1, S, inputs, outputs)
     return LineageMutations(
         int(np.sum(step.any(axis=(1, 2, 3)))),
         int(np.sum(step.any(axis=(2, 3)))),

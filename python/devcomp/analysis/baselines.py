@@ -1,5 +1,5 @@
-"""What a run is measured against without evolution: a robot that stands still, and what mutation
-alone (no selection) does to compression."""
+"""What a run is measured against without evolution: a zero controller (the quadruped stands still),
+and what mutation alone (no selection) does to compression."""
 
 from __future__ import annotations
 
@@ -7,15 +7,21 @@ import functools
 
 import numpy as np
 
-from .. import evolution, mutation as mutation_mod
+from .. import evolution, mutation as mutation_mod, tasks
 from ..drift import neutral_lineages
-from ..sim import SimConfig, evaluate
+from ..sim import SimConfig
 from ..treatments import make_treatment
 
 
 @functools.lru_cache(maxsize=32)
 def neutral_compression(
-    treatment: str, envs: int, generations: int, mutation: str | None = None, lineages: int = 2000, seed: int = 0
+    treatment: str,
+    envs: int,
+    generations: int,
+    mutation: str | None = None,
+    lineages: int = 2000,
+    seed: int = 0,
+    task: str = tasks.DEFAULT,
 ) -> np.ndarray:
     """What mutation alone does to compression: the mean over `lineages` independent lineages of the
     treatment's compression after 0, 1, ..., `generations` mutations, each lineage starting from the
@@ -23,8 +29,9 @@ def neutral_compression(
     None: the treatment's own), with no selection at all. A champion's lineage takes at most one
     mutation a generation, so this is the furthest neutral drift can carry it. (The published operator,
     w <- clip(N(w, |w|), -1, 1), multiplies a weight by 1 + N(0, 1): E log|1 + Z| < 0, so weights
-    shrink toward 0 and the distances between sheets with them.) Read-only; cached."""
-    t = make_treatment(treatment, envs)
+    shrink toward 0 and the distances between sheets with them.) The sheets have `task`'s shape.
+    Read-only; cached."""
+    t = make_treatment(treatment, envs, task)
     operator = mutation_mod.get(t.spec.mutation if mutation is None else mutation)
     rng = np.random.default_rng(seed)
     genomes = evolution.initial_genomes(rng, lineages, t.sheets, t.sheet_shape)
@@ -37,8 +44,8 @@ def neutral_compression(
 
 
 @functools.lru_cache(maxsize=32)
-def stand_still_fitness(config: SimConfig, envs: int) -> float:
-    """Median over the environments of a robot with all weights 0: it holds its pose (paper: ~0.111).
-    Cached: a report and a comparison of studies of one simulator ask for it many times."""
-    zero = np.zeros((5, 8))
-    return float(np.median([evaluate(zero, env=e, config=config).fitness for e in range(envs)]))
+def stand_still_fitness(config: SimConfig, envs: int, task: str = tasks.DEFAULT) -> float:
+    """Median over the environments of `task`'s zero controller (every weight 0, `Task.baseline`):
+    the quadruped holds its pose (paper: ~0.111). What the reports call standing still, and a
+    specialist falls below. Cached: a report and a comparison of studies ask for it many times."""
+    return float(np.median(tasks.get(task).baseline(envs, config)))

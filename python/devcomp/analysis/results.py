@@ -15,10 +15,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import evolution, runio
+from .. import evolution, runio, tasks
 from ..runio import RunDirError
 from ..study import model
 from ..study.model import Study, Variant
+from .baselines import stand_still_fitness
 
 
 @dataclass
@@ -83,6 +84,18 @@ class Results:
 
     # the name tables and older callers use
     treatments = variants
+
+    @property
+    def task(self) -> tasks.Task:
+        """The body the study's runs evolved for (devcomp.tasks): its baseline, environment names,
+        and whether the paper's numbers belong beside it (`published`)."""
+        return tasks.get(self.study.task)
+
+    @property
+    def stand_still(self) -> float:
+        """The median over the largest E's environments of the task's zero controller (the quadruped
+        standing still): the line below which a champion is a specialist."""
+        return stand_still_fitness(self.study.sim, max(self.study.envs), self.study.task)
 
     @property
     def colours(self) -> dict[Variant, str]:

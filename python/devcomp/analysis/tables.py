@@ -21,7 +21,8 @@ def fitness_table(results: Results, rng: np.random.Generator, resamples: int) ->
     """The paper's table: per treatment and E, the median over runs of the run champion's worst- (and
     best-) environment static fitness, each with a 95% bootstrap interval; the paper's numbers beside,
     and a sign test of our runs against the paper's median worst environment (how many fall below
-    it, and the two-sided exact p that a distribution with the paper's median would give that)."""
+    it, and the two-sided exact p that a distribution with the paper's median would give that).
+    The paper's columns are empty for a task other than the published quadruped."""
     columns = [
         "E",
         "treatment",
@@ -42,13 +43,14 @@ def fitness_table(results: Results, rng: np.random.Generator, resamples: int) ->
         "paper_spread_max",
     ]
     rows = []
+    published = results.task.published
     for e in results.study.envs:
         for v in results.variants:
             g = results.groups[(v, e)]
             lo = stats.median_ci(g.min_fitness, rng, resamples)
             hi = stats.median_ci(g.max_fitness, rng, resamples)
-            paper_min = PAPER_MIN.get((v.name, e), (math.nan, math.nan))
-            paper_max = PAPER_MAX.get((v.name, e), (math.nan, math.nan))
+            paper_min = PAPER_MIN.get((v.name, e), (math.nan, math.nan)) if published else (math.nan, math.nan)
+            paper_max = PAPER_MAX.get((v.name, e), (math.nan, math.nan)) if published else (math.nan, math.nan)
             sign = stats.sign_test(g.min_fitness, paper_min[0])
             rows.append(
                 [
@@ -93,7 +95,8 @@ def tests_table(results: Results) -> Table:
     `test_families`, Bonferroni within each; the p-value's method (exact, or a permutation test:
     `stats.mann_whitney`); the common-language effect size with a 95% bootstrap interval (is the
     paper's effect inside it?); and each test's power to see the paper's own effect for that pair
-    (`paper_shift`) at its sample sizes and corrected level, none where the paper gives none."""
+    (`paper_shift`) at its sample sizes and corrected level, none where the paper gives none (and on
+    any task but the published quadruped)."""
     columns = [
         "E",
         "family",
@@ -116,6 +119,7 @@ def tests_table(results: Results) -> Table:
         "power_at_paper_effect",
     ]
     rows = []
+    published = results.task.published
     for e in results.study.envs:
         samples = {v.name: results.groups[(v, e)].min_fitness for v in results.variants}
         tested = [n for n in samples if len(samples[n]) >= 2]
@@ -123,7 +127,7 @@ def tests_table(results: Results) -> Table:
             comparisons = stats.pairwise(samples, tested, pairs)
             level = 0.05 / len(comparisons)
             for c in comparisons:
-                shift = paper_shift(e, c.a, c.b)
+                shift = paper_shift(e, c.a, c.b) if published else math.nan
                 # a fixed stream: a row's power depends only on its effect, sizes and level
                 power = (
                     math.nan

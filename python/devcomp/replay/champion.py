@@ -1,7 +1,9 @@
 """Replaying a run's champion: simulate it again and check every fitness against what the run recorded.
 
-Each of the champion's simulations in the chosen environments is run again with record=True;
-its fitness must equal the recorded one to the last bit, since the simulator is deterministic.
+Each of the champion's simulations in the chosen environments is run again with its per-step
+record (the quadruped's through devcomp.sim with record=True, any other task's through its
+`Task.replay`); its fitness must equal the recorded one to the last bit, since the simulator is
+deterministic.
 A difference means the genome, the run's configuration or the simulator build changed, and is a
 ReplayMismatch. The command that draws the replay is `python -m devcomp.replay` (replay.cli).
 """
@@ -14,9 +16,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import runio
+from .. import runio, tasks
 from ..runio import RunDirError
-from ..sim import ENVIRONMENTS, Evaluation, SimConfig, evaluate, weight_schedule
+from ..sim import Evaluation, SimConfig, evaluate, weight_schedule
 from ..treatments import Treatment
 
 
@@ -33,12 +35,29 @@ class Replayed:
     label: str  # "static W0", "developing W0 -> W_front"
     recorded: float  # the fitness the run wrote down
     recorded_fault: bool | None  # None where the run did not record it (generation tables)
-    evaluation: Evaluation  # the replay, with the per-step record
-    weights: np.ndarray | None = None  # (T, 5, 8) the developing weights as the core ran them
+    evaluation: Evaluation | None  # the quadruped's replay with its per-step record; None on another task
+    weights: np.ndarray | None = None  # (T, 5, 8) the quadruped's developing weights as the core ran them
+    record: tasks.Replay | None = None  # another task's replay (Task.replay); None on the quadruped
+    task: tasks.Task = tasks.get(tasks.DEFAULT)
 
     @property
     def env_name(self) -> str:
-        return ENVIRONMENTS[self.env].name
+        return self.task.env_names[self.env]
+
+    @property
+    def fitness(self) -> float:
+        """The replayed fitness."""
+        return self.evaluation.fitness if self.evaluation is not None else self._record.fitness
+
+    @property
+    def fault(self) -> str | None:
+        """What stopped the replayed simulation, or None."""
+        return self.evaluation.fault if self.evaluation is not None else self._record.fault
+
+    @property
+    def _record(self) -> tasks.Replay:
+        assert self.record is not None, "a Replayed holds an evaluation or a record"
+        return self.record
 
     @property
     def kind(self) -> str:
@@ -139,19 +158,26 @@ def replay_champion(champion: RunChampion, envs: Sequence[int] | None = None) ->
                 continue
             sim = t.simulations[j]
             arguments = t.evaluate_arguments(champion.genome, j, champion.config)
-            evaluation = evaluate(**arguments, record=True)
             fault = None if champion.faults is None else bool(champion.faults[j])
-            weights = (
-                weight_schedule(**{k: v for k, v in arguments.items() if k != "env"}) if sim["developmental"] else None
-            )
-            r = Replayed(
-                e, bool(sim["developmental"]), _label(t, sim), float(champion.fitness[j]), fault, evaluation, weights
-            )
+            first = (e, bool(sim["developmental"]), _label(t, sim), float(champion.fitness[j]), fault)
+            if t.task.name == tasks.DEFAULT:
+                evaluation = evaluate(**arguments, record=True)
+                weights = (
+                    weight_schedule(**{k: v for k, v in arguments.items() if k != "env"})
+                    if sim["developmental"]
+                    else None
+                )
+                r = Replayed(*first, evaluation, weights)
+            else:
+                record = t.task.replay(
+                    t.envs, arguments["base"], arguments["target"], e, arguments["config"], arguments.get("timing")
+                )
+                r = Replayed(*first, None, record=record, task=t.task)
             replayed.append(r)
-            if evaluation.fitness != r.recorded or (fault is not None and fault != (evaluation.fault is not None)):
+            if r.fitness != r.recorded or (fault is not None and fault != (r.fault is not None)):
                 mismatches.append(
-                    f"{r.env_name}, {r.label}: replayed fitness {evaluation.fitness!r}"
-                    f"{' (fault)' if evaluation.fault else ''}, recorded {r.recorded!r}"
+                    f"{r.env_name}, {r.label}: replayed fitness {r.fitness!r}"
+                    f"{' (fault)' if r.fault else ''}, recorded {r.recorded!r}"
                     f"{' (fault)' if fault else ''}"
                 )
     if mismatches:

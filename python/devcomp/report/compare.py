@@ -1,6 +1,7 @@
-"""`python -m devcomp.study compare`: studies of the same E side by side (another P, G or simulator),
-each with the paper's table, the tests and specialisation of its own report, and one figure of the run
-champions study by study."""
+"""`python -m devcomp.study compare`: studies of the same E and task side by side (another P, G or
+simulator), each with the paper's table, the tests and specialisation of its own report, and one
+figure of the run champions study by study. Studies of different tasks are refused: their fitness
+is on different scales and their baselines differ, so their rows would not compare."""
 
 from __future__ import annotations
 
@@ -9,17 +10,18 @@ from pathlib import Path
 
 import numpy as np
 
-from ..analysis import Results, Table, collect, fitness_table, specialisation_table, stand_still_fitness, tests_table
+from .. import tasks
+from ..analysis import Results, Table, collect, fitness_table, specialisation_table, tests_table
 from ..runio import atomic_write
-from .figures import pyplot, save_figure, set_limits
+from .figures import fitness_log, pyplot, save_figure, set_limits
 from .markdown import paper_table, tests_text
 from .write import rngs
 
 
 def compare(study_dirs: Sequence, out, resamples: int = 10000, seed: int = 0) -> Path:
-    """Studies of the same E side by side (another P, G or simulator): the paper's table and the tests
-    of each, every row labelled with its study's settings, and one figure of the run champions' worst-
-    and best-environment fitness per variant, study by study. Writes into `out`."""
+    """Studies of the same E and task side by side (another P, G or simulator): the paper's table and
+    the tests of each, every row labelled with its study's settings, and one figure of the run
+    champions' worst- and best-environment fitness per variant, study by study. Writes into `out`."""
     if len(study_dirs) < 1:
         raise ValueError("compare needs at least one study directory")
     studies = [d if isinstance(d, Results) else collect(d) for d in study_dirs]
@@ -29,10 +31,17 @@ def compare(study_dirs: Sequence, out, resamples: int = 10000, seed: int = 0) ->
             "the studies have different E, so their rows would not compare: "
             + "; ".join(f"{name}: E = {', '.join(map(str, e))}" for name, e in envs.items())
         )
+    on = {r.study_dir.name: r.study.task for r in studies}
+    if len(set(on.values())) > 1:
+        raise ValueError(
+            "the studies are of different tasks, whose fitness and baselines differ, so their rows would not "
+            "compare: " + "; ".join(f"{name}: task {task}" for name, task in on.items())
+        )
+    task = studies[0].task
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     combined: dict[str, Table] = {}
-    stand_still = {r.study_dir.name: stand_still_fitness(r.study.sim, max(r.study.envs)) for r in studies}
+    stand_still = {r.study_dir.name: r.stand_still for r in studies}
     for r in studies:
         label = [r.study_dir.name, r.study.describe()]
         for name, t in (
@@ -45,9 +54,9 @@ def compare(study_dirs: Sequence, out, resamples: int = 10000, seed: int = 0) ->
     for name, t in combined.items():
         atomic_write(out / f"{name}.csv", t.csv())
         atomic_write(out / f"{name}.md", t.markdown().encode())
-    figure, clipped = _compare_figure(studies, out)
+    figure, clipped, log = _compare_figure(studies, out)
     lines = [
-        "# Studies side by side",
+        "# Studies side by side" + ("" if task.name == tasks.DEFAULT else f" on task `{task.name}`: {task.label}"),
         "",
         "Each study's run champions (finished runs only), with its population P, control-equivalent "
         "budget G and simulator settings. Median of the worst- (min) and best-environment (max) static "
@@ -67,9 +76,9 @@ def compare(study_dirs: Sequence, out, resamples: int = 10000, seed: int = 0) ->
             "",
             f"{finished} of {total} runs finished.",
             "",
-            paper_table(Table(combined["table"].columns[2:], rows), labels),
+            paper_table(Table(combined["table"].columns[2:], rows), labels, task.published),
             "",
-            tests_text(Table(combined["tests"].columns[2:], tests), labels),
+            tests_text(Table(combined["tests"].columns[2:], tests), labels, task.published),
             "",
             f"Specialists (worst environment below standing still, {stand_still[r.study_dir.name]:.4f}) among "
             "the generational champions:",
@@ -80,7 +89,8 @@ def compare(study_dirs: Sequence, out, resamples: int = 10000, seed: int = 0) ->
     lines += [
         f"![run champions]({figure}.png)",
         "",
-        "Run champions' worst (left box of each pair) and best environment, study by study, log scale; points "
+        "Run champions' worst (left box of each pair) and best environment, study by study, "
+        f"{'log scale' if log else 'linear scale (values at or below zero)'}; points "
         f"are runs; dotted: standing still. {f'The axis {clipped}.' if clipped else 'No value was clipped.'}",
         "",
     ]
@@ -88,9 +98,10 @@ def compare(study_dirs: Sequence, out, resamples: int = 10000, seed: int = 0) ->
     return out
 
 
-def _compare_figure(studies: Sequence[Results], out: Path) -> tuple[str, str | None]:
+def _compare_figure(studies: Sequence[Results], out: Path) -> tuple[str, str | None, bool]:
+    """The champions figure; returns its name, what its axis clipped, and whether the axis is a log one."""
     fig, axes = pyplot().subplots(1, len(studies), figsize=(1.5 + 3.2 * len(studies), 4.6), squeeze=False, sharey=True)
-    stand_still = stand_still_fitness(studies[0].study.sim, max(studies[0].study.envs))
+    stand_still = studies[0].stand_still
     everything = []
     for ax, r in zip(axes[0], studies):
         ticks, labels = [], []
@@ -120,10 +131,12 @@ def _compare_figure(studies: Sequence[Results], out: Path) -> tuple[str, str | N
         ax.set_xticks(ticks, labels, fontsize=7)
         ax.set_title(f"{r.study_dir.name}\n{r.study.describe()}", fontsize=8)
         ax.grid(alpha=0.3, axis="y")
-    axes[0, 0].set_ylabel("run champion's static fitness (log scale)")
     # a log axis, as the study report's champions figure: walkers score several times standing still
-    axes[0, 0].set_yscale("log")
-    clipped = set_limits(axes[0, 0], [*everything, [stand_still]])
+    log = fitness_log(studies[0].task, [*everything, [stand_still]])
+    axes[0, 0].set_ylabel("run champion's static fitness" + (" (log scale)" if log else ""))
+    if log:
+        axes[0, 0].set_yscale("log")
+    clipped = set_limits(axes[0, 0], [*everything, [stand_still]], log)
     fig.tight_layout()
     save_figure(fig, out, "champions-by-study")
-    return "champions-by-study", clipped
+    return "champions-by-study", clipped, log

@@ -12,8 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import replay, stats, viz
-from ..analysis import Results, neutral_compression, stand_still_fitness
+from .. import replay, stats, tasks, viz
+from ..analysis import Results, neutral_compression
 from ..runio import atomic_write
 from ..study import model
 from ..study.model import Cell, Variant
@@ -69,7 +69,12 @@ class Figures:
         self.plt = pyplot()
         self.notes: list[str] = []
         self.files: list[str] = []
-        self.stand_still = stand_still_fitness(results.study.sim, max(results.study.envs))
+        self.linear: list[str] = []  # figures whose fitness axis is linear (`fitness_log`)
+        self.stand_still = results.stand_still
+        # the study's task in every title, unless it is the published quadruped
+        quadruped = results.task.name == tasks.DEFAULT
+        self.on_task = "" if quadruped else f" ({results.task.name})"
+        self.task_line = "" if quadruped else f"\ntask {results.task.name}: {results.task.label}"  # under a suptitle
 
     def save(self, fig, name: str) -> None:
         self.files += save_figure(fig, self.out, name)
@@ -78,6 +83,20 @@ class Figures:
         clipped = set_limits(ax, values, log)
         if clipped:
             self.notes.append(f"{where}: {clipped}")
+
+    def _scale(self, figure: str, values) -> bool:
+        """Whether `figure`'s fitness axis is a log one (`fitness_log`); a linear one is recorded."""
+        log = fitness_log(self.results.task, values)
+        if not log and figure not in self.linear:
+            self.linear.append(figure)
+        return log
+
+    def _log(self, ax, values, figure: str) -> bool:
+        """Put `ax` on a log axis where fitness suits one, and say whether it did."""
+        log = self._scale(figure, values)
+        if log:
+            ax.set_yscale("log")
+        return log
 
     def _curves(self, ax, groups, column: str, statistic: str = "median") -> list:
         """One line and band per group over the evaluation budget; returns every value drawn."""
@@ -105,17 +124,17 @@ class Figures:
             groups = [r.groups[(v, e)] for v in r.variants]
             for i, (column, what) in enumerate((("fitness_max", "best"), ("fitness_min", "worst"))):
                 ax = axes[i, j]
-                drawn = self._curves(ax, groups, column)
-                ax.set_yscale("log")
+                drawn = self._curves(ax, groups, column) + [[self.stand_still]]
+                log = self._log(ax, drawn, "fitness")
                 ax.axhline(self.stand_still, color="0.4", ls=":", lw=1, label="standing still")
-                self._limits(ax, drawn + [[self.stand_still]], f"fitness figure, E={e}, {what} environment")
+                self._limits(ax, drawn, f"fitness figure, E={e}, {what} environment", log)
                 ax.set_title(f"E = {e}: {what} environment")
                 ax.set_ylabel(f"{'max' if i == 0 else 'min'} fitness (static), median, 95% CI")
                 ax.grid(alpha=0.3, which="both")
                 if i == 1:
                     ax.set_xlabel("evaluations (nominal simulations)")
                 ax.legend(fontsize=8, loc="upper left")
-        fig.suptitle("Generational champions' static fitness (median over runs, 95% CI)")
+        fig.suptitle(f"Generational champions' static fitness (median over runs, 95% CI){self.task_line}")
         fig.tight_layout()
         self.save(fig, "fitness")
         return "fitness"
@@ -134,7 +153,9 @@ class Figures:
             for g in groups:
                 if g.runs:  # the reference: the same operator, no selection, generation g's champion g mutations
                     x = g.tables[0]["evaluations"].astype(float)
-                    neutral = neutral_compression(g.variant.treatment, e, len(x) - 1, g.variant.mutation)
+                    neutral = neutral_compression(
+                        g.variant.treatment, e, len(x) - 1, g.variant.mutation, task=r.study.task
+                    )
                     ax.plot(
                         x,
                         neutral,
@@ -151,7 +172,7 @@ class Figures:
             ax.grid(alpha=0.3)
             if drawn:
                 ax.legend(fontsize=8)
-        fig.suptitle("Compression of the generational champion (mean over runs, 95% CI)")
+        fig.suptitle(f"Compression of the generational champion (mean over runs, 95% CI){self.task_line}")
         fig.tight_layout()
         self.save(fig, "compression")
         return "compression"
@@ -163,11 +184,11 @@ class Figures:
         if not {dc, reverse} <= set(r.variants) or 2 not in r.study.envs:
             return None
         fig, ax = self.plt.subplots(figsize=(6, 4.2))
-        drawn = self._curves(ax, [r.groups[(dc, 2)], r.groups[(reverse, 2)]], "fitness_min")
-        ax.set_yscale("log")
+        drawn = self._curves(ax, [r.groups[(dc, 2)], r.groups[(reverse, 2)]], "fitness_min") + [[self.stand_still]]
+        log = self._log(ax, drawn, "dc-vs-reverse-dc")
         ax.axhline(self.stand_still, color="0.4", ls=":", lw=1, label="standing still")
-        self._limits(ax, drawn + [[self.stand_still]], "DC vs reverse DC figure")
-        ax.set_title("DC against reverse DC, E = 2: worst environment")
+        self._limits(ax, drawn, "DC vs reverse DC figure", log)
+        ax.set_title(f"DC against reverse DC{self.on_task}, E = 2: worst environment")
         ax.set_xlabel("evaluations (nominal simulations)")
         ax.set_ylabel("min fitness (static), median, 95% CI")
         ax.grid(alpha=0.3, which="both")
@@ -190,11 +211,20 @@ class Figures:
             if not run_dir.is_dir():
                 continue  # results assembled in memory: nothing to replay
             replayed = replay.replay_champion(replay.run_champion(run_dir))
-            fig = viz.trajectory_plot(
-                [r.evaluation for r in replayed],
-                labels=[f"{r.env_name}, {r.label}" for r in replayed],
-                title=f"{v.label}, E = {e}: the best run's champion (seed {seed}), torso paths, top down",
-            )
+            labels = [f"{r.env_name}, {r.label}" for r in replayed]
+            if self.results.task.name == tasks.DEFAULT:
+                fig = viz.trajectory_plot(
+                    [r.evaluation for r in replayed],
+                    labels=labels,
+                    title=f"{v.label}, E = {e}: the best run's champion (seed {seed}), torso paths, top down",
+                )
+            else:
+                fig = viz.task_replay_plot(
+                    [r.record for r in replayed],
+                    labels,
+                    [r.env for r in replayed],
+                    title=f"{v.label}, E = {e}{self.on_task}: the best run's champion (seed {seed})",
+                )
             name = f"best-{v.name}-E{e}"
             self.save(fig, name)
             drawn.append((name, v.name, e, seed))
@@ -220,8 +250,10 @@ class Figures:
                     colours.append(r.colours[v])
                     ticks.append(pos)
                     labels.append(f"{v.label}\n{name}" if i == 0 else name)
-            # boxes of the positive values (a log axis); every run is also drawn as a point
-            boxed = [(d[d > 0], pos, c) for d, pos, c in zip(data, positions, colours) if np.any(d > 0)]
+            # on a log axis, boxes of the positive values; every run is also drawn as a point
+            log = self._scale("champions", data + [[self.stand_still]])
+            shown = [d[d > 0] if log else d[np.isfinite(d)] for d in data]
+            boxed = [(d, pos, c) for d, pos, c in zip(shown, positions, colours) if len(d)]
             if boxed:
                 box = ax.boxplot(
                     [b[0] for b in boxed],
@@ -237,12 +269,13 @@ class Figures:
             for d, pos, c in zip(data, positions, colours):
                 jitter = np.linspace(-0.18, 0.18, len(d)) if len(d) > 1 else np.zeros(len(d))
                 ax.plot(pos + jitter, d, "o", ms=3, color=c, alpha=0.8)
-            ax.set_yscale("log")
+            if log:
+                ax.set_yscale("log")
             ax.axhline(self.stand_still, color="0.4", ls=":", lw=1)
-            self._limits(ax, data, f"champion boxplots, E={e}")
+            self._limits(ax, data, f"champion boxplots, E={e}", log)
             ax.set_xticks(ticks, labels, fontsize=7)
-            ax.set_title(f"E = {e}: run champions per environment")
-            ax.set_ylabel("static fitness (log)")
+            ax.set_title(f"E = {e}: run champions per environment{self.on_task}")
+            ax.set_ylabel("static fitness (log)" if log else "static fitness")
             ax.grid(alpha=0.3, axis="y", which="both")
         fig.tight_layout()
         self.save(fig, "champions")
@@ -261,6 +294,8 @@ class Figures:
             sharey=True,
         )
         everything: list = [[self.stand_still]]
+        everything += [tab[c] for g in r.groups.values() for tab in g.tables for c in ("fitness_min", "fitness_max")]
+        log = self._scale("specialisation", everything)  # one scale: the y axis is shared
         for i, e in enumerate(envs):
             for j, v in enumerate(variants):
                 ax, g = axes[i, j], r.groups[(v, e)]
@@ -271,26 +306,38 @@ class Figures:
                     ax.plot(x, tab["fitness_max"], color=colour, lw=0.7, alpha=0.35, ls="--")
                     specialist = tab["fitness_min"][-1] < self.stand_still
                     ax.plot(x, tab["fitness_min"], color=colour, lw=1.4 if specialist else 0.8, alpha=0.9)
-                    everything += [tab["fitness_min"], tab["fitness_max"]]
                 if not g.runs:
                     ax.text(0.5, 0.5, "no finished runs yet", transform=ax.transAxes, ha="center", color="0.4")
                 ax.axhline(self.stand_still, color="0.4", ls=":", lw=1)
-                ax.set_yscale("log")
+                if log:
+                    ax.set_yscale("log")
                 ax.set_title(f"{v.label}, E = {e} (n={g.runs})", fontsize=9)
                 ax.grid(alpha=0.3, which="both")
                 if i == len(envs) - 1:
                     ax.set_xlabel("evaluations (nominal simulations)")
                 if j == 0:
                     ax.set_ylabel("champion's static fitness")
-        self._limits(axes[0, 0], everything, "specialisation figure")  # the y axis is shared
+        self._limits(axes[0, 0], everything, "specialisation figure", log)  # the y axis is shared
         fig.suptitle(
             "Every run's generational champion: worst environment (solid; thick if a specialist at "
-            "the end), best (dashed)",
+            f"the end), best (dashed){self.task_line}",
             fontsize=10,
         )
         fig.tight_layout()
         self.save(fig, "specialisation")
         return "specialisation"
+
+
+def fitness_log(task: tasks.Task, values) -> bool:
+    """Whether fitness goes on a log axis: always for the published quadruped (its walkers score
+    several times standing still, and a faulted simulation's 0 is said as clipped), and for another
+    task only where every value drawn is above zero; a linear axis shows fitness at or below zero
+    (a zero cheetah controller scores about -0.25, a random Ant hundreds below zero)."""
+    if task.published:
+        return True
+    v = np.concatenate([np.ravel(np.asarray(x, float)) for x in values]) if len(values) else np.array([])
+    v = v[np.isfinite(v)]
+    return bool(len(v)) and bool(np.all(v > 0))
 
 
 def set_limits(ax, values, log: bool = True) -> str | None:

@@ -5,9 +5,10 @@ paper's table, the tests, the figures, the best runs). Its Markdown tables serve
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 from string import Template
 
+from .. import tasks
 from ..analysis import PAPER_CLAIM, POWER_TRIALS, Results, Table
 from ..analysis.format import missing, number, p_value
 from ..sim import SimConfig
@@ -16,11 +17,11 @@ from ..treatments import make_treatment
 
 # A backslash at a line's end joins it to the next: each paragraph is one line of Markdown.
 REPORT = Template("""\
-# Study report: `${name}`
+# Study report: `${name}`${on_task}
 
 ## Settings
 
-- Treatments: ${treatments}.
+${task_line}- Treatments: ${treatments}.
 - E = ${envs}; seeds ${first_seed}..${last_seed} (${seeds} per cell).
 - Population P = ${population}, control-equivalent budget G = ${generations} generations \
 (${generations_text}); every run spends G x P x E nominal simulations.
@@ -30,12 +31,11 @@ study's budget per run is ${budget_share} of the paper's.
 - Runs: **${finished} of ${total} finished** (${partial} partial, ${new} not started). Only finished runs \
 are analysed.
 
-${problems}## The paper's table: run champions' minimum (and maximum) fitness
+${problems}## ${table_heading}
 
 Median over runs of the run champion's non-developmental fitness in its worst environment, with a \
 95% percentile-bootstrap interval (${resamples} resamples, seed ${seed}); `std` is the standard \
-deviation over runs, what the paper's +/- appears to be. The paper's value is beside ours. A robot \
-that stands still scores ${stand_still} here.
+deviation over runs${table_paper} scores ${stand_still} here${baseline_detail}.
 
 ${paper_table}
 
@@ -49,11 +49,7 @@ own; `other`, every other pair, one exploratory family. p is exact (scipy's exac
 without ties, the distribution conditional on the ties counted in full while C(n_a + n_b, n_a) <= \
 10^6) or a seeded permutation test of 10^5 resamples past that; `method` says which. \
 Common-language effect size CL = U / (n_a n_b), the chance that a run of `a` beats one of `b` \
-(ties count half); rank-biserial r = 2 CL - 1. The paper: ${paper_claim}. `power`: the chance \
-that the test, at its sample sizes and its family's Bonferroni level, finds the paper's own effect \
-for that pair (normal samples shifted by the paper's difference over its pooled spread: DC over \
-control 1.03 at E = 2, DC over random 1.29; ${power_trials} Monte-Carlo trials of the exact test); \
-none where the paper gives no numbers for the pair. Below 0.8, a non-significant result says little.
+(ties count half); rank-biserial r = 2 CL - 1. ${power_text}
 
 ${tests}
 
@@ -73,8 +69,7 @@ ${specialisation_table}
 
 ## Faults
 
-Simulations the core stopped because a body left the arena or went \
-non-finite; each scores 0 (docs/simulation.md). Evaluations count reused results too.
+${faults_text} Evaluations count reused results too.
 
 ${faults_table}
 
@@ -89,6 +84,30 @@ ${paper_treatments} x E = ${paper_envs}, P = ${paper_population}, G = ${paper_ge
 about **${paper_core_hours} core-hours**. Shares for an E this study did not run are the expected ones \
 (docs/evolution.md) scaled by what was measured at another E; see [cost.md](cost.md).
 """)
+
+# The parts of the report that differ on a task other than the published quadruped; the paper's
+# numbers, its claim and the power to see its effect belong beside its own robot only.
+PUBLISHED = {
+    "table_heading": "The paper's table: run champions' minimum (and maximum) fitness",
+    "table_paper": ", what the paper's +/- appears to be. The paper's value is beside ours. A robot that stands still",
+    "power_text": Template(
+        "The paper: ${paper_claim}. `power`: the chance that the test, at its sample sizes and its family's "
+        "Bonferroni level, finds the paper's own effect for that pair (normal samples shifted by the paper's "
+        "difference over its pooled spread: DC over control 1.03 at E = 2, DC over random 1.29; ${power_trials} "
+        "Monte-Carlo trials of the exact test); none where the paper gives no numbers for the pair. Below 0.8, a "
+        "non-significant result says little."
+    ).substitute(paper_claim=PAPER_CLAIM, power_trials=POWER_TRIALS),
+    "faults_text": "Simulations the core stopped because a body left the arena or went non-finite; each scores 0 "
+    "(docs/simulation.md).",
+}
+OTHER_TASK = {
+    "table_heading": "Run champions' minimum (and maximum) fitness",
+    "table_paper": ". The paper's numbers are its quadruped's and are not set beside another task. A zero "
+    "controller (every weight 0: the body makes no move)",
+    "power_text": "No `power`: the paper's effect sizes are its quadruped's, so they are not a yardstick here.",
+    "faults_text": "Simulations the task counted as faults (for a MuJoCo body: an increase of MuJoCo's bad "
+    "position, velocity or acceleration warnings; docs/tasks.md).",
+}
 
 CAPTIONS = {
     "fitness": "Median max (top) and min (bottom) static fitness of the generational champions, "
@@ -112,13 +131,28 @@ def report_markdown(
     resamples: int,
     seed: int,
     best_runs: Sequence[tuple[str, str, int, int]] = (),
+    linear: Collection[str] = (),
 ) -> str:
     """report.md: `figures` are the names drawn, `notes` what their axes clipped, `best_runs` the
-    (figure, variant, E, seed) of each replayed best run."""
+    (figure, variant, E, seed) of each replayed best run, `linear` the figures whose fitness axis
+    is linear rather than log (fitness at or below zero)."""
     s = results.study
+    task = results.task
+    quadruped = task.name == tasks.DEFAULT
     paper = model.PRESETS["paper"]
     labels = {v.name: v.label for v in results.variants}
+    if quadruped:
+        simulator = " (the published robot)." if s.sim == SimConfig() else f"; simulator settings {s.sim.to_dict()}."
+    else:
+        taken = {k: v for k, v in s.sim.to_dict().items() if k in task.accepts and k != "steps"}
+        simulator = f"; the settings the task takes: {taken}."
     return REPORT.substitute(
+        **(PUBLISHED if task.published else OTHER_TASK),
+        on_task="" if quadruped else f" on task `{task.name}`",
+        task_line=""
+        if quadruped
+        else f"- Task: `{task.name}`, {task.label}; environments {', '.join(task.env_names[: max(s.envs)])}.\n",
+        baseline_detail="" if quadruped else _baseline_text(results),
         name=results.study_dir.name,
         # a variant's label has commas of its own ("DC, lexicase"): semicolons between labels
         treatments="; ".join(v.label for v in results.variants),
@@ -130,7 +164,7 @@ def report_markdown(
         generations=s.generations,
         generations_text=_generations_text(results),
         steps=s.sim.steps,
-        simulator=" (the published robot)." if s.sim == SimConfig() else f"; simulator settings {s.sim.to_dict()}.",
+        simulator=simulator,
         paper_population=paper.population,
         paper_generations=paper.generations,
         paper_seeds=paper.seeds,
@@ -143,14 +177,12 @@ def report_markdown(
         resamples=resamples,
         seed=seed,
         stand_still=f"{stand_still:.4f}",
-        paper_table=paper_table(tables["table"], labels),
-        paper_claim=PAPER_CLAIM,
-        power_trials=POWER_TRIALS,
-        tests=tests_text(tables["tests"], labels),
+        paper_table=paper_table(tables["table"], labels, task.published),
+        tests=tests_text(tables["tests"], labels, task.published),
         specialisation_table=tables["specialisation"].markdown(),
         faults_table=tables["faults"].markdown(),
-        figures=_figures_text(figures, notes),
-        best_runs=_best_runs_text(best_runs, labels),
+        figures=_figures_text(figures, notes, linear),
+        best_runs=_best_runs_text(best_runs, labels, quadruped),
         simulations=f"{cost['measured_simulations']:,}",
         core_hours=f"{cost['measured_core_seconds'] / 3600:.2f}",
         ms_per_simulation=f"{cost['overall_core_ms_per_simulation']:.1f}",
@@ -161,15 +193,33 @@ def report_markdown(
     )
 
 
+def _baseline_text(results: Results) -> str:
+    """What the zero controller scores in each environment of the largest E (the median is the line)."""
+    s = results.study
+    envs = max(s.envs)
+    scores = results.task.baseline(envs, s.sim)
+    each = ", ".join(f"{name} {value:.4f}" for name, value in zip(results.task.env_names[:envs], scores))
+    return f" (the median over the environments at E = {envs}: {each})"
+
+
 def _problems_text(problems: Sequence[str]) -> str:
     if not problems:
         return ""
     return "Runs that could not be read (counted as partial):\n\n" + "".join(f"- {p}\n" for p in problems) + "\n"
 
 
-def _figures_text(figures: Sequence[str], notes: Sequence[str]) -> str:
+def _caption(name: str, linear: Collection[str]) -> str:
+    if name not in linear:
+        return CAPTIONS[name]
+    return (
+        CAPTIONS[name].replace(", log scale", "")
+        + " Fitness on a linear axis: some values are at or below zero, which a log axis cannot show."
+    )
+
+
+def _figures_text(figures: Sequence[str], notes: Sequence[str], linear: Collection[str] = ()) -> str:
     """Each figure with its caption, then what the axes clipped (or that nothing was)."""
-    text = "".join(f"![{name}]({name}.png)\n\n{CAPTIONS[name]} ([SVG]({name}.svg))\n\n" for name in figures)
+    text = "".join(f"![{name}]({name}.png)\n\n{_caption(name, linear)} ([SVG]({name}.svg))\n\n" for name in figures)
     if "dc-vs-reverse-dc" not in figures:
         text += "(No DC against reverse DC figure: the study lacks reverse DC or E = 2.)\n\n"
     if notes:
@@ -183,14 +233,17 @@ def _figures_text(figures: Sequence[str], notes: Sequence[str]) -> str:
     return text
 
 
-def _best_runs_text(best_runs: Sequence[tuple[str, str, int, int]], labels: dict[str, str]) -> str:
+def _best_runs_text(
+    best_runs: Sequence[tuple[str, str, int, int]], labels: dict[str, str], quadruped: bool = True
+) -> str:
     if not best_runs:
         return ""
+    drawn = "drawn top down" if quadruped else "drawn from the per-step arrays its replay records"
     text = (
         "## What the best runs do\n\n"
         "Per treatment and E, the run whose champion has the highest worst-environment fitness, "
-        "re-simulated from its run directory (every fitness equal to the recorded one) and drawn top "
-        "down: static simulations solid, developing ones dashed. `python -m devcomp.replay RUN_DIR` "
+        f"re-simulated from its run directory (every fitness equal to the recorded one) and {drawn}: "
+        "static simulations solid, developing ones dashed. `python -m devcomp.replay RUN_DIR` "
         "draws any run, with time series and an animation.\n\n"
     )
     return text + "".join(f"![{labels[t]}, E = {e}, seed {seed}]({name}.png)\n\n" for name, t, e, seed in best_runs)
@@ -207,14 +260,37 @@ def _generations_text(results: Results) -> str:
     )
 
 
-def paper_table(t: Table, labels: dict[str, str]) -> str:
-    """The paper's table in Markdown: our medians with their intervals beside the paper's values."""
+def _markdown(header: Sequence[str], rows: Sequence[Sequence[str]], drop: Collection[str] = ()) -> str:
+    """A Markdown table of already written cells, leaving out the columns `drop` names."""
+    keep = [k for k, h in enumerate(header) if h not in drop]
+    lines = ["| " + " | ".join(header[k] for k in keep) + " |", "|" + "---|" * len(keep)]
+    return "\n".join(lines + ["| " + " | ".join(row[k] for k in keep) + " |" for row in rows])
+
+
+#: the columns of the paper's numbers, left out beside a task other than the published quadruped
+PAPER_COLUMNS = (
+    "paper: median min +/- spread",
+    "runs below the paper's median (sign test p)",
+    "paper: median max +/- std",
+)
+
+
+def paper_table(t: Table, labels: dict[str, str], published: bool = True) -> str:
+    """The paper's table in Markdown: our medians with their intervals beside the paper's values
+    (`published`: the study's task is the paper's quadruped; otherwise without the paper's columns)."""
     i = {c: k for k, c in enumerate(t.columns)}
-    rows = [
-        "| E | treatment | runs | median min fitness [95% CI] | std | paper: median min +/- spread |"
-        " runs below the paper's median (sign test p) | median max fitness [95% CI] | paper: median max +/- std |",
-        "|---|---|---|---|---|---|---|---|---|",
+    header = [
+        "E",
+        "treatment",
+        "runs",
+        "median min fitness [95% CI]",
+        "std",
+        PAPER_COLUMNS[0],
+        PAPER_COLUMNS[1],
+        "median max fitness [95% CI]",
+        PAPER_COLUMNS[2],
     ]
+    rows = []
     for r in t.rows:
 
         def ci(prefix, r=r):
@@ -240,33 +316,49 @@ def paper_table(t: Table, labels: dict[str, str]) -> str:
             else f"{r[i['below_paper_min']]} of {r[i['runs']]} ({p_value(r[i['sign_test_p']])})"
         )
         rows.append(
-            f"| {r[i['E']]} | {labels[r[i['treatment']]]} | {r[i['runs']]} | {ci('min')} | {std} | "
-            f"{paper} | {below} | {ci('max')} | {paper_max} |"
+            [
+                str(r[i["E"]]),
+                labels[r[i["treatment"]]],
+                str(r[i["runs"]]),
+                ci("min"),
+                std,
+                paper,
+                below,
+                ci("max"),
+                paper_max,
+            ]
         )
-    return "\n".join(rows)
+    return _markdown(header, rows, () if published else PAPER_COLUMNS)
 
 
 def _interval(low: float, high: float) -> str:
     return "" if missing(low) else f"[{low:.2f}, {high:.2f}]"
 
 
-def tests_text(t: Table, labels: dict[str, str]) -> str:
-    """The Mann-Whitney tests in Markdown, or why there are none."""
+def tests_text(t: Table, labels: dict[str, str], published: bool = True) -> str:
+    """The Mann-Whitney tests in Markdown, or why there are none; the power to see the paper's
+    effect only where the study's task is the paper's quadruped (`published`)."""
     if not t.rows:
         return "(No test: fewer than two treatments with at least two finished runs.)"
     i = {c: k for k, c in enumerate(t.columns)}
-    rows = [
-        "| E | family | a vs b | n | median min a, b | U | p (method) | p Bonferroni (pairs) | CL [95% CI] | r "
-        "| power |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
-    ]
+    header = ["E", "family", "a vs b", "n", "median min a, b", "U", "p (method)", "p Bonferroni (pairs)"]
+    header += ["CL [95% CI]", "r", "power"]
+    rows = []
     for r in t.rows:
         power = r[i["power_at_paper_effect"]]
         rows.append(
-            f"| {r[i['E']]} | {r[i['family']]} | {labels[r[i['a']]]} vs {labels[r[i['b']]]} | "
-            f"{r[i['n_a']]}, {r[i['n_b']]} | {r[i['median_min_a']]:.4f}, {r[i['median_min_b']]:.4f} | "
-            f"{r[i['U']]:g} | {p_value(r[i['p']])} ({r[i['method']]}) | {p_value(r[i['p_bonferroni']])} "
-            f"({r[i['pairs']]}) | {r[i['common_language']]:.2f} {_interval(r[i['cl_low']], r[i['cl_high']])} | "
-            f"{r[i['rank_biserial']]:+.2f} | {'-' if missing(power) else number(power, 2)} |"
+            [
+                str(r[i["E"]]),
+                str(r[i["family"]]),
+                f"{labels[r[i['a']]]} vs {labels[r[i['b']]]}",
+                f"{r[i['n_a']]}, {r[i['n_b']]}",
+                f"{r[i['median_min_a']]:.4f}, {r[i['median_min_b']]:.4f}",
+                f"{r[i['U']]:g}",
+                f"{p_value(r[i['p']])} ({r[i['method']]})",
+                f"{p_value(r[i['p_bonferroni']])} ({r[i['pairs']]})",
+                f"{r[i['common_language']]:.2f} {_interval(r[i['cl_low']], r[i['cl_high']])}",
+                f"{r[i['rank_biserial']]:+.2f}",
+                "-" if missing(power) else number(power, 2),
+            ]
         )
-    return "\n".join(rows)
+    return _markdown(header, rows, () if published else ("power",))

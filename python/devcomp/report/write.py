@@ -72,6 +72,7 @@ def write_report(results: Results, out: Path, resamples: int = 10000, seed: int 
         resamples,
         seed,
         best_runs,
+        figures.linear,
     )
     atomic_write(out / "report.md", text.encode())
     return out
