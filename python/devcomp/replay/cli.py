@@ -11,7 +11,10 @@ configuration or the simulator build changed, and is an error (the replay and
 its check are `devcomp.replay.champion`; this module is the command). Then it writes
 trajectories.png, one timeseries-ENV-KIND.png per simulation and an animation
 walk-ENV.gif (and .mp4 where ffmpeg is installed) of the static simulation in
-one environment. See docs/viz.md.
+one environment. On a task other than the quadruped the plots are drawn from the
+per-step arrays its replay records, and the animation is the MuJoCo body rendered
+headless (devcomp.replay.render; a task without a body has none); the 3-D page
+(--html) is the quadruped's only. See docs/viz.md.
 
 Every argument is checked before anything is simulated; an error is one line
 (exit code 2; 1 when the replay does not reproduce the run; 130 when interrupted).
@@ -27,7 +30,7 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-from .. import runio, viz
+from .. import runio, tasks, viz
 from ..arguments import INT_MAX, directory, integer_argument
 from ..runio import RunDirError
 from ..sim import ENVIRONMENTS
@@ -42,6 +45,8 @@ def write_pictures(
     replayed: Sequence[Replayed], out, animate_env: int | None = None, every: int = 10, fps: int = 10, title: str = ""
 ) -> list[Path]:
     """trajectories.png, timeseries-ENV-KIND.png per simulation, walk-ENV.gif/.mp4 of one static one."""
+    if replayed and replayed[0].evaluation is None:
+        return write_task_pictures(replayed, out, animate_env, every, fps, title)
     out = Path(out)
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -93,8 +98,76 @@ def write_pictures(
     return written
 
 
+def _out_dir(out) -> Path:
+    out = Path(out)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise runio.WriteError(exc.filename or out, exc, "create") from None
+    return out
+
+
+def _animated(replayed: Sequence[Replayed], env: int) -> Replayed:
+    """The static simulation in `env`, the one an animation shows."""
+    shown = [r for r in replayed if r.env == env and not r.developmental]
+    if not shown:
+        raise ValueError(f"environment {env} was not replayed; pick one of {sorted({r.env for r in replayed})}")
+    return shown[0]
+
+
+def write_task_pictures(
+    replayed: Sequence[Replayed], out, animate_env: int | None = None, every: int = 10, fps: int = 10, title: str = ""
+) -> list[Path]:
+    """The pictures of a task other than the quadruped, from its replays' per-step arrays:
+    trajectories.png (every simulation), timeseries-ENV-KIND.png (each), and for a MuJoCo body
+    walk-ENV.gif of the static simulation in `animate_env`, rendered headless (replay.render)."""
+    from . import render  # Gymnasium, only for a body to draw
+
+    out = _out_dir(out)
+    title = f"{title}\n" if title else ""
+    records = [r.record for r in replayed if r.record is not None]
+    if len(records) != len(replayed):
+        raise ValueError("write_task_pictures draws the replays of a task other than the quadruped")
+    written = []
+
+    def save(fig, name):
+        path = out / name
+        try:
+            fig.savefig(path, dpi=100)
+        except OSError as exc:
+            raise runio.WriteError(path, exc) from exc
+        written.append(path)
+
+    labels = [f"{r.env_name}, {r.label}" for r in replayed]
+    save(
+        viz.task_replay_plot(records, labels, [r.env for r in replayed], f"{title}what each simulation did"),
+        "trajectories.png",
+    )
+    for r, record in zip(replayed, records):
+        save(
+            viz.task_timeseries_plot(record, f"{title}{r.env_name}, {r.label}: fitness {r.fitness:.6f}"),
+            f"timeseries-{r.env_name}-{r.kind}.png",
+        )
+    environment = render.gymnasium_environment(replayed[0].task)
+    if animate_env is not None and environment is not None:
+        r = _animated(replayed, animate_env)
+        arrays = r.record.arrays if r.record is not None else {}
+        if "qpos" not in arrays or "qvel" not in arrays:
+            raise ValueError(f"task {r.task.name}'s replay records no qpos and qvel to render; --no-animation")
+        path = out / f"walk-{r.env_name}.gif"
+        pictures = render.frames(*environment, arrays["qpos"], arrays["qvel"], every=every)
+        try:
+            written.append(render.write_gif(pictures, path, fps))
+        except OSError as exc:
+            raise runio.WriteError(path, exc) from exc
+    return written
+
+
 def _summary(champion: RunChampion, replayed: Sequence[Replayed], files: Sequence[Path], out: Path) -> dict:
+    task = champion.treatment.task
     return {
+        # only when not the quadruped, so that a quadruped's replay.json is as before tasks
+        **({} if task.name == tasks.DEFAULT else {"task": task.name}),
         "treatment": champion.treatment.name,
         "envs": champion.treatment.envs,
         "generation": champion.generation,
@@ -104,9 +177,9 @@ def _summary(champion: RunChampion, replayed: Sequence[Replayed], files: Sequenc
                 "env": r.env_name,
                 "kind": r.kind,
                 "label": r.label,
-                "fitness": r.evaluation.fitness,
+                "fitness": r.fitness,
                 "recorded": r.recorded,
-                "fault": r.evaluation.fault,
+                "fault": r.fault,
             }
             for r in replayed
         ],
@@ -235,6 +308,11 @@ def _replay(args, out: Path, made: list[Path]) -> int:
     """The command once its arguments parsed: every check first, then simulate, then draw."""
     started = time.monotonic()
     _, treatment, _ = load_run(args.run_dir)
+    if args.html and treatment.task.name != tasks.DEFAULT:
+        raise ValueError(
+            f"--html: the 3-D page draws the published quadruped only, not task {treatment.task.name}; "
+            "the plots and the animation are written without it"
+        )
     envs = check_envs(treatment, args.env)
     if args.animate is not None and not args.no_animation and args.animate not in envs:
         raise ValueError(f"--animate {args.animate}: environment {args.animate} is not replayed; pick one of {envs}")
@@ -243,13 +321,19 @@ def _replay(args, out: Path, made: list[Path]) -> int:
     replayed = replay_champion(champion, envs)
     for r in replayed:
         print(
-            f"{r.env_name:>6}  {r.label:<28} fitness {r.evaluation.fitness:.6f}  "
-            f"= recorded{'  (fault: ' + r.evaluation.fault + ')' if r.evaluation.fault else ''}"
+            f"{r.env_name:>6}  {r.label:<28} fitness {r.fitness:.6f}  "
+            f"= recorded{'  (fault: ' + r.fault + ')' if r.fault else ''}"
         )
     animate_env = None if args.no_animation else (replayed[0].env if args.animate is None else args.animate)
     who = "run champion" if champion.generation is None else f"generation {champion.generation} champion"
-    title = f"{champion.treatment.name} E={champion.treatment.envs}, {who}"
+    on = "" if treatment.task.name == tasks.DEFAULT else f" on {treatment.task.name}"
+    title = f"{champion.treatment.name} E={champion.treatment.envs}{on}, {who}"
     files = write_pictures(replayed, out, animate_env, args.every, args.fps, title)
+    if animate_env is not None and treatment.task.name != tasks.DEFAULT:
+        from . import render
+
+        if render.gymnasium_environment(treatment.task) is None:
+            print(f"no animation: task {treatment.task.name} has no MuJoCo body to render")
     if args.html:
         from .. import web  # plotly, only for the page
 

@@ -1,0 +1,103 @@
+"""A MuJoCo body's replay as pictures: its recorded states drawn by Gymnasium's own renderer, headless.
+
+The renderer is a function of the Gymnasium environment (its id and the constructor arguments the
+task makes it with) and the recorded qpos and qvel: each shown step's state is put into the
+environment's MjData, `mujoco.mj_forward` computes the positions from it, and Gymnasium's
+`render_mode="rgb_array"` draws the frame with its tracking camera. Nothing is simulated here, so
+the picture is of exactly the replay that was checked against the run's record.
+
+Rendering is headless through EGL (`MUJOCO_GL=egl`, set here unless the caller set it: Gymnasium
+reads it when the renderer is made); Debian's libegl1, libegl-mesa0, libgl1-mesa-dri and libgbm1
+provide it. ffmpeg is not assumed: the animation is a GIF (pillow).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .. import runio
+from ..tasks import Task, TaskUnavailable
+
+INSTALL = "pip install 'devcomp[tasks]'"
+EGL_PACKAGES = "libegl1 libegl-mesa0 libgl1-mesa-dri libgbm1"
+#: the frame size, small enough for a GIF of a hundred frames to stay a few megabytes
+WIDTH, HEIGHT = 320, 240
+
+
+def gymnasium_environment(task: Task) -> tuple[str, dict[str, Any]] | None:
+    """(Gymnasium id, constructor arguments) of the environment a MuJoCo task simulates, as the
+    task makes it (reset_noise_scale 0 and its own arguments); None for a task with no MuJoCo body."""
+    body = getattr(task, "body", None)
+    env_id = getattr(body, "env_id", None)
+    if not isinstance(env_id, str):
+        return None
+    return env_id, {"reset_noise_scale": 0.0, **dict(getattr(body, "make_kwargs", ()))}
+
+
+def frames(
+    env_id: str, kwargs: dict[str, Any], qpos, qvel, every: int = 10, width: int = WIDTH, height: int = HEIGHT
+) -> list[np.ndarray]:
+    """(height, width, 3) uint8 frames of the states qpos[t], qvel[t] for t = 0, every, 2 every, ...
+    and the last step, in `env_id` made with `kwargs`. A one-line RuntimeError when the renderer
+    cannot start (no EGL), naming the packages."""
+    qpos, qvel = np.asarray(qpos, dtype=float), np.asarray(qvel, dtype=float)
+    if qpos.ndim != 2 or qvel.ndim != 2 or len(qpos) != len(qvel) or not len(qpos):
+        raise ValueError(f"qpos and qvel must be (T, nq) and (T, nv) with T > 0, got {qpos.shape} and {qvel.shape}")
+    if every < 1:
+        raise ValueError(f"every must be at least 1, got {every}")
+    os.environ.setdefault("MUJOCO_GL", "egl")  # before the renderer is made, which reads it
+    try:
+        import gymnasium
+        import mujoco
+    except ImportError as error:
+        raise TaskUnavailable(
+            f"rendering {env_id} needs Gymnasium with MuJoCo ({error.name} is missing): {INSTALL}"
+        ) from None
+    env = gymnasium.make(env_id, render_mode="rgb_array", width=width, height=height, **kwargs)
+    try:
+        env.reset(seed=0)
+        model, data = env.unwrapped.model, env.unwrapped.data
+        if qpos.shape[1] != model.nq or qvel.shape[1] != model.nv:
+            raise ValueError(
+                f"{env_id} has nq = {model.nq} and nv = {model.nv}, the recording {qpos.shape[1]} and {qvel.shape[1]}"
+            )
+        shown = list(range(0, len(qpos), every))
+        if shown[-1] != len(qpos) - 1:
+            shown.append(len(qpos) - 1)
+        pictures = []
+        for t in shown:
+            data.qpos[:], data.qvel[:] = qpos[t], qvel[t]
+            mujoco.mj_forward(model, data)
+            try:
+                pictures.append(np.array(env.render(), dtype=np.uint8))
+            except Exception as error:  # mujoco.FatalError, or an OpenGL error from the context
+                raise RuntimeError(
+                    f"cannot render {env_id} headless with MUJOCO_GL={os.environ.get('MUJOCO_GL')}: "
+                    f"{str(error).splitlines()[0] if str(error) else type(error).__name__} "
+                    f"(EGL needs the Debian packages {EGL_PACKAGES}); --no-animation skips the animation"
+                ) from None
+        return pictures
+    finally:
+        env.close()
+
+
+def write_gif(pictures: Sequence[np.ndarray], path, fps: int = 10) -> Path:
+    """The frames as an animated GIF at `fps` (written whole, atomically)."""
+    import io
+
+    from PIL import Image
+
+    if not pictures:
+        raise ValueError("no frames to write")
+    images = [Image.fromarray(np.asarray(p, dtype=np.uint8)) for p in pictures]
+    buffer = io.BytesIO()
+    # a GIF's delay is in hundredths of a second; loop forever
+    images[0].save(buffer, format="GIF", save_all=True, append_images=images[1:], duration=round(1000 / fps), loop=0)
+    path = Path(path)
+    runio.atomic_write(path, buffer.getvalue())
+    return path
