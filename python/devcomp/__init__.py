@@ -23,7 +23,8 @@ tests/py/test_layers.py, which holds this list as its table):
    (where Dask puts them), `analysis` (a study's runs read into tables and tests),
    `study.plan` (a whole-budget study's sequential plan), `drift` (mutation alone, the null model).
 5. what is drawn and written for people: `viz` (figures), `web` (the 3-D page), `report`
-   (report.md, compare), `replay.champion` (a champion re-simulated and checked).
+   (report.md, compare), `replay.champion` (a champion re-simulated and checked),
+   `replay.render` (a MuJoCo body's replay drawn headless).
 6. the command lines: `arguments` (the flags they share), `experiment`, `study.cli` and
    `study.__main__`, `replay.cli` and `replay.__main__`.
 

@@ -79,6 +79,7 @@ LAYERS = {
     "devcomp.report.*": 5,
     "devcomp.replay": 5,
     "devcomp.replay.champion": 5,
+    "devcomp.replay.render": 5,
     # 6: the command lines
     "devcomp.arguments": 6,
     "devcomp.experiment": 6,

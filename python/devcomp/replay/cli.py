@@ -47,11 +47,7 @@ def write_pictures(
     """trajectories.png, timeseries-ENV-KIND.png per simulation, walk-ENV.gif/.mp4 of one static one."""
     if replayed and replayed[0].evaluation is None:
         return write_task_pictures(replayed, out, animate_env, every, fps, title)
-    out = Path(out)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise runio.WriteError(exc.filename or out, exc, "create") from None
+    out = _out_dir(out)
     written = []
     title = f"{title}\n" if title else ""
 
@@ -74,20 +70,13 @@ def write_pictures(
     for r in replayed:
         save(
             viz.timeseries_plot(
-                r.evaluation,
-                title=f"{title}{r.env_name}, {r.label}: fitness {r.evaluation.fitness:.6f}",
-                weights=r.weights,
+                r.evaluation, title=f"{title}{r.env_name}, {r.label}: fitness {r.fitness:.6f}", weights=r.weights
             ),
             f"timeseries-{r.env_name}-{r.kind}.png",
         )
     if animate_env is not None:
-        shown = [r for r in replayed if r.env == animate_env and not r.developmental]
-        if not shown:
-            raise ValueError(
-                f"environment {animate_env} was not replayed; pick one of {sorted({r.env for r in replayed})}"
-            )
-        r = shown[0]
-        label = f"{r.env_name}, {r.label}: fitness {r.evaluation.fitness:.6f}"
+        r = _animated(replayed, animate_env)
+        label = f"{r.env_name}, {r.label}: fitness {r.fitness:.6f}"
         suffixes = [".gif"] + ([".mp4"] if viz.can_write_mp4() else [])
         for suffix in suffixes:
             path = out / f"walk-{r.env_name}{suffix}"

@@ -43,7 +43,7 @@ def frames(
     env_id: str, kwargs: dict[str, Any], qpos, qvel, every: int = 10, width: int = WIDTH, height: int = HEIGHT
 ) -> list[np.ndarray]:
     """(height, width, 3) uint8 frames of the states qpos[t], qvel[t] for t = 0, every, 2 every, ...
-    and the last step, in `env_id` made with `kwargs`. A one-line RuntimeError when the renderer
+    in `env_id` made with `kwargs`. A one-line RuntimeError when the renderer
     cannot start (no EGL), naming the packages."""
     qpos, qvel = np.asarray(qpos, dtype=float), np.asarray(qvel, dtype=float)
     if qpos.ndim != 2 or qvel.ndim != 2 or len(qpos) != len(qvel) or not len(qpos):
@@ -61,16 +61,14 @@ def frames(
     env = gymnasium.make(env_id, render_mode="rgb_array", width=width, height=height, **kwargs)
     try:
         env.reset(seed=0)
-        model, data = env.unwrapped.model, env.unwrapped.data
+        unwrapped: Any = env.unwrapped  # a MujocoEnv: its model and data
+        model, data = unwrapped.model, unwrapped.data
         if qpos.shape[1] != model.nq or qvel.shape[1] != model.nv:
             raise ValueError(
                 f"{env_id} has nq = {model.nq} and nv = {model.nv}, the recording {qpos.shape[1]} and {qvel.shape[1]}"
             )
-        shown = list(range(0, len(qpos), every))
-        if shown[-1] != len(qpos) - 1:
-            shown.append(len(qpos) - 1)
         pictures = []
-        for t in shown:
+        for t in range(0, len(qpos), every):  # as the quadruped's animation (viz.animation_frames)
             data.qpos[:], data.qvel[:] = qpos[t], qvel[t]
             mujoco.mj_forward(model, data)
             try:

@@ -136,7 +136,8 @@ def _compare_figure(studies: Sequence[Results], out: Path) -> tuple[str, str | N
     axes[0, 0].set_ylabel("run champion's static fitness" + (" (log scale)" if log else ""))
     if log:
         axes[0, 0].set_yscale("log")
-    clipped = set_limits(axes[0, 0], [*everything, [stand_still]], log)
+    keep = [] if studies[0].task.published else [stand_still]  # the zero controller's line in view
+    clipped = set_limits(axes[0, 0], [*everything, [stand_still]], log, keep)
     fig.tight_layout()
     save_figure(fig, out, "champions-by-study")
     return "champions-by-study", clipped, log

@@ -79,8 +79,11 @@ class Figures:
     def save(self, fig, name: str) -> None:
         self.files += save_figure(fig, self.out, name)
 
-    def _limits(self, ax, values, where: str, log: bool = True) -> None:
-        clipped = set_limits(ax, values, log)
+    def _limits(self, ax, values, where: str, log: bool = True, fitness: bool = True) -> None:
+        # on another task than the quadruped the zero controller's line is always in view (on the
+        # quadruped the axes are as they always were)
+        keep = [self.stand_still] if fitness and not self.results.task.published else []
+        clipped = set_limits(ax, values, log, keep)
         if clipped:
             self.notes.append(f"{where}: {clipped}")
 
@@ -165,7 +168,7 @@ class Figures:
                         label=f"{g.variant.label}: mutation alone, no selection",
                     )
                     drawn.append(neutral)
-            self._limits(ax, drawn, f"compression figure, E={e}", log=False)
+            self._limits(ax, drawn, f"compression figure, E={e}", log=False, fitness=False)
             ax.set_title(f"E = {e}")
             ax.set_xlabel("evaluations (nominal simulations)")
             ax.set_ylabel("distance base to targets, mean, 95% CI")
@@ -220,7 +223,7 @@ class Figures:
                 )
             else:
                 fig = viz.task_replay_plot(
-                    [r.record for r in replayed],
+                    [r.record for r in replayed if r.record is not None],
                     labels,
                     [r.env for r in replayed],
                     title=f"{v.label}, E = {e}{self.on_task}: the best run's champion (seed {seed})",
@@ -340,12 +343,33 @@ def fitness_log(task: tasks.Task, values) -> bool:
     return bool(len(v)) and bool(np.all(v > 0))
 
 
-def set_limits(ax, values, log: bool = True) -> str | None:
-    """Robust y limits for `ax`; what they leave out is written on the axis and returned."""
+def _keep_in_view(lim: stats.Limits, values: np.ndarray, keep, log: bool) -> stats.Limits:
+    """`lim` widened to hold the values `keep` (a reference line), with what it leaves out counted again."""
+    k = np.asarray(keep, float).ravel()
+    k = k[np.isfinite(k) & ((k > 0) if log else True)]
+    if not len(k):
+        return lim
+    to = np.log10 if log else (lambda x: x)
+    back = (lambda x: 10.0**x) if log else (lambda x: x)
+    low, high = to(lim.low), to(lim.high)
+    lo, hi = min(low, to(k.min())), max(high, to(k.max()))
+    pad = 0.05 * (hi - lo)
+    low, high = (lo - pad if lo < low else low), (hi + pad if hi > high else high)
+    low, high = float(back(low)), float(back(high))
+    v = values[np.isfinite(values)]
+    below = int(np.sum(v <= 0)) + int(np.sum((v > 0) & (v < low))) if log else int(np.sum(v < low))
+    return stats.Limits(low, high, below, int(np.sum(v > high)), lim.largest)
+
+
+def set_limits(ax, values, log: bool = True, keep=()) -> str | None:
+    """Robust y limits for `ax`, widened to hold the values `keep` (a reference line that must be
+    seen); what they leave out is written on the axis and returned."""
     values = np.concatenate([np.ravel(np.asarray(v, float)) for v in values]) if len(values) else np.array([])
     lim = stats.robust_limits(values, log=log)
     if math.isnan(lim.low):
         return None
+    if len(keep):
+        lim = _keep_in_view(lim, values, keep, log)
     ax.set_ylim(lim.low, lim.high)
     if log:
         _plain_log_ticks(ax)

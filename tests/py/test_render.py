@@ -1,0 +1,88 @@
+"""devcomp.replay.render: a MuJoCo body's recorded states drawn headless by Gymnasium's renderer, and
+written as a GIF; with the MuJoCo tasks installed, a replay that renders its champion.
+
+A frame's pixel variance says little (MuJoCo's checkered floor alone gives about 12000), so the
+body is found by what changes: bending one joint (the tracking camera follows the torso, which
+stays put) must change the picture, and only part of it."""
+
+import ctypes.util
+import os
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from devcomp import SimConfig, evolution, replay, tasks
+from devcomp.replay import render
+
+gymnasium = pytest.importorskip("gymnasium", reason="Gymnasium is not installed (pip install 'devcomp[tasks]')")
+pytest.importorskip("mujoco", reason="MuJoCo is not installed (pip install 'devcomp[tasks]')")
+
+HEADLESS = os.environ.get("MUJOCO_GL", "egl") != "egl" or ctypes.util.find_library("EGL") is not None
+pytestmark = pytest.mark.skipif(
+    not HEADLESS, reason=f"no libEGL for headless rendering (Debian: {render.EGL_PACKAGES})"
+)
+CHEETAH = ("HalfCheetah-v5", {"reset_noise_scale": 0.0})
+
+
+def _reset_state(env_id, kwargs):
+    env = gymnasium.make(env_id, **kwargs)
+    env.reset(seed=0)
+    qpos, qvel = env.unwrapped.data.qpos.copy(), env.unwrapped.data.qvel.copy()
+    env.close()
+    return qpos, qvel
+
+
+def test_a_rendered_frame_shows_the_body_and_changes_when_it_moves(tmp_path):
+    qpos, qvel = _reset_state(*CHEETAH)
+    bent = qpos.copy()
+    bent[3] += 0.8  # the back thigh: the body changes, the torso and so the camera stay
+    pictures = render.frames(
+        *CHEETAH, np.stack([qpos, bent, qpos]), np.stack([qvel] * 3), every=1, width=160, height=120
+    )
+    assert len(pictures) == 3 and pictures[0].shape == (120, 160, 3) and pictures[0].dtype == np.uint8
+    assert pictures[0].std() > 10  # not blank
+    assert np.array_equal(pictures[0], pictures[2])  # a state is drawn the same every time
+    changed = np.any(pictures[0] != pictures[1], axis=2)
+    assert 0.002 < changed.mean() < 0.5  # the leg moved, the floor did not
+    # every k-th step, as the quadruped's animation
+    assert len(render.frames(*CHEETAH, np.stack([qpos] * 7), np.stack([qvel] * 7), every=3, width=32, height=24)) == 3
+    gif = render.write_gif(pictures, tmp_path / "body.gif", fps=5)
+    with Image.open(gif) as image:
+        assert image.n_frames == 3 and image.size == (160, 120)
+
+
+def test_a_recording_of_the_wrong_body_is_refused():
+    qpos, qvel = _reset_state(*CHEETAH)
+    with pytest.raises(ValueError, match="Ant-v5 has nq = 15 and nv = 14, the recording 9 and 9"):
+        render.frames("Ant-v5", {"reset_noise_scale": 0.0}, qpos[None], qvel[None])
+
+
+def test_a_task_without_a_mujoco_body_has_nothing_to_render():
+    assert render.gymnasium_environment(tasks.get(tasks.DEFAULT)) is None
+
+
+@pytest.mark.skipif("cheetah-dir" not in tasks.names(), reason="the MuJoCo tasks are not in this build")
+def test_replay_of_a_cheetah_run_renders_its_champion(tmp_path, capsys):
+    run_dir = tmp_path / "run"
+    evolution.run(
+        "dc",
+        2,
+        seed=1,
+        population=4,
+        generations=2,
+        config=SimConfig(steps=30),
+        threads=1,
+        out=run_dir,
+        task="cheetah-dir",
+    )
+    out = tmp_path / "replay"
+    assert replay.main([str(run_dir), "--out", str(out), "--every", "10"]) == 0
+    assert "= recorded" in capsys.readouterr().out
+    with Image.open(out / "walk-forward.gif") as image:
+        assert image.n_frames == 3  # steps 0, 10 and 20
+        first, last = np.array(image.convert("RGB")), None
+        image.seek(image.n_frames - 1)
+        last = np.array(image.convert("RGB"))
+    assert first.std() > 10 and not np.array_equal(first, last)
+    assert (out / "trajectories.png").is_file() and (out / "timeseries-backward-developing.png").is_file()
