@@ -145,8 +145,9 @@ def write_task_pictures(
             raise ValueError(f"task {r.task.name}'s replay records no qpos and qvel to render; --no-animation")
         path = out / f"walk-{r.env_name}.gif"
         pictures = render.frames(*environment, arrays["qpos"], arrays["qvel"], every=every)
+        label = f"{r.env_name}, {r.label}: fitness {r.fitness:.3f}"
         try:
-            written.append(render.write_gif(pictures, path, fps))
+            written.append(render.write_gif(pictures, path, fps, label, every))
         except OSError as exc:
             raise runio.WriteError(path, exc) from exc
     return written

@@ -84,15 +84,24 @@ def frames(
         env.close()
 
 
-def write_gif(pictures: Sequence[np.ndarray], path, fps: int = 10) -> Path:
-    """The frames as an animated GIF at `fps` (written whole, atomically)."""
+def write_gif(pictures: Sequence[np.ndarray], path, fps: int = 10, title: str = "", every: int | None = None) -> Path:
+    """The frames as an animated GIF at `fps` (written whole, atomically), each captioned with
+    `title` and, given `every` (the steps between frames), its step."""
     import io
 
-    from PIL import Image
+    from PIL import Image, ImageDraw
 
     if not pictures:
         raise ValueError("no frames to write")
-    images = [Image.fromarray(np.asarray(p, dtype=np.uint8)) for p in pictures]
+    images = []
+    for k, p in enumerate(pictures):
+        image = Image.fromarray(np.asarray(p, dtype=np.uint8))
+        caption = "  ".join(x for x in (title, "" if every is None else f"step {k * every}") if x)
+        if caption:
+            draw = ImageDraw.Draw(image)
+            draw.rectangle((0, 0, image.width, 13), fill=(255, 255, 255))
+            draw.text((3, 1), caption, fill=(0, 0, 0))
+        images.append(image)
     buffer = io.BytesIO()
     # a GIF's delay is in hundredths of a second; loop forever
     images[0].save(buffer, format="GIF", save_all=True, append_images=images[1:], duration=round(1000 / fps), loop=0)

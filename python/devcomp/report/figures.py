@@ -74,7 +74,7 @@ class Figures:
         # the study's task in every title, unless it is the published quadruped
         quadruped = results.task.name == tasks.DEFAULT
         self.on_task = "" if quadruped else f" ({results.task.name})"
-        self.task_line = "" if quadruped else f"\ntask {results.task.name}: {results.task.label}"  # under a suptitle
+        self.task_line = "" if quadruped else f"\ntask {results.task.name}: {results.task.label}"  # under a title
 
     def save(self, fig, name: str) -> None:
         self.files += save_figure(fig, self.out, name)
@@ -277,7 +277,7 @@ class Figures:
             ax.axhline(self.stand_still, color="0.4", ls=":", lw=1)
             self._limits(ax, data, f"champion boxplots, E={e}", log)
             ax.set_xticks(ticks, labels, fontsize=7)
-            ax.set_title(f"E = {e}: run champions per environment{self.on_task}")
+            ax.set_title(f"E = {e}: run champions per environment" + (f"\ntask {r.task.name}" if self.on_task else ""))
             ax.set_ylabel("static fitness (log)" if log else "static fitness")
             ax.grid(alpha=0.3, axis="y", which="both")
         fig.tight_layout()
