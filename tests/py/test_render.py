@@ -16,7 +16,9 @@ from devcomp import SimConfig, evolution, replay, tasks
 from devcomp.replay import render
 
 gymnasium = pytest.importorskip("gymnasium", reason="Gymnasium is not installed (pip install 'devcomp[tasks]')")
-pytest.importorskip("mujoco", reason="MuJoCo is not installed (pip install 'devcomp[tasks]')")
+mujoco = pytest.importorskip("mujoco", reason="MuJoCo is not installed (pip install 'devcomp[tasks]')")
+if mujoco.get_mju_user_warning() is None:  # this file's own environments warn too: no MUJOCO_LOG.TXT
+    mujoco.set_mju_user_warning(render.WARNINGS.append)
 
 HEADLESS = os.environ.get("MUJOCO_GL", "egl") != "egl" or ctypes.util.find_library("EGL") is not None
 pytestmark = pytest.mark.skipif(

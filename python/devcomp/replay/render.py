@@ -13,6 +13,7 @@ provide it. ffmpeg is not assumed: the animation is a GIF (pillow).
 
 from __future__ import annotations
 
+import collections
 import os
 from collections.abc import Sequence
 from pathlib import Path
@@ -27,6 +28,9 @@ INSTALL = "pip install 'devcomp[tasks]'"
 EGL_PACKAGES = "libegl1 libegl-mesa0 libgl1-mesa-dri libgbm1"
 #: the frame size, small enough for a GIF of a hundred frames to stay a few megabytes
 WIDTH, HEIGHT = 320, 240
+#: MuJoCo's warnings while rendering (HalfCheetah's XML deprecation), kept here where no handler
+#: was installed before, so that MuJoCo writes no MUJOCO_LOG.TXT into the working directory
+WARNINGS: collections.deque[str] = collections.deque(maxlen=100)
 
 
 def gymnasium_environment(task: Task) -> tuple[str, dict[str, Any]] | None:
@@ -58,6 +62,8 @@ def frames(
         raise TaskUnavailable(
             f"rendering {env_id} needs Gymnasium with MuJoCo ({error.name} is missing): {INSTALL}"
         ) from None
+    if mujoco.get_mju_user_warning() is None:  # the MuJoCo tasks may have installed theirs
+        mujoco.set_mju_user_warning(WARNINGS.append)
     env = gymnasium.make(env_id, render_mode="rgb_array", width=width, height=height, **kwargs)
     try:
         env.reset(seed=0)
