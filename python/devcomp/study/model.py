@@ -357,6 +357,8 @@ def check_growth(old: Study, new: Study) -> None:
     budget G extends its runs), the same checkpoint_every unless `old` recorded none, and every
     run of `old` kept (more seeds, treatments, methods, E or generations are how studies grow).
     A ValueError saying what differs; the cells that are new are then checked by `check_cells`."""
+    if old.task != new.task:
+        raise ValueError(f"the study was made for task {old.task!r}, not {new.task!r} (another task is another study)")
     differ = unextendable(old.settings(), new.settings())
     if differ:
         raise ValueError(
