@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 import devcomp
-from devcomp import evolution, mutation, selection, treatments
+from devcomp import evolution, mutation, selection, tasks, treatments
 from devcomp.study import Study, run_study
 
 #: E, the number of environments a treatment is built for
@@ -30,6 +30,7 @@ def _built_in(names, home) -> tuple[str, ...]:
 BUILT_IN_TREATMENTS = _built_in(treatments.names, lambda n: treatments.spec(n).module)
 BUILT_IN_SELECTIONS = _built_in(selection.names, lambda n: type(selection.get(n)).__module__)
 BUILT_IN_MUTATIONS = _built_in(mutation.names, lambda n: type(mutation.get(n)).__module__)
+BUILT_IN_TASKS = _built_in(tasks.names, lambda n: type(tasks.get(n)).__module__)
 
 #: A tiny run: every code path of evolution in a fraction of a second (budget 4: 2 generations for DC)
 TINY_RUN = dict(seed=3, population=4, generations=4, config=devcomp.SimConfig(steps=10))
@@ -37,8 +38,13 @@ TINY_RUN = dict(seed=3, population=4, generations=4, config=devcomp.SimConfig(st
 
 @pytest.fixture(scope="session")
 def built_ins() -> dict[str, tuple[str, ...]]:
-    """The built-in names of each registry: {"treatment": ..., "selection": ..., "mutation": ...}."""
-    return {"treatment": BUILT_IN_TREATMENTS, "selection": BUILT_IN_SELECTIONS, "mutation": BUILT_IN_MUTATIONS}
+    """The built-in names of each registry: {"treatment": ..., "selection": ..., "mutation": ..., "task": ...}."""
+    return {
+        "treatment": BUILT_IN_TREATMENTS,
+        "selection": BUILT_IN_SELECTIONS,
+        "mutation": BUILT_IN_MUTATIONS,
+        "task": BUILT_IN_TASKS,
+    }
 
 
 @pytest.fixture(scope="session")

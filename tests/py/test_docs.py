@@ -66,7 +66,7 @@ def ticked(text: str) -> set[str]:
 
 def test_extending_md_lists_every_built_in(built_ins):
     rows = {r[0]: r for r in table_rows((DOCS / "extending.md").read_text(), "| registry |")}
-    assert list(rows) == ["treatments", "selection", "mutation"]
+    assert list(rows) == ["treatments", "selection", "mutation", "tasks"]
     for kind, names in zip(rows, built_ins.values()):
         assert ticked(rows[kind][3]) == set(names), f"docs/extending.md's table of built-in {kind}"
 
