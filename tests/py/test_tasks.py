@@ -6,8 +6,8 @@ import json
 
 import numpy as np
 import pytest
-import toy_task
 
+import toy_task
 from devcomp import SimConfig, evolution, experiment, runio, tasks, treatments
 from devcomp.study import model
 

@@ -20,6 +20,7 @@ from typing import NamedTuple
 from .. import evolution, mutation as mutation_mod, registry, runio, selection as selection_mod, tasks, treatments
 from ..runio import RunDirError
 from ..sim import SimConfig
+from ..treatments import Treatment
 
 STUDY_FORMAT = "devcomp-study-1"
 STUDY_FILE = "study.json"
@@ -257,7 +258,7 @@ class Study:
             evolution.target_generations(self.treatment(v.treatment, 1), self.generations)
             evolution.check_population(self.population, selection_mod.get(v.selection_name))
 
-    def treatment(self, name: str, envs: int) -> treatments.Treatment:
+    def treatment(self, name: str, envs: int) -> Treatment:
         """The treatment `name` at E = `envs` on the study's task."""
         return treatments.make_treatment(name, envs, self.task)
 

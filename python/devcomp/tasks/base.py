@@ -8,7 +8,7 @@ studies, reports, replay) asks the run's task, never the quadruped, for these fa
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Collection
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -73,7 +73,7 @@ class Task:
         zero = np.zeros((envs,) + self.shape(envs))
         return np.asarray(self.evaluate_batch(envs, zero, None, np.arange(envs), config, threads=1).fitness)
 
-    def check_config(self, config: SimConfig, named: Sequence[str] = ()) -> None:
+    def check_config(self, config: SimConfig, named: Collection[str] = ()) -> None:
         """Refuse a SimConfig field this task does not take, set off its default or named on a
         command line: a one-line ValueError naming the field and the fields it takes."""
         default = SimConfig()
