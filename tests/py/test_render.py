@@ -88,3 +88,19 @@ def test_replay_of_a_cheetah_run_renders_its_champion(tmp_path, capsys):
         last = np.array(image.convert("RGB"))
     assert first.std() > 10 and not np.array_equal(first, last)
     assert (out / "trajectories.png").is_file() and (out / "timeseries-backward-developing.png").is_file()
+
+
+@pytest.mark.skipif("cheetah-dir" not in tasks.names(), reason="the MuJoCo tasks are not in this build")
+def test_a_cheetah_study_analyzes_with_its_own_baseline_on_axes_that_show_it(tmp_path):
+    from devcomp import report
+    from devcomp.study import Study, run_study
+
+    sim = SimConfig(steps=30)
+    s = Study(("dc", "control"), (2,), (0, 1), population=4, generations=4, sim=sim, task="cheetah-dir")
+    assert not run_study(s, tmp_path / "study", workers=1).failed
+    out = report.analyze(tmp_path / "study", resamples=100)
+    text = (out / "report.md").read_text()
+    forward, backward = tasks.get("cheetah-dir").baseline(2, sim)
+    assert forward < 0 < backward  # a zero controller drifts a little, and so scores below zero going forward
+    assert f"forward {forward:.4f}, backward {backward:.4f}" in text and "paper: median min" not in text
+    assert "Fitness on a linear axis" in text and (out / "best-dc-E2.png").is_file()
