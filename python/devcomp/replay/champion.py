@@ -70,7 +70,7 @@ class RunChampion:
 
     treatment: Treatment
     config: SimConfig
-    genome: np.ndarray  # (S, 5, 8)
+    genome: np.ndarray  # (S, inputs, outputs): S sheets of the task's controller shape
     fitness: np.ndarray  # (n,) recorded, per simulation of the treatment
     faults: np.ndarray | None
     generation: int | None  # None: the run champion
