@@ -3,7 +3,7 @@
 The renderer is a function of the Gymnasium environment (its id and the constructor arguments the
 task makes it with) and the recorded qpos and qvel: each shown step's state is put into the
 environment's MjData, `mujoco.mj_forward` computes the positions from it, and Gymnasium's
-`render_mode="rgb_array"` draws the frame with its tracking camera. Nothing is simulated here, so
+`render_mode="rgb_array"` draws the frame with its default camera set to follow the torso. Nothing is simulated here, so
 the picture is of exactly the replay that was checked against the run's record.
 
 Rendering is headless through EGL (`MUJOCO_GL=egl`, set here unless the caller set it: Gymnasium
@@ -28,6 +28,7 @@ INSTALL = "pip install 'devcomp[tasks]'"
 EGL_PACKAGES = "libegl1 libegl-mesa0 libgl1-mesa-dri libgbm1"
 #: the frame size, small enough for a GIF of a hundred frames to stay a few megabytes
 WIDTH, HEIGHT = 320, 240
+TORSO = 1  # the body the camera follows: the torso of Gymnasium's MuJoCo bodies (their main_body)
 #: MuJoCo's warnings while rendering (HalfCheetah's XML deprecation), kept here where no handler
 #: was installed before, so that MuJoCo writes no MUJOCO_LOG.TXT into the working directory
 WARNINGS: collections.deque[str] = collections.deque(maxlen=100)
@@ -64,7 +65,12 @@ def frames(
         ) from None
     if mujoco.get_mju_user_warning() is None:  # the MuJoCo tasks may have installed theirs
         mujoco.set_mju_user_warning(WARNINGS.append)
-    env = gymnasium.make(env_id, render_mode="rgb_array", width=width, height=height, **kwargs)
+    # Gymnasium's own camera (4 m away) made to follow the torso: its free camera stays where the
+    # body started, which a running body leaves in a few hundred steps
+    camera = {"type": int(mujoco.mjtCamera.mjCAMERA_TRACKING), "trackbodyid": TORSO, "distance": 4.0}
+    env = gymnasium.make(
+        env_id, render_mode="rgb_array", width=width, height=height, default_camera_config=camera, **kwargs
+    )
     try:
         env.reset(seed=0)
         unwrapped: Any = env.unwrapped  # a MujocoEnv: its model and data
