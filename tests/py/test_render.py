@@ -2,8 +2,9 @@
 written as a GIF; with the MuJoCo tasks installed, a replay that renders its champion.
 
 A frame's pixel variance says little (MuJoCo's checkered floor alone gives about 12000), so the
-body is found by what changes: bending one joint (the tracking camera follows the torso, which
-stays put) must change the picture, and only part of it."""
+body is found by what changes: bending one joint, with the body's root where it was, must change
+the picture (the leg, and the view a little as the tracking camera follows the centre of mass),
+and not all of it (the sky stays)."""
 
 import ctypes.util
 import os
@@ -38,7 +39,7 @@ def _reset_state(env_id, kwargs):
 def test_a_rendered_frame_shows_the_body_and_changes_when_it_moves(tmp_path):
     qpos, qvel = _reset_state(*CHEETAH)
     bent = qpos.copy()
-    bent[3] += 0.8  # the back thigh: the body changes, the torso and so the camera stay
+    bent[3] += 0.8  # the back thigh; the root stays
     pictures = render.frames(
         *CHEETAH, np.stack([qpos, bent, qpos]), np.stack([qvel] * 3), every=1, width=160, height=120
     )
@@ -46,7 +47,7 @@ def test_a_rendered_frame_shows_the_body_and_changes_when_it_moves(tmp_path):
     assert pictures[0].std() > 10  # not blank
     assert np.array_equal(pictures[0], pictures[2])  # a state is drawn the same every time
     changed = np.any(pictures[0] != pictures[1], axis=2)
-    assert 0.002 < changed.mean() < 0.5  # the leg moved, the floor did not
+    assert 0.002 < changed.mean() < 0.5 and not changed[:10].any()  # the leg moved, the sky did not
     # every k-th step, as the quadruped's animation
     assert len(render.frames(*CHEETAH, np.stack([qpos] * 7), np.stack([qvel] * 7), every=3, width=32, height=24)) == 3
     gif = render.write_gif(pictures, tmp_path / "body.gif", fps=5)

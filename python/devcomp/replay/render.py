@@ -3,7 +3,7 @@
 The renderer is a function of the Gymnasium environment (its id and the constructor arguments the
 task makes it with) and the recorded qpos and qvel: each shown step's state is put into the
 environment's MjData, `mujoco.mj_forward` computes the positions from it, and Gymnasium's
-`render_mode="rgb_array"` draws the frame with its default camera set to follow the torso. Nothing is simulated here, so
+`render_mode="rgb_array"` draws the frame with the model's tracking camera (`track`). Nothing is simulated here, so
 the picture is of exactly the replay that was checked against the run's record.
 
 Rendering is headless through EGL (`MUJOCO_GL=egl`, set here unless the caller set it: Gymnasium
@@ -28,7 +28,8 @@ INSTALL = "pip install 'devcomp[tasks]'"
 EGL_PACKAGES = "libegl1 libegl-mesa0 libgl1-mesa-dri libgbm1"
 #: the frame size, small enough for a GIF of a hundred frames to stay a few megabytes
 WIDTH, HEIGHT = 320, 240
-TORSO = 1  # the body the camera follows: the torso of Gymnasium's MuJoCo bodies (their main_body)
+#: the camera that follows the body in the XML of Gymnasium's MuJoCo bodies (HalfCheetah, Ant, ...)
+CAMERA = "track"
 #: MuJoCo's warnings while rendering (HalfCheetah's XML deprecation), kept here where no handler
 #: was installed before, so that MuJoCo writes no MUJOCO_LOG.TXT into the working directory
 WARNINGS: collections.deque[str] = collections.deque(maxlen=100)
@@ -45,10 +46,17 @@ def gymnasium_environment(task: Task) -> tuple[str, dict[str, Any]] | None:
 
 
 def frames(
-    env_id: str, kwargs: dict[str, Any], qpos, qvel, every: int = 10, width: int = WIDTH, height: int = HEIGHT
+    env_id: str,
+    kwargs: dict[str, Any],
+    qpos,
+    qvel,
+    every: int = 10,
+    width: int = WIDTH,
+    height: int = HEIGHT,
+    camera: str = CAMERA,
 ) -> list[np.ndarray]:
     """(height, width, 3) uint8 frames of the states qpos[t], qvel[t] for t = 0, every, 2 every, ...
-    in `env_id` made with `kwargs`. A one-line RuntimeError when the renderer
+    in `env_id` made with `kwargs`, seen by the model's camera `camera`. A one-line RuntimeError when the renderer
     cannot start (no EGL), naming the packages."""
     qpos, qvel = np.asarray(qpos, dtype=float), np.asarray(qvel, dtype=float)
     if qpos.ndim != 2 or qvel.ndim != 2 or len(qpos) != len(qvel) or not len(qpos):
@@ -65,12 +73,9 @@ def frames(
         ) from None
     if mujoco.get_mju_user_warning() is None:  # the MuJoCo tasks may have installed theirs
         mujoco.set_mju_user_warning(WARNINGS.append)
-    # Gymnasium's own camera (4 m away) made to follow the torso: its free camera stays where the
-    # body started, which a running body leaves in a few hundred steps
-    camera = {"type": int(mujoco.mjtCamera.mjCAMERA_TRACKING), "trackbodyid": TORSO, "distance": 4.0}
-    env = gymnasium.make(
-        env_id, render_mode="rgb_array", width=width, height=height, default_camera_config=camera, **kwargs
-    )
+    # the model's own tracking camera: Gymnasium's default free camera stays where the body
+    # started, which a running body leaves in a few hundred steps
+    env = gymnasium.make(env_id, render_mode="rgb_array", width=width, height=height, camera_name=camera, **kwargs)
     try:
         env.reset(seed=0)
         unwrapped: Any = env.unwrapped  # a MujocoEnv: its model and data
