@@ -22,6 +22,7 @@ find_package(Threads REQUIRED)
 add_library(devcomp_core STATIC
   cpp/devcomp/config.cpp
   cpp/devcomp/development.cpp
+  cpp/devcomp/mujoco_episode.cpp
   cpp/devcomp/ode_runtime.cpp
   cpp/devcomp/robot.cpp
   cpp/devcomp/simulate.cpp)

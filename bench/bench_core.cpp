@@ -102,7 +102,7 @@ double schedule_alone_us(const ScheduleRun& run, const double* w0, const double*
   double w[kWeights];
   for (int r = 0; r < rounds; ++r) {
     const auto start = Clock::now();
-    const Development development(w0, we, t, config);
+    const Development development(kWeights, w0, we, t, config);
     for (int step = 0; step < config.steps; ++step) {
       development.weights_at(step, w);
       *checksum += w[step % kWeights];  // keeps the work observable

@@ -35,23 +35,26 @@ int switch_step(double onset, int steps) {
   return static_cast<int>(std::ceil(onset * (steps - 1)));
 }
 
-Development::Development(const double* w0, const double* we, const double* timing, const SimConfig& config)
-    : schedule_(config.schedule), steps_(config.steps) {
-  std::copy(w0, w0 + kWeights, w0_.begin());
-  std::copy(we, we + kWeights, we_.begin());
+Development::Development(std::size_t weights, const double* w0, const double* we, const double* timing,
+                         const SimConfig& config)
+    : schedule_(config.schedule), steps_(config.steps), w0_(w0, w0 + weights), we_(we, we + weights) {
   switch (schedule_) {
     case Schedule::linear:
       break;
     case Schedule::step:
-      switch_.fill(switch_step(*config.onset, steps_));
+      switch_.assign(weights, switch_step(*config.onset, steps_));
       break;
     case Schedule::timed:
-      for (int k = 0; k < kWeights; ++k) switch_[k] = switch_step(timing[k], steps_);
+      switch_.resize(weights);
+      for (std::size_t k = 0; k < weights; ++k) switch_[k] = switch_step(timing[k], steps_);
       break;
     case Schedule::sigmoid:
     case Schedule::power:
       ramp_ = ramp(config);
-      for (int k = 0; k < kWeights; ++k) {
+      span_.resize(weights);
+      low_.resize(weights);
+      high_.resize(weights);
+      for (std::size_t k = 0; k < weights; ++k) {
         span_[k] = we_[k] - w0_[k];
         low_[k] = std::min(w0_[k], we_[k]);
         high_[k] = std::max(w0_[k], we_[k]);

@@ -1,5 +1,7 @@
-// The developmental schedule: the 40 weights of every step t = 0..T-1, from W0
-// at t = 0 to We at t = T-1, for each SimConfig::schedule (config.hpp).
+// The developmental schedule: the weights of every step t = 0..T-1, from W0 at
+// t = 0 to We at t = T-1, for each SimConfig::schedule (config.hpp). The same
+// code serves every controller shape (the quadruped's 5x8, a MuJoCo body's
+// inputs x actuators): a Development sees only a flat list of weights.
 //
 // Everything that depends on the schedule is decided once per simulation, when
 // the Development is made (a coefficient table, or a switch step per synapse);
@@ -7,7 +9,7 @@
 #pragma once
 
 #include <algorithm>
-#include <array>
+#include <cstddef>
 #include <vector>
 
 #include "devcomp/config.hpp"
@@ -40,21 +42,26 @@ int switch_step(double onset, int steps);
 
 class Development {
  public:
-  // w0, we: row-major 5x8; timing: the 5x8 onsets for Schedule::timed, else
-  // nullptr. Everything already validated (simulate() does it).
-  Development(const double* w0, const double* we, const double* timing, const SimConfig& config);
+  // w0, we: `weights` values each (a row-major inputs x outputs matrix); timing:
+  // the `weights` onsets for Schedule::timed, else nullptr. Everything already
+  // validated (simulate() does it).
+  Development(std::size_t weights, const double* w0, const double* we, const double* timing,
+              const SimConfig& config);
 
-  // The weights of step t (0 <= t < T), row-major 5x8, written to w.
+  std::size_t size() const { return w0_.size(); }
+
+  // The weights of step t (0 <= t < T), size() values in w0's order, written to w.
   void weights_at(int t, double* w) const {
+    const std::size_t n = w0_.size();
     switch (schedule_) {
       case Schedule::linear: {
         const LinearCoefficients c = linear_coefficients(t, steps_);
-        for (int k = 0; k < kWeights; ++k) w[k] = developed_weight(w0_[k], we_[k], c);
+        for (std::size_t k = 0; k < n; ++k) w[k] = developed_weight(w0_[k], we_[k], c);
         return;
       }
       case Schedule::step:
       case Schedule::timed:
-        for (int k = 0; k < kWeights; ++k) w[k] = t < switch_[k] ? w0_[k] : we_[k];
+        for (std::size_t k = 0; k < n; ++k) w[k] = t < switch_[k] ? w0_[k] : we_[k];
         return;
       case Schedule::sigmoid:
       case Schedule::power: {
@@ -68,7 +75,7 @@ class Development {
         } else if (s == 1.0) {
           std::copy(we_.begin(), we_.end(), w);
         } else {
-          for (int k = 0; k < kWeights; ++k)
+          for (std::size_t k = 0; k < n; ++k)
             w[k] = std::min(std::max(w0_[k] + s * span_[k], low_[k]), high_[k]);
         }
         return;
@@ -79,10 +86,10 @@ class Development {
  private:
   Schedule schedule_;
   int steps_;
-  std::array<double, kWeights> w0_, we_;
-  std::array<int, kWeights> switch_{};                    // step, timed
-  std::vector<double> ramp_;                              // sigmoid, power
-  std::array<double, kWeights> span_{}, low_{}, high_{};  // sigmoid, power: we - w0 and the ends in order
+  std::vector<double> w0_, we_;
+  std::vector<int> switch_;                  // step, timed
+  std::vector<double> ramp_;                 // sigmoid, power
+  std::vector<double> span_, low_, high_;    // sigmoid, power: we - w0 and the ends in order
 };
 
 }  // namespace devcomp

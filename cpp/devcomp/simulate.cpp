@@ -27,33 +27,34 @@ std::string describe(const char* name, long index) {
 
 namespace {
 
-// Every value of a 5x8 matrix in [low, high]; the message names the element.
+// Every value of an inputs x outputs matrix in [low, high]; the message names the element.
 void check_matrix(const double* values, double low, double high, const char* interval, const char* name,
-                  long index) {
-  for (int k = 0; k < kWeights; ++k) {
+                  long index, ControllerShape shape) {
+  for (int k = 0; k < shape.weights(); ++k) {
     const double w = values[k];
     if (w >= low && w <= high) continue;  // false for NaN too
-    throw std::invalid_argument(describe(name, index) + "[" + std::to_string(k / kMotors) + ", " +
-                                std::to_string(k % kMotors) + "] = " + shortest(w) +
+    throw std::invalid_argument(describe(name, index) + "[" + std::to_string(k / shape.outputs) + ", " +
+                                std::to_string(k % shape.outputs) + "] = " + shortest(w) +
                                 (std::isnan(w) ? " is NaN" : std::string(" is outside ") + interval));
   }
 }
 
 }  // namespace
 
-void check_weights(const double* weights, const char* name, long index) {
-  check_matrix(weights, -1.0, 1.0, "[-1, 1]", name, index);
+void check_weights(const double* weights, const char* name, long index, ControllerShape shape) {
+  check_matrix(weights, -1.0, 1.0, "[-1, 1]", name, index, shape);
 }
 
-void check_timing(const double* timing, const char* name, long index) {
-  check_matrix(timing, 0.0, 1.0, "[0, 1]", name, index);
+void check_timing(const double* timing, const char* name, long index, ControllerShape shape) {
+  check_matrix(timing, 0.0, 1.0, "[0, 1]", name, index, shape);
 }
 
-void check_timing_given(const SimConfig& config, bool given, const char* name) {
+void check_timing_given(const SimConfig& config, bool given, const char* name, ControllerShape shape) {
   const bool timed = config.schedule == Schedule::timed;
   if (timed && !given)
-    throw std::invalid_argument(std::string("schedule 'timed' needs ") + name +
-                                ": the 5x8 onsets in [0, 1] of every synapse");
+    throw std::invalid_argument(std::string("schedule 'timed' needs ") + name + ": the " +
+                                std::to_string(shape.inputs) + "x" + std::to_string(shape.outputs) +
+                                " onsets in [0, 1] of every synapse");
   if (!timed && given)
     throw std::invalid_argument(std::string(name) + " is only for schedule 'timed', not '" +
                                 schedule_name(config.schedule) + "'");
@@ -81,7 +82,7 @@ void start_recording(Recording& r, int steps) {
 }
 
 void record_step(Recording& r, int t, const Robot& robot, const double* sensors, double light,
-                 const std::array<double, kMotors>& motors) {
+                 const std::vector<double>& motors) {
   const auto s = static_cast<size_t>(t);
   r.light[s] = light;
   std::copy(sensors, sensors + kTouchSensors, &r.touch[s * kTouchSensors]);
@@ -216,7 +217,7 @@ void weight_schedule(const double* w0, const double* we, const SimConfig& config
   check_weights(we, "target");
   check_timing_given(config, timing != nullptr, "timing");
   if (timing) check_timing(timing, "timing");
-  const Development development(w0, we, timing, config);
+  const Development development(kWeights, w0, we, timing, config);
   for (int t = 0; t < config.steps; ++t)
     development.weights_at(t, out + static_cast<std::size_t>(t) * kWeights);
 }

@@ -26,15 +26,22 @@ struct Outcome {
   std::string fault;  // empty: no fault
 };
 
-// Checks a 5x8 weight matrix: every value finite and in [-1, 1]. The message
-// names it as `name`, or `name[index]` for an element of a batch (index >= 0).
-void check_weights(const double* weights, const char* name, long index = -1);
+// A controller's size: sensor neurons x motor neurons (the quadruped's 5 x 8).
+struct ControllerShape {
+  int inputs = kSensors, outputs = kMotors;
+  int weights() const { return inputs * outputs; }
+};
+
+// Checks a weight matrix of `shape` (5x8 unless given): every value finite and
+// in [-1, 1]. The message names it as `name`, or `name[index]` for an element of
+// a batch (index >= 0), and the element.
+void check_weights(const double* weights, const char* name, long index = -1, ControllerShape shape = {});
 void check_environment(int environment, const char* name, long index = -1);
-// Checks the per-synapse onsets of Schedule::timed: a 5x8 matrix, each finite
-// and in [0, 1]. A timing is required for Schedule::timed and refused for the
-// others: check_timing_given throws unless `given` matches config.schedule.
-void check_timing(const double* timing, const char* name, long index = -1);
-void check_timing_given(const SimConfig& config, bool given, const char* name);
+// Checks the per-synapse onsets of Schedule::timed: a matrix of `shape`, each
+// finite and in [0, 1]. A timing is required for Schedule::timed and refused for
+// the others: check_timing_given throws unless `given` matches config.schedule.
+void check_timing(const double* timing, const char* name, long index = -1, ControllerShape shape = {});
+void check_timing_given(const SimConfig& config, bool given, const char* name, ControllerShape shape = {});
 
 // Simulates config.steps steps with weights developing from w0 to we (row-major
 // 5x8; pass the same matrix twice for static weights) in one environment, on

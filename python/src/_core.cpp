@@ -4,12 +4,15 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <cstdint>
 #include <optional>
+#include <tuple>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "devcomp/config.hpp"
+#include "devcomp/mujoco_episode.hpp"
 #include "devcomp/robot.hpp"
 #include "devcomp/simulate.hpp"
 
@@ -130,6 +133,160 @@ py::dict schedules() {
   return table;
 }
 
+// --- MuJoCo episodes (devcomp/tasks/mujoco.py gives the addresses and checks them) ---
+
+template <typename T>
+T* address(std::uintptr_t value) {
+  return reinterpret_cast<T*>(value);
+}
+
+MujocoFunction function_at(std::uintptr_t value) { return reinterpret_cast<MujocoFunction>(value); }
+
+void require_controller(const py::array& array, const char* name, py::ssize_t n, ControllerShape shape) {
+  if (n < 0)
+    require_shape(array, name, {shape.inputs, shape.outputs});
+  else
+    require_shape(array, name, {n, shape.inputs, shape.outputs});
+}
+
+py::dict mujoco_recording_to_dict(MujocoRecording&& r, const MujocoBody& body) {
+  const auto t = static_cast<py::ssize_t>(r.rewards.size());
+  py::dict arrays;
+  arrays["qpos"] = to_numpy(std::move(r.qpos), {t, body.nq});
+  arrays["qvel"] = to_numpy(std::move(r.qvel), {t, body.nv});
+  arrays["sensors"] = to_numpy(std::move(r.sensors), {t, body.shape().inputs});
+  arrays["motors"] = to_numpy(std::move(r.motors), {t, body.nu});
+  arrays["rewards"] = to_numpy(std::move(r.rewards), {t});
+  arrays["torso_xy"] = to_numpy(std::move(r.torso_xy), {t, 2});
+  return arrays;
+}
+
+py::tuple mujoco_evaluate(const MujocoBody& body, const MujocoData& data, const DoubleArray& base,
+                          const DoubleArray& target, int env, const SimConfig& config, bool record,
+                          const std::optional<DoubleArray>& timing) {
+  body.validate();  // before its shape is used
+  const ControllerShape shape = body.shape();
+  require_controller(base, "base", -1, shape);
+  require_controller(target, "target", -1, shape);
+  if (timing) require_controller(*timing, "timing", -1, shape);
+  MujocoRecording recording;
+  MujocoOutcome outcome;
+  {
+    // The arrays and the MjData stay alive in the caller (which holds the task's
+    // lock, so no other call uses this MjData); no Python object is touched.
+    py::gil_scoped_release release;
+    outcome = simulate_mujoco(body, data, base.data(), target.data(), env, config, record ? &recording : nullptr,
+                              data_or_null(timing));
+  }
+  py::object fault = outcome.fault.empty() ? py::object(py::none()) : py::object(py::str(outcome.fault));
+  py::object arrays =
+      record ? py::object(mujoco_recording_to_dict(std::move(recording), body)) : py::object(py::none());
+  return py::make_tuple(outcome.fitness, outcome.steps, outcome.ended, fault, arrays);
+}
+
+py::tuple mujoco_evaluate_batch(const MujocoBody& body, const std::vector<MujocoData>& data,
+                                const DoubleArray& bases, const DoubleArray& targets, const IntArray& envs,
+                                const SimConfig& config, const std::optional<DoubleArray>& timings) {
+  body.validate();
+  const ControllerShape shape = body.shape();
+  require_shape(bases, "bases", {-1, shape.inputs, shape.outputs});
+  const py::ssize_t n = bases.shape(0);
+  require_controller(targets, "targets", n, shape);
+  require_shape(envs, "envs", {n});
+  if (timings) require_controller(*timings, "timings", n, shape);
+  py::array_t<double> fitness(n);
+  py::array_t<bool> faults(n);
+  double* fitness_out = fitness.mutable_data();
+  bool* faults_out = faults.mutable_data();
+  {
+    // As in mujoco_evaluate; one thread per MjData, all sharing the const mjModel.
+    // MuJoCo's warning callback (set by devcomp.tasks.mujoco) takes the GIL itself.
+    py::gil_scoped_release release;
+    simulate_mujoco_batch(body, data, static_cast<std::size_t>(n), bases.data(), targets.data(), envs.data(),
+                          config, fitness_out, faults_out, data_or_null(timings));
+  }
+  return py::make_tuple(fitness, faults);
+}
+
+void bind_mujoco(py::module_& m) {
+  py::enum_<MujocoReward>(m, "MujocoReward")
+      .value("forward_from_qpos", MujocoReward::forward_from_qpos)
+      .value("planar_with_contacts", MujocoReward::planar_with_contacts);
+
+  py::class_<MujocoBody>(m, "MujocoBody")
+      .def(py::init<>())
+      .def_property(
+          "model", [](const MujocoBody& b) { return reinterpret_cast<std::uintptr_t>(b.model); },
+          [](MujocoBody& b, std::uintptr_t a) { b.model = address<const void>(a); })
+      .def("set_functions",
+           [](MujocoBody& b, std::uintptr_t step, std::uintptr_t forward, std::uintptr_t reset_data,
+              std::uintptr_t rne_post_constraint) {
+             b.mujoco = {function_at(step), function_at(forward), function_at(reset_data),
+                         function_at(rne_post_constraint)};
+           },
+           py::arg("step"), py::arg("forward"), py::arg("reset_data"), py::arg("rne_post_constraint"))
+      .def_readwrite("nq", &MujocoBody::nq)
+      .def_readwrite("nv", &MujocoBody::nv)
+      .def_readwrite("nu", &MujocoBody::nu)
+      .def_readwrite("nbody", &MujocoBody::nbody)
+      .def_readwrite("frame_skip", &MujocoBody::frame_skip)
+      .def_readwrite("dt", &MujocoBody::dt)
+      .def_readwrite("observed_qpos_from", &MujocoBody::observed_qpos_from)
+      .def_readwrite("init_qpos", &MujocoBody::init_qpos)
+      .def_readwrite("init_qvel", &MujocoBody::init_qvel)
+      .def_readwrite("reward", &MujocoBody::reward)
+      .def_readwrite("ctrl_cost_weight", &MujocoBody::ctrl_cost_weight)
+      .def_readwrite("torso", &MujocoBody::torso)
+      .def_readwrite("healthy_reward", &MujocoBody::healthy_reward)
+      .def_readwrite("healthy_z_low", &MujocoBody::healthy_z_low)
+      .def_readwrite("healthy_z_high", &MujocoBody::healthy_z_high)
+      .def_readwrite("contact_cost_weight", &MujocoBody::contact_cost_weight)
+      .def_readwrite("contact_force_low", &MujocoBody::contact_force_low)
+      .def_readwrite("contact_force_high", &MujocoBody::contact_force_high)
+      .def_readwrite("terminate_when_unhealthy", &MujocoBody::terminate_when_unhealthy)
+      .def_readwrite("fault_warnings", &MujocoBody::fault_warnings)
+      .def_readwrite("fault_warning_names", &MujocoBody::fault_warning_names)
+      .def(
+          "set_directions",
+          [](MujocoBody& b, const std::vector<std::tuple<int, double, std::vector<double>>>& directions) {
+            b.directions.clear();
+            for (const auto& [axis, sign, cue] : directions) b.directions.push_back({axis, sign, cue});
+          },
+          py::arg("directions"), "Each environment as (axis 0 x / 1 y, sign +1 / -1, cue values).")
+      .def_property_readonly("shape",
+                             [](const MujocoBody& b) {
+                               const ControllerShape s = b.shape();
+                               return py::make_tuple(s.inputs, s.outputs);
+                             })
+      .def("validate", &MujocoBody::validate);
+
+  py::class_<MujocoData>(m, "MujocoData")
+      .def(py::init([](std::uintptr_t data, std::uintptr_t qpos, std::uintptr_t qvel, std::uintptr_t ctrl,
+                       std::uintptr_t xpos, std::uintptr_t cfrc_ext, std::uintptr_t warning_number,
+                       int warning_stride) {
+             MujocoData d;
+             d.data = address<void>(data);
+             d.qpos = address<double>(qpos);
+             d.qvel = address<double>(qvel);
+             d.ctrl = address<double>(ctrl);
+             d.xpos = address<const double>(xpos);
+             d.cfrc_ext = address<const double>(cfrc_ext);
+             d.warning_number = address<int>(warning_number);
+             d.warning_stride = warning_stride;
+             return d;
+           }),
+           py::arg("data"), py::arg("qpos"), py::arg("qvel"), py::arg("ctrl"), py::arg("xpos"), py::arg("cfrc_ext"),
+           py::arg("warning_number"), py::arg("warning_stride"),
+           "Addresses into one mjData (checked by the caller); warning_stride in ints.");
+
+  m.def("mujoco_evaluate", &mujoco_evaluate, py::arg("body"), py::arg("data"), py::arg("base"), py::arg("target"),
+        py::arg("env"), py::arg("config"), py::arg("record"), py::arg("timing"),
+        "One MuJoCo episode: (fitness, steps scored, ended, fault or None, dict of per-step arrays or None).");
+  m.def("mujoco_evaluate_batch", &mujoco_evaluate_batch, py::arg("body"), py::arg("data"), py::arg("bases"),
+        py::arg("targets"), py::arg("envs"), py::arg("config"), py::arg("timings"),
+        "n MuJoCo episodes, one thread per MjData in `data`, GIL released: (fitness (n,), faults (n,)).");
+}
+
 }  // namespace
 
 PYBIND11_MODULE(_core, m) {
@@ -185,4 +342,6 @@ PYBIND11_MODULE(_core, m) {
         "n simulations on `threads` threads, GIL released: (fitness (n,), faults (n,)).");
   m.def("weight_schedule", &weights_of_every_step, py::arg("base"), py::arg("target"), py::arg("config"),
         py::arg("timing"), "The weights of every step as the simulation computes them, (T, 5, 8).");
+
+  bind_mujoco(m);
 }

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from ..registry import Registry
 from .base import Replay, Task, TaskUnavailable
+from .mujoco import ANT_DIR, CHEETAH_DIR
 from .quadruped import QUADRUPED
 
 DEFAULT = "quadruped"
@@ -40,5 +41,7 @@ def names() -> tuple[str, ...]:
 
 
 register(QUADRUPED)
+register(CHEETAH_DIR)
+register(ANT_DIR)
 
 __all__ = ["DEFAULT", "Replay", "Task", "TaskUnavailable", "get", "names", "register", "unregister"]

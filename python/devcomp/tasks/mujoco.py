@@ -1,0 +1,363 @@
+"""MuJoCo bodies from Gymnasium as tasks: one C++ call runs one whole episode on Gymnasium's own model,
+with Gymnasium's reset, observation and reward to the bit, and MuJoCo stepped directly (docs/tasks.md).
+
+`cheetah-dir` is HalfCheetah-v5 going forward or backward; `ant-dir` is Ant-v5 (without contact
+forces in the observation) going +x, -x, +y or -y. The controller is the paper's network, its
+sensors the unscaled observation and a direction cue. Gymnasium and MuJoCo (the `tasks` extra) are
+imported when a task is first used; without them every use raises TaskUnavailable naming the install.
+
+The core does not link MuJoCo: it calls mj_step, mj_forward, mj_resetData and mj_rnePostConstraint
+through pointers taken here from the libmujoco that the `mujoco` package loaded, on the mjModel and
+mjData addresses of its objects, with raw pointers to the mjData arrays it uses, whose sizes,
+types and strides are checked here first. Each task makes its Gymnasium environment once per
+process, and one MjData per thread of a batch, all sharing the environment's const mjModel.
+"""
+
+from __future__ import annotations
+
+import collections
+import ctypes
+import glob
+import os
+import threading
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .. import _core, sim
+from ..sim import BatchResult, SimConfig
+from .base import Replay, Task, TaskUnavailable
+
+INSTALL = "pip install 'devcomp[tasks]'"
+
+#: The last messages MuJoCo warned with (HalfCheetah's XML deprecation, an unstable simulation's
+#: reset). They are captured so that MuJoCo writes no MUJOCO_LOG.TXT into the working directory.
+WARNINGS: collections.deque[str] = collections.deque(maxlen=100)
+
+#: The warning counters whose increase in a step is a fault: MuJoCo found a bad position,
+#: velocity or acceleration and reset the simulation silently.
+FAULT_WARNINGS = ("mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC")
+
+
+@dataclass(frozen=True)
+class Direction:
+    """One environment: the way the body must go."""
+
+    name: str
+    axis: int  # 0 x, 1 y
+    sign: float  # +1.0 or -1.0
+
+
+@dataclass(frozen=True)
+class Body:
+    """A Gymnasium MuJoCo environment and how its reward reads (Gymnasium v5's defaults)."""
+
+    env_id: str
+    make_kwargs: tuple[tuple[str, Any], ...]
+    observations: int  # len(obs): qpos[observed_qpos_from:] then qvel
+    actuators: int
+    observed_qpos_from: int
+    reward: str  # a _core.MujocoReward name
+    ctrl_cost_weight: float
+    healthy_reward: float = 0.0
+    healthy_z_range: tuple[float, float] = (0.0, 0.0)
+    contact_cost_weight: float = 0.0
+    contact_force_range: tuple[float, float] = (-1.0, 1.0)
+    terminate_when_unhealthy: bool = False
+
+
+def _modules(task: str):
+    """(gymnasium, mujoco), imported on first use; TaskUnavailable naming the install otherwise."""
+    try:
+        import gymnasium
+        import mujoco
+    except ImportError as error:
+        raise TaskUnavailable(f"task {task} needs Gymnasium with MuJoCo ({error.name} is missing): {INSTALL}") from None
+    _capture_warnings(mujoco)
+    return gymnasium, mujoco
+
+
+_captured = False
+
+
+def _capture_warnings(mujoco) -> None:
+    global _captured
+    if not _captured:
+        mujoco.set_mju_user_warning(WARNINGS.append)
+        _captured = True
+
+
+def _library_functions(mujoco) -> tuple[int, int, int, int]:
+    """The addresses of mj_step, mj_forward, mj_resetData, mj_rnePostConstraint in the libmujoco
+    the `mujoco` package loaded (the same file, so the same library in this process)."""
+    folder = os.path.dirname(mujoco.__file__)
+    paths = sorted(glob.glob(os.path.join(folder, "libmujoco.so*")))
+    with open("/proc/self/maps") as maps:
+        loaded = {line.split()[-1] for line in maps if "libmujoco" in line}
+    path = next((p for p in paths if os.path.realpath(p) in {os.path.realpath(x) for x in loaded}), None)
+    if path is None:
+        raise TaskUnavailable(f"the mujoco package in {folder} loaded no libmujoco found there; reinstall it: {INSTALL}")
+    lib = ctypes.CDLL(path)
+    names = ("mj_step", "mj_forward", "mj_resetData", "mj_rnePostConstraint")
+    return tuple(ctypes.cast(getattr(lib, n), ctypes.c_void_p).value for n in names)  # type: ignore[return-value]
+
+
+def _view(data, name: str, shape: tuple[int, ...], dtype=np.float64) -> int:
+    """The address of an mjData array, checked to be the C-contiguous block the core assumes."""
+    array = getattr(data, name)
+    if array.dtype != dtype or array.shape != shape or not array.flags["C_CONTIGUOUS"]:
+        raise RuntimeError(
+            f"MjData.{name} is {array.dtype} {array.shape} (contiguous: {array.flags['C_CONTIGUOUS']}), "
+            f"the core needs C-contiguous {np.dtype(dtype)} {shape}"
+        )
+    return int(array.ctypes.data)
+
+
+def _native_data(mujoco, model, data) -> _core.MujocoData:
+    number = data.warning.number  # mjWarningStat {int lastinfo; int number;}: every 8 bytes
+    if number.dtype != np.int32 or number.shape != (int(mujoco.mjtWarning.mjNWARNING),) or number.strides != (8,):
+        raise RuntimeError(
+            f"MjData.warning.number is {number.dtype} {number.shape} strides {number.strides}, "
+            "the core needs int32 every 8 bytes"
+        )
+    return _core.MujocoData(
+        data=int(data._address),
+        qpos=_view(data, "qpos", (model.nq,)),
+        qvel=_view(data, "qvel", (model.nv,)),
+        ctrl=_view(data, "ctrl", (model.nu,)),
+        xpos=_view(data, "xpos", (model.nbody, 3)),
+        cfrc_ext=_view(data, "cfrc_ext", (model.nbody, 6)),
+        warning_number=int(number.ctypes.data),
+        warning_stride=number.strides[0] // number.itemsize,
+    )
+
+
+class _Simulator:
+    """One task's MuJoCo in this process: its Gymnasium environment (made once), the model's
+    native description at each E, and one MjData per thread."""
+
+    def __init__(self, task: MujocoTask):
+        gymnasium, mujoco = _modules(task.name)
+        env = task.make_environment()
+        unwrapped = env.unwrapped
+        model = unwrapped.model
+        body = task.body
+        got = (env.observation_space.shape, env.action_space.shape)
+        if got != ((body.observations,), (body.actuators,)):
+            raise RuntimeError(
+                f"task {task.name}: {body.env_id} has observation and action shapes {got}, "
+                f"not the ({body.observations},) and ({body.actuators},) this task is written for"
+            )
+        self.mujoco, self.env, self.model = mujoco, env, model
+        self.functions = _library_functions(mujoco)
+        self.init_qpos = [float(x) for x in unwrapped.init_qpos]
+        self.init_qvel = [float(x) for x in unwrapped.init_qvel]
+        self.frame_skip, self.dt = int(unwrapped.frame_skip), float(unwrapped.dt)
+        self.data: list[tuple[Any, _core.MujocoData]] = []
+        self.bodies: dict[int, _core.MujocoBody] = {}
+
+    def native_body(self, task: MujocoTask, envs: int) -> _core.MujocoBody:
+        if envs not in self.bodies:
+            b, m = task.body, self.model
+            native = _core.MujocoBody()
+            native.model = int(m._address)
+            native.set_functions(*self.functions)
+            native.nq, native.nv, native.nu, native.nbody = m.nq, m.nv, m.nu, m.nbody
+            native.frame_skip, native.dt = self.frame_skip, self.dt
+            native.observed_qpos_from = b.observed_qpos_from
+            native.init_qpos, native.init_qvel = self.init_qpos, self.init_qvel
+            native.reward = getattr(_core.MujocoReward, b.reward)
+            native.ctrl_cost_weight = b.ctrl_cost_weight
+            native.torso = 1  # Gymnasium's main_body
+            native.healthy_reward = b.healthy_reward
+            native.healthy_z_low, native.healthy_z_high = b.healthy_z_range
+            native.contact_cost_weight = b.contact_cost_weight
+            native.contact_force_low, native.contact_force_high = b.contact_force_range
+            native.terminate_when_unhealthy = b.terminate_when_unhealthy
+            native.fault_warnings = [int(getattr(self.mujoco.mjtWarning, w)) for w in FAULT_WARNINGS]
+            native.fault_warning_names = list(FAULT_WARNINGS)
+            native.set_directions(
+                [(d.axis, d.sign, list(task.cue(envs, e))) for e, d in enumerate(task.directions[:envs])]
+            )
+            native.validate()
+            self.bodies[envs] = native
+        return self.bodies[envs]
+
+    def native_data(self, threads: int) -> list[_core.MujocoData]:
+        while len(self.data) < threads:
+            data = self.mujoco.MjData(self.model)
+            self.data.append((data, _native_data(self.mujoco, self.model, data)))
+        return [native for _, native in self.data[:threads]]
+
+
+class MujocoTask(Task):
+    """A Gymnasium MuJoCo body that must go in one of its `directions`, one controller for all."""
+
+    accepts = frozenset({"steps", "tau", "schedule", "onset", "steepness", "exponent"})
+
+    def __init__(self, name: str, label: str, body: Body, directions: tuple[Direction, ...]):
+        self.name, self.label, self.body, self.directions = name, label, body, tuple(directions)
+        self.env_names = tuple(d.name for d in self.directions)
+        self._simulator: _Simulator | None = None
+        self._lock = threading.Lock()  # one call at a time uses the MjData
+
+    # A pool pickles the task to its workers: each makes its own environment there.
+    def __getstate__(self):
+        state = dict(self.__dict__)
+        state["_simulator"] = None
+        del state["_lock"]
+        return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        self._lock = threading.Lock()
+
+    def make_environment(self):
+        """The Gymnasium environment whose model, reset state and frame skip the task uses; a
+        subclass may change the model here (tests drive one unstable so)."""
+        gymnasium, _ = _modules(self.name)
+        return gymnasium.make(self.body.env_id, reset_noise_scale=0.0, **dict(self.body.make_kwargs))
+
+    def check_available(self) -> None:
+        self._simulate()
+
+    def _simulate(self) -> _Simulator:
+        with self._lock:
+            if self._simulator is None:
+                self._simulator = _Simulator(self)
+            return self._simulator
+
+    def cue(self, envs: int, env: int) -> tuple[float, ...]:
+        """The cue inputs in environment `env` at E = `envs`: the direction's sign where the first
+        E directions lie on one axis, else the unit direction (x, y)."""
+        direction = self.directions[env]
+        if len({d.axis for d in self.directions[:envs]}) == 1:
+            return (direction.sign,)
+        return tuple(direction.sign if direction.axis == axis else 0.0 for axis in (0, 1))
+
+    def shape(self, envs: int) -> tuple[int, int]:
+        envs = self._check_envs(envs)
+        return (self.body.observations + len(self.cue(envs, 0)), self.body.actuators)
+
+    def _check_envs(self, envs) -> int:
+        if isinstance(envs, (bool, np.bool_)) or not isinstance(envs, (int, np.integer)) or not 1 <= envs <= self.max_envs:
+            raise ValueError(f"task {self.name} has E = 1 to {self.max_envs} environments, got {envs!r}")
+        return int(envs)
+
+    def _env_index(self, value, envs: int, what: str = "env") -> int:
+        if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+            raise ValueError(f"{what} must be an integer environment index 0..{envs - 1}, got {value!r}")
+        if not 0 <= value < envs:
+            raise self._not_an_environment(what, value, envs)
+        return int(value)
+
+    def _not_an_environment(self, what: str, value, envs: int) -> ValueError:
+        allowed = ", ".join(f"{i} {name}" for i, name in enumerate(self.env_names[:envs]))
+        return ValueError(f"{what} = {value} is not an environment of {self.name} at E = {envs} ({allowed})")
+
+    def _env_indices(self, env, n: int, envs: int) -> np.ndarray:
+        """(n,) int32 environment indices from an int or n integers."""
+        if np.ndim(env) == 0:
+            return np.full(n, self._env_index(env, envs, "envs"), dtype=np.int32)
+        raw = np.asarray(env)
+        if raw.shape != (n,):
+            raise ValueError(f"envs must be an int or have shape ({n},), got {raw.shape}")
+        if raw.size and not np.issubdtype(raw.dtype, np.integer):
+            raise ValueError(f"envs must hold integer environment indices, got dtype {raw.dtype}")
+        bad = np.flatnonzero((raw < 0) | (raw >= envs))
+        if bad.size:
+            raise self._not_an_environment(f"envs[{bad[0]}]", raw[bad[0]], envs)
+        return np.ascontiguousarray(raw, dtype=np.int32)
+
+    def _sheets(self, name: str, value, shape: tuple[int, ...]) -> np.ndarray:
+        expected = "(" + ", ".join("N" if s < 0 else str(s) for s in shape) + ")"
+        array = sim._as_float64(name, value, expected)
+        if array.ndim != len(shape) or any(s >= 0 and a != s for a, s in zip(array.shape, shape)):
+            raise ValueError(f"{name} must have shape {expected}, got {array.shape}")
+        return array
+
+    def _native_config(self, config: SimConfig | None) -> _core.SimConfig:
+        if config is None:
+            config = SimConfig()
+        if not isinstance(config, SimConfig):
+            raise ValueError(f"config must be a devcomp.SimConfig, got {type(config).__name__}")
+        self.check_config(config)
+        return config._native()
+
+    def evaluate_batch(self, envs, bases, targets, env, config, threads=None, timings=None) -> BatchResult:
+        simulator = self._simulate()
+        envs = self._check_envs(envs)
+        inputs, outputs = self.shape(envs)
+        bases = self._sheets("bases", bases, (-1, inputs, outputs))
+        n = bases.shape[0]
+        targets = bases if targets is None else self._sheets("targets", targets, (n, inputs, outputs))
+        timings = None if timings is None else self._sheets("timings", timings, (n, inputs, outputs))
+        indices = self._env_indices(env, n, envs)
+        native = self._native_config(config)
+        threads = sim._thread_count(threads)
+        with self._lock:
+            body = simulator.native_body(self, envs)
+            data = simulator.native_data(max(1, min(threads, n)))
+            fitness, faults = _core.mujoco_evaluate_batch(body, data, bases, targets, indices, native, timings)
+        return BatchResult(fitness, faults)
+
+    def replay(self, envs, base, target, env, config, timing=None) -> Replay:
+        """One episode with its per-step arrays: qpos (T, nq) and qvel (T, nv) at sensing time,
+        sensors (T, inputs), motors (T, actuators) (the actions), rewards (T,), torso_xy (T, 2)."""
+        simulator = self._simulate()
+        envs = self._check_envs(envs)
+        inputs, outputs = self.shape(envs)
+        base = self._sheets("base", base, (inputs, outputs))
+        target = base if target is None else self._sheets("target", target, (inputs, outputs))
+        timing = None if timing is None else self._sheets("timing", timing, (inputs, outputs))
+        index = self._env_index(env, envs)
+        native = self._native_config(config)
+        with self._lock:
+            body = simulator.native_body(self, envs)
+            data = simulator.native_data(1)[0]
+            fitness, steps, _, fault, arrays = _core.mujoco_evaluate(
+                body, data, base, target, index, native, True, timing
+            )
+        return Replay(fitness, fault, steps, arrays)
+
+    def describe(self) -> dict[str, Any]:
+        return {**super().describe(), "gymnasium": self.body.env_id}
+
+
+X, Y = 0, 1
+
+CHEETAH_DIR = MujocoTask(
+    "cheetah-dir",
+    "HalfCheetah-v5 forward or backward (MuJoCo)",
+    Body(
+        "HalfCheetah-v5",
+        (),
+        observations=17,
+        actuators=6,
+        observed_qpos_from=1,
+        reward="forward_from_qpos",
+        ctrl_cost_weight=0.1,
+    ),
+    (Direction("forward", X, 1.0), Direction("backward", X, -1.0)),
+)
+
+ANT_DIR = MujocoTask(
+    "ant-dir",
+    "Ant-v5 along +x, -x, +y or -y (MuJoCo)",
+    Body(
+        "Ant-v5",
+        (("include_cfrc_ext_in_observation", False),),
+        observations=27,
+        actuators=8,
+        observed_qpos_from=2,
+        reward="planar_with_contacts",
+        ctrl_cost_weight=0.5,
+        healthy_reward=1.0,
+        healthy_z_range=(0.2, 1.0),
+        contact_cost_weight=5e-4,
+        contact_force_range=(-1.0, 1.0),
+        terminate_when_unhealthy=True,
+    ),
+    (Direction("+x", X, 1.0), Direction("-x", X, -1.0), Direction("+y", Y, 1.0), Direction("-y", Y, -1.0)),
+)
