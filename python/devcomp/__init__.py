@@ -12,7 +12,8 @@ tests/py/test_layers.py, which holds this list as its table):
 
 0. the simulator and what everything shares: `_core` (the native core), `sim`, `registry`
    (named plug-ins), `stats` (bootstrap intervals and tests), `_version`.
-1. the plug-ins a researcher adds to: `selection`, `mutation`, `treatments`.
+1. the plug-ins a researcher adds to: `tasks` (the bodies: the quadruped, the MuJoCo ones),
+   `selection`, `mutation`, `treatments`.
 2. the run files: `runio` (every file of a run directory, its names, the writer's lock).
 3. the evolution engine: `evolution` (one run: evolve, checkpoint, resume), and `interrupt`
    (SIGINT and SIGTERM as Ctrl-C, which the engine answers by saving its last generation).

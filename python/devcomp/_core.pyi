@@ -71,3 +71,79 @@ def weight_schedule(
     config: SimConfig,
     timing: npt.NDArray[np.float64] | None,
 ) -> npt.NDArray[np.float64]: ...
+
+# --- MuJoCo episodes (cpp/devcomp/mujoco_episode.hpp); devcomp.tasks.mujoco gives the addresses ---
+
+class MujocoReward:
+    forward_from_qpos: MujocoReward
+    planar_with_contacts: MujocoReward
+
+class MujocoBody:
+    # the const mjModel* address
+    model: int
+    nq: int
+    nv: int
+    nu: int
+    nbody: int
+    frame_skip: int
+    dt: float
+    observed_qpos_from: int
+    init_qpos: list[float]
+    init_qvel: list[float]
+    reward: MujocoReward
+    ctrl_cost_weight: float
+    torso: int
+    healthy_reward: float
+    healthy_z_low: float
+    healthy_z_high: float
+    contact_cost_weight: float
+    contact_force_low: float
+    contact_force_high: float
+    terminate_when_unhealthy: bool
+    fault_warnings: list[int]
+    fault_warning_names: list[str]
+    # (inputs, outputs) of the controller: observation + cue, actuators
+    shape: tuple[int, int]
+    def __init__(self) -> None: ...
+    # Addresses of mj_step, mj_forward, mj_resetData, mj_rnePostConstraint.
+    def set_functions(self, step: int, forward: int, reset_data: int, rne_post_constraint: int) -> None: ...
+    # Each environment as (axis 0 x / 1 y, sign +1 / -1, cue values).
+    def set_directions(self, directions: list[tuple[int, float, list[float]]]) -> None: ...
+    def validate(self) -> None: ...
+
+class MujocoData:
+    # Addresses into one mjData; warning_stride in ints.
+    def __init__(
+        self,
+        data: int,
+        qpos: int,
+        qvel: int,
+        ctrl: int,
+        xpos: int,
+        cfrc_ext: int,
+        warning_number: int,
+        warning_stride: int,
+    ) -> None: ...
+
+# (fitness, steps scored, ended, fault message or None, per-step arrays or None)
+def mujoco_evaluate(
+    body: MujocoBody,
+    data: MujocoData,
+    base: npt.NDArray[np.float64],
+    target: npt.NDArray[np.float64],
+    env: int,
+    config: SimConfig,
+    record: bool,
+    timing: npt.NDArray[np.float64] | None,
+) -> tuple[float, int, bool, str | None, dict[str, npt.NDArray[np.float64]] | None]: ...
+
+# (fitness (n,) float64, faults (n,) bool), one thread per MjData; runs with the GIL released.
+def mujoco_evaluate_batch(
+    body: MujocoBody,
+    data: list[MujocoData],
+    bases: npt.NDArray[np.float64],
+    targets: npt.NDArray[np.float64],
+    envs: npt.NDArray[np.int32],
+    config: SimConfig,
+    timings: npt.NDArray[np.float64] | None,
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.bool_]]: ...

@@ -45,6 +45,8 @@ LAYERS = {
     "devcomp.registry": 0,
     "devcomp.stats": 0,
     # 1: the plug-ins
+    "devcomp.tasks": 1,
+    "devcomp.tasks.*": 1,
     "devcomp.selection": 1,
     "devcomp.mutation": 1,
     "devcomp.treatments": 1,

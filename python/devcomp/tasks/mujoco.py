@@ -97,7 +97,9 @@ def _library_functions(mujoco) -> tuple[int, int, int, int]:
         loaded = {line.split()[-1] for line in maps if "libmujoco" in line}
     path = next((p for p in paths if os.path.realpath(p) in {os.path.realpath(x) for x in loaded}), None)
     if path is None:
-        raise TaskUnavailable(f"the mujoco package in {folder} loaded no libmujoco found there; reinstall it: {INSTALL}")
+        raise TaskUnavailable(
+            f"the mujoco package in {folder} loaded no libmujoco found there; reinstall it: {INSTALL}"
+        )
     lib = ctypes.CDLL(path)
     names = ("mj_step", "mj_forward", "mj_resetData", "mj_rnePostConstraint")
     return tuple(ctypes.cast(getattr(lib, n), ctypes.c_void_p).value for n in names)  # type: ignore[return-value]
@@ -241,7 +243,11 @@ class MujocoTask(Task):
         return (self.body.observations + len(self.cue(envs, 0)), self.body.actuators)
 
     def _check_envs(self, envs) -> int:
-        if isinstance(envs, (bool, np.bool_)) or not isinstance(envs, (int, np.integer)) or not 1 <= envs <= self.max_envs:
+        if (
+            isinstance(envs, (bool, np.bool_))
+            or not isinstance(envs, (int, np.integer))
+            or not 1 <= envs <= self.max_envs
+        ):
             raise ValueError(f"task {self.name} has E = 1 to {self.max_envs} environments, got {envs!r}")
         return int(envs)
 
@@ -319,7 +325,7 @@ class MujocoTask(Task):
             fitness, steps, _, fault, arrays = _core.mujoco_evaluate(
                 body, data, base, target, index, native, True, timing
             )
-        return Replay(fitness, fault, steps, arrays)
+        return Replay(fitness, fault, steps, dict(arrays or {}))
 
     def describe(self) -> dict[str, Any]:
         return {**super().describe(), "gymnasium": self.body.env_id}
