@@ -87,9 +87,9 @@ class Development {
   Schedule schedule_;
   int steps_;
   std::vector<double> w0_, we_;
-  std::vector<int> switch_;                  // step, timed
-  std::vector<double> ramp_;                 // sigmoid, power
-  std::vector<double> span_, low_, high_;    // sigmoid, power: we - w0 and the ends in order
+  std::vector<int> switch_;                // step, timed
+  std::vector<double> ramp_;               // sigmoid, power
+  std::vector<double> span_, low_, high_;  // sigmoid, power: we - w0 and the ends in order
 };
 
 }  // namespace devcomp

@@ -46,7 +46,8 @@ void MujocoBody::validate() const {
   if (init_qpos.size() != static_cast<std::size_t>(nq) || init_qvel.size() != static_cast<std::size_t>(nv))
     refuse("init_qpos and init_qvel must have nq and nv values");
   if (torso < 0 || torso >= nbody) refuse("torso = " + std::to_string(torso) + " is not a body");
-  if (reward == MujocoReward::planar_with_contacts && nq < 3) refuse("a planar body needs qpos[2], its height");
+  if (reward == MujocoReward::planar_with_contacts && nq < 3)
+    refuse("a planar body needs qpos[2], its height");
   if (fault_warning_names.size() != fault_warnings.size()) refuse("every fault warning needs its name");
   if (directions.empty()) refuse("no environments");
   for (const MujocoDirection& d : directions) {
@@ -107,13 +108,16 @@ void truncate(MujocoRecording& r, int steps, const MujocoBody& body) {
   r.torso_xy.resize(t * 2);
 }
 
-void append(std::vector<double>& to, const double* values, std::size_t n) { to.insert(to.end(), values, values + n); }
+void append(std::vector<double>& to, const double* values, std::size_t n) {
+  to.insert(to.end(), values, values + n);
+}
 
 // Episodes for validated inputs. Every operation on floats is in the order of
 // Gymnasium's step() (gymnasium/envs/mujoco/{half_cheetah,ant}_v5.py) and numpy's
 // sums, so each step's reward is bit-identical to env.step's.
 MujocoOutcome run(const MujocoBody& body, const MujocoData& d, const double* w0, const double* we,
-                  const double* timing, int environment, const SimConfig& config, MujocoRecording* recording) {
+                  const double* timing, int environment, const SimConfig& config,
+                  MujocoRecording* recording) {
   const ControllerShape shape = body.shape();
   const MujocoDirection& direction = body.directions[static_cast<std::size_t>(environment)];
   Network network(shape.inputs, shape.outputs, w0, we, config, timing);
@@ -169,7 +173,8 @@ MujocoOutcome run(const MujocoBody& body, const MujocoData& d, const double* w0,
     }
 
     for (int i = 0; i < body.nu; ++i) squares[i] = action[i] * action[i];
-    const double ctrl_cost = body.ctrl_cost_weight * numpy_sum(squares.data(), static_cast<std::size_t>(body.nu));
+    const double ctrl_cost =
+        body.ctrl_cost_weight * numpy_sum(squares.data(), static_cast<std::size_t>(body.nu));
     double reward;
     bool healthy = true;
     if (planar) {
@@ -220,9 +225,9 @@ void check_inputs(const MujocoBody& body, std::size_t n, const double* bases, co
 
 }  // namespace
 
-MujocoOutcome simulate_mujoco(const MujocoBody& body, const MujocoData& data, const double* w0, const double* we,
-                              int environment, const SimConfig& config, MujocoRecording* recording,
-                              const double* timing) {
+MujocoOutcome simulate_mujoco(const MujocoBody& body, const MujocoData& data, const double* w0,
+                              const double* we, int environment, const SimConfig& config,
+                              MujocoRecording* recording, const double* timing) {
   check_inputs(body, 1, w0, we, &environment, config, timing, false);
   check_data(data);
   return run(body, data, w0, we, timing, environment, config, recording);

@@ -32,9 +32,9 @@ struct MujocoFunctions {
 // every warning_stride ints). One thread at a time may use it.
 struct MujocoData {
   void* data = nullptr;
-  double* qpos = nullptr;      // nq
-  double* qvel = nullptr;      // nv
-  double* ctrl = nullptr;      // nu
+  double* qpos = nullptr;            // nq
+  double* qvel = nullptr;            // nv
+  double* ctrl = nullptr;            // nu
   const double* xpos = nullptr;      // nbody x 3
   const double* cfrc_ext = nullptr;  // nbody x 6
   int* warning_number = nullptr;
@@ -53,8 +53,8 @@ enum class MujocoReward {
 
 // One environment: the direction the body must go and the cue it senses.
 struct MujocoDirection {
-  int axis = 0;        // 0 x, 1 y
-  double sign = 1.0;   // +1 or -1; the forward_reward_weight of HalfCheetah
+  int axis = 0;             // 0 x, 1 y
+  double sign = 1.0;        // +1 or -1; the forward_reward_weight of HalfCheetah
   std::vector<double> cue;  // appended to the observation; the same length in every environment
 };
 
@@ -89,12 +89,12 @@ struct MujocoBody {
 
 // Per-step arrays of one episode, T rows (the steps taken), row-major.
 struct MujocoRecording {
-  std::vector<double> qpos;     // T x nq, at sensing time (row 0: the reset state)
-  std::vector<double> qvel;     // T x nv, at sensing time
-  std::vector<double> sensors;  // T x inputs: observation and cue
-  std::vector<double> motors;   // T x nu: m(t), the action
-  std::vector<double> rewards;  // T
-  std::vector<double> torso_xy; // T x 2: xpos[torso] at sensing time
+  std::vector<double> qpos;      // T x nq, at sensing time (row 0: the reset state)
+  std::vector<double> qvel;      // T x nv, at sensing time
+  std::vector<double> sensors;   // T x inputs: observation and cue
+  std::vector<double> motors;    // T x nu: m(t), the action
+  std::vector<double> rewards;   // T
+  std::vector<double> torso_xy;  // T x 2: xpos[torso] at sensing time
 };
 
 struct MujocoOutcome {
@@ -111,16 +111,17 @@ struct MujocoOutcome {
 // a fault_warnings counter is nonzero (MuJoCo found a bad state and reset the
 // data) is not scored: the episode stops there, its fitness is the return of the
 // steps before it, and `fault` says what happened. Validates its inputs.
-MujocoOutcome simulate_mujoco(const MujocoBody& body, const MujocoData& data, const double* w0, const double* we,
-                              int environment, const SimConfig& config, MujocoRecording* recording = nullptr,
-                              const double* timing = nullptr);
+MujocoOutcome simulate_mujoco(const MujocoBody& body, const MujocoData& data, const double* w0,
+                              const double* we, int environment, const SimConfig& config,
+                              MujocoRecording* recording = nullptr, const double* timing = nullptr);
 
 // n episodes on data.size() threads, thread k using data[k] only; results are
 // bit-identical to n calls of simulate_mujoco() whatever the number of threads.
 // Validates everything before any thread starts.
 void simulate_mujoco_batch(const MujocoBody& body, const std::vector<MujocoData>& data, std::size_t n,
                            const double* bases, const double* targets, const int* environments,
-                           const SimConfig& config, double* fitness, bool* faults, const double* timings = nullptr);
+                           const SimConfig& config, double* fitness, bool* faults,
+                           const double* timings = nullptr);
 
 // numpy's sum of n float64 (np.sum, np.add.reduce): pairwise, with eight running
 // sums in blocks of up to 128 values, so that the rewards equal Gymnasium's bit for bit.

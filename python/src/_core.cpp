@@ -6,9 +6,9 @@
 
 #include <cstdint>
 #include <optional>
-#include <tuple>
 #include <stdexcept>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "devcomp/config.hpp"
@@ -175,8 +175,8 @@ py::tuple mujoco_evaluate(const MujocoBody& body, const MujocoData& data, const 
     // The arrays and the MjData stay alive in the caller (which holds the task's
     // lock, so no other call uses this MjData); no Python object is touched.
     py::gil_scoped_release release;
-    outcome = simulate_mujoco(body, data, base.data(), target.data(), env, config, record ? &recording : nullptr,
-                              data_or_null(timing));
+    outcome = simulate_mujoco(body, data, base.data(), target.data(), env, config,
+                              record ? &recording : nullptr, data_or_null(timing));
   }
   py::object fault = outcome.fault.empty() ? py::object(py::none()) : py::object(py::str(outcome.fault));
   py::object arrays =
@@ -218,13 +218,14 @@ void bind_mujoco(py::module_& m) {
       .def_property(
           "model", [](const MujocoBody& b) { return reinterpret_cast<std::uintptr_t>(b.model); },
           [](MujocoBody& b, std::uintptr_t a) { b.model = address<const void>(a); })
-      .def("set_functions",
-           [](MujocoBody& b, std::uintptr_t step, std::uintptr_t forward, std::uintptr_t reset_data,
-              std::uintptr_t rne_post_constraint) {
-             b.mujoco = {function_at(step), function_at(forward), function_at(reset_data),
-                         function_at(rne_post_constraint)};
-           },
-           py::arg("step"), py::arg("forward"), py::arg("reset_data"), py::arg("rne_post_constraint"))
+      .def(
+          "set_functions",
+          [](MujocoBody& b, std::uintptr_t step, std::uintptr_t forward, std::uintptr_t reset_data,
+             std::uintptr_t rne_post_constraint) {
+            b.mujoco = {function_at(step), function_at(forward), function_at(reset_data),
+                        function_at(rne_post_constraint)};
+          },
+          py::arg("step"), py::arg("forward"), py::arg("reset_data"), py::arg("rne_post_constraint"))
       .def_readwrite("nq", &MujocoBody::nq)
       .def_readwrite("nv", &MujocoBody::nv)
       .def_readwrite("nu", &MujocoBody::nu)
@@ -275,13 +276,14 @@ void bind_mujoco(py::module_& m) {
              d.warning_stride = warning_stride;
              return d;
            }),
-           py::arg("data"), py::arg("qpos"), py::arg("qvel"), py::arg("ctrl"), py::arg("xpos"), py::arg("cfrc_ext"),
-           py::arg("warning_number"), py::arg("warning_stride"),
+           py::arg("data"), py::arg("qpos"), py::arg("qvel"), py::arg("ctrl"), py::arg("xpos"),
+           py::arg("cfrc_ext"), py::arg("warning_number"), py::arg("warning_stride"),
            "Addresses into one mjData (checked by the caller); warning_stride in ints.");
 
-  m.def("mujoco_evaluate", &mujoco_evaluate, py::arg("body"), py::arg("data"), py::arg("base"), py::arg("target"),
-        py::arg("env"), py::arg("config"), py::arg("record"), py::arg("timing"),
-        "One MuJoCo episode: (fitness, steps scored, ended, fault or None, dict of per-step arrays or None).");
+  m.def(
+      "mujoco_evaluate", &mujoco_evaluate, py::arg("body"), py::arg("data"), py::arg("base"),
+      py::arg("target"), py::arg("env"), py::arg("config"), py::arg("record"), py::arg("timing"),
+      "One MuJoCo episode: (fitness, steps scored, ended, fault or None, dict of per-step arrays or None).");
   m.def("mujoco_evaluate_batch", &mujoco_evaluate_batch, py::arg("body"), py::arg("data"), py::arg("bases"),
         py::arg("targets"), py::arg("envs"), py::arg("config"), py::arg("timings"),
         "n MuJoCo episodes, one thread per MjData in `data`, GIL released: (fitness (n,), faults (n,)).");
