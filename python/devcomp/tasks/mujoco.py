@@ -93,12 +93,16 @@ def _library_functions(mujoco) -> tuple[int, int, int, int]:
     the `mujoco` package loaded (the same file, so the same library in this process)."""
     folder = os.path.dirname(mujoco.__file__)
     paths = sorted(glob.glob(os.path.join(folder, "libmujoco.so*")))
-    with open("/proc/self/maps") as maps:
-        loaded = {line.split()[-1] for line in maps if "libmujoco" in line}
-    path = next((p for p in paths if os.path.realpath(p) in {os.path.realpath(x) for x in loaded}), None)
+    try:
+        with open("/proc/self/maps") as maps:  # Linux: the files this process has mapped
+            loaded = {os.path.realpath(line.split()[-1]) for line in maps if "libmujoco" in line}
+        paths = [p for p in paths if os.path.realpath(p) in loaded]
+    except OSError:
+        pass
+    path = paths[0] if len(paths) == 1 else None
     if path is None:
         raise TaskUnavailable(
-            f"the mujoco package in {folder} loaded no libmujoco found there; reinstall it: {INSTALL}"
+            f"the mujoco package in {folder} loaded no one libmujoco found there; reinstall it: {INSTALL}"
         )
     lib = ctypes.CDLL(path)
     names = ("mj_step", "mj_forward", "mj_resetData", "mj_rnePostConstraint")
@@ -106,12 +110,14 @@ def _library_functions(mujoco) -> tuple[int, int, int, int]:
 
 
 def _view(data, name: str, shape: tuple[int, ...], dtype=np.float64) -> int:
-    """The address of an mjData array, checked to be the C-contiguous block the core assumes."""
+    """The address of an mjData array, checked to be the C-contiguous block the core assumes, and a
+    view into the mjData (the same address when read again), not a copy."""
     array = getattr(data, name)
-    if array.dtype != dtype or array.shape != shape or not array.flags["C_CONTIGUOUS"]:
+    view = array.ctypes.data == getattr(data, name).ctypes.data
+    if array.dtype != dtype or array.shape != shape or not array.flags["C_CONTIGUOUS"] or not view:
         raise RuntimeError(
-            f"MjData.{name} is {array.dtype} {array.shape} (contiguous: {array.flags['C_CONTIGUOUS']}), "
-            f"the core needs C-contiguous {np.dtype(dtype)} {shape}"
+            f"MjData.{name} is {array.dtype} {array.shape} (contiguous: {array.flags['C_CONTIGUOUS']}, "
+            f"a view: {view}), the core needs a C-contiguous {np.dtype(dtype)} {shape} view"
         )
     return int(array.ctypes.data)
 
