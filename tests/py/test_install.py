@@ -110,7 +110,7 @@ def test_every_command_works_after_a_plain_install(installed):
     assert str(root / "venv") in where.stdout.split()[0], where.stdout
     # what was installed is the package alone: none of the extras
     listed = run(python, "-m", "pip", "list", "--format=freeze").stdout.lower()
-    for extra in ("dask==", "distributed==", "pytest==", "nbclient=="):
+    for extra in ("dask==", "distributed==", "pytest==", "nbclient==", "gymnasium==", "mujoco=="):
         assert extra not in listed, f"{extra} came with a plain install"
     for module in ("devcomp.replay", "devcomp.study", "devcomp.experiment"):
         assert "usage:" in run(python, "-m", module, "--help").stdout
