@@ -184,26 +184,31 @@ def test_the_zero_controller_scores_the_baseline():
 
 
 class BadlyGearedCheetah(MujocoTask):
-    """HalfCheetah with a million times its motors' gear: any action blows the simulation up."""
+    """HalfCheetah with 30 times its motors' gear: strong actions blow the simulation up after a while."""
 
     def make_environment(self):
         env = super().make_environment()
-        env.unwrapped.model.actuator_gear[:, 0] *= 1e6
+        env.unwrapped.model.actuator_gear[:, 0] *= 30.0
         return env
 
 
 def test_a_simulation_driven_unstable_counts_a_fault():
     task = BadlyGearedCheetah("unstable-cheetah", "test", CHEETAH_DIR.body, CHEETAH_DIR.directions)
-    bases, targets = sheets(task, 2, seed=11, n=3)
-    bases[0] = targets[0] = 0.0  # no force: stays sound
-    result = task.evaluate_batch(2, bases, targets, [0, 1, 0], SHORT, threads=2)
-    assert result.faults.tolist() == [False, True, True]
-    replay = task.replay(2, bases[1], targets[1], 1, SHORT)
-    assert replay.fault is not None and "mjWARN_BAD" in replay.fault and f"step {replay.steps}" in replay.fault
-    assert replay.steps < SHORT.steps and len(replay.arrays["rewards"]) == replay.steps
-    assert replay.fitness == sum(replay.arrays["rewards"].tolist()) == result.fitness[1]
+    config = SimConfig(steps=200)
+    bases, targets = sheets(task, 2, seed=11, n=5)
+    bases[4] = targets[4] = 0.0  # no force: stays sound
+    env = [0, 1, 0, 1, 0]
+    result = task.evaluate_batch(2, bases, targets, env, config, threads=2)
+    assert result.faults.tolist() == [True, False, True, True, False]
+    for k in (0, 2, 3):
+        replay = task.replay(2, bases[k], targets[k], env[k], config)
+        # MuJoCo reset the cheetah part-way: the steps before the fault are scored, that step is not
+        assert replay.fault is not None and "mjWARN_BAD" in replay.fault and f"step {replay.steps} " in replay.fault
+        assert 0 < replay.steps < config.steps and len(replay.arrays["rewards"]) == replay.steps
+        assert replay.fitness == sum(replay.arrays["rewards"].tolist()) == result.fitness[k]
+    assert task.replay(2, bases[1], targets[1], 1, config).steps == config.steps
     # the healthy task's own model is untouched
-    assert not CHEETAH_DIR.evaluate_batch(2, bases[1:2], targets[1:2], 1, SHORT).faults[0]
+    assert not CHEETAH_DIR.evaluate_batch(2, bases[:4], targets[:4], env[:4], config).faults.any()
 
 
 C = CHEETAH_DIR.evaluate_batch
