@@ -211,15 +211,15 @@ void simulate_batch(std::size_t n, const double* bases, const double* targets, c
 }
 
 void weight_schedule(const double* w0, const double* we, const SimConfig& config, const double* timing,
-                     double* out) {
+                     double* out, ControllerShape shape) {
   config.validate();
-  check_weights(w0, "base");
-  check_weights(we, "target");
-  check_timing_given(config, timing != nullptr, "timing");
-  if (timing) check_timing(timing, "timing");
-  const Development development(kWeights, w0, we, timing, config);
-  for (int t = 0; t < config.steps; ++t)
-    development.weights_at(t, out + static_cast<std::size_t>(t) * kWeights);
+  check_weights(w0, "base", -1, shape);
+  check_weights(we, "target", -1, shape);
+  check_timing_given(config, timing != nullptr, "timing", shape);
+  if (timing) check_timing(timing, "timing", -1, shape);
+  const auto size = static_cast<std::size_t>(shape.weights());
+  const Development development(size, w0, we, timing, config);
+  for (int t = 0; t < config.steps; ++t) development.weights_at(t, out + static_cast<std::size_t>(t) * size);
 }
 
 }  // namespace devcomp

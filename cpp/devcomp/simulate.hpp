@@ -59,9 +59,10 @@ void simulate_batch(std::size_t n, const double* bases, const double* targets, c
                     const SimConfig& config, int threads, double* fitness, bool* faults,
                     const double* timings = nullptr);
 
-// The weights the network uses at every step, T x 5 x 8 row-major into `out`
-// (config.steps * 40 values), by the simulation's own code. Validates like simulate().
+// The weights the network uses at every step, T x inputs x outputs row-major into
+// `out` (config.steps * shape.weights() values), by the simulation's own code; the
+// quadruped's 5x8 unless `shape` is given. Validates like simulate().
 void weight_schedule(const double* w0, const double* we, const SimConfig& config, const double* timing,
-                     double* out);
+                     double* out, ControllerShape shape = {});
 
 }  // namespace devcomp

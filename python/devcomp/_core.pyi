@@ -64,12 +64,13 @@ def evaluate_batch(
     timings: npt.NDArray[np.float64] | None,
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.bool_]]: ...
 
-# The weights of every step, (config.steps, 5, 8).
+# The weights of every step, (config.steps, inputs, outputs): (5, 8) unless shape is given.
 def weight_schedule(
     base: npt.NDArray[np.float64],
     target: npt.NDArray[np.float64],
     config: SimConfig,
     timing: npt.NDArray[np.float64] | None,
+    shape: tuple[int, int] | None = None,
 ) -> npt.NDArray[np.float64]: ...
 
 # --- MuJoCo episodes (cpp/devcomp/mujoco_episode.hpp); devcomp.tasks.mujoco gives the addresses ---

@@ -9,6 +9,7 @@
 #include <stdexcept>
 #include <string>
 #include <tuple>
+#include <utility>
 #include <vector>
 
 #include "devcomp/config.hpp"
@@ -110,14 +111,17 @@ py::tuple evaluate_batch(const DoubleArray& bases, const DoubleArray& targets, c
 }
 
 py::array weights_of_every_step(const DoubleArray& base, const DoubleArray& target, const SimConfig& config,
-                                const std::optional<DoubleArray>& timing) {
-  require_shape(base, "base", {kSensors, kMotors});
-  require_shape(target, "target", {kSensors, kMotors});
-  if (timing) require_shape(*timing, "timing", {kSensors, kMotors});
+                                const std::optional<DoubleArray>& timing,
+                                const std::optional<std::pair<int, int>>& shape) {
+  const ControllerShape size = shape ? ControllerShape{shape->first, shape->second} : ControllerShape{};
+  if (size.inputs < 1 || size.outputs < 1) throw std::invalid_argument("a controller shape must be positive");
+  require_shape(base, "base", {size.inputs, size.outputs});
+  require_shape(target, "target", {size.inputs, size.outputs});
+  if (timing) require_shape(*timing, "timing", {size.inputs, size.outputs});
   config.validate();  // before config.steps sizes the result
-  py::array_t<double> weights({static_cast<py::ssize_t>(config.steps), static_cast<py::ssize_t>(kSensors),
-                               static_cast<py::ssize_t>(kMotors)});
-  weight_schedule(base.data(), target.data(), config, data_or_null(timing), weights.mutable_data());
+  py::array_t<double> weights({static_cast<py::ssize_t>(config.steps), static_cast<py::ssize_t>(size.inputs),
+                               static_cast<py::ssize_t>(size.outputs)});
+  weight_schedule(base.data(), target.data(), config, data_or_null(timing), weights.mutable_data(), size);
   return weights;
 }
 
@@ -343,7 +347,8 @@ PYBIND11_MODULE(_core, m) {
         py::arg("config"), py::arg("threads"), py::arg("timings"),
         "n simulations on `threads` threads, GIL released: (fitness (n,), faults (n,)).");
   m.def("weight_schedule", &weights_of_every_step, py::arg("base"), py::arg("target"), py::arg("config"),
-        py::arg("timing"), "The weights of every step as the simulation computes them, (T, 5, 8).");
+        py::arg("timing"), py::arg("shape") = py::none(),
+        "The weights of every step as the simulation computes them, (T, inputs, outputs); 5x8 unless shape.");
 
   bind_mujoco(m);
 }

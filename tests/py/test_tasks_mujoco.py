@@ -281,3 +281,20 @@ def test_the_tasks_are_registered_with_what_they_take():
     for task in (CHEETAH_DIR, ANT_DIR):
         assert task.accepts == {"steps", "tau", "schedule", "onset", "steepness", "exponent"}
         task.check_config(SimConfig(steps=50, tau=0.2, schedule="power", exponent=3.0))
+
+
+def test_the_weight_schedule_is_the_episodes():
+    base, target = sheets(ANT_DIR, 3, seed=12, scale=0.2)
+    config = SimConfig(steps=30, schedule="sigmoid")
+    weights = ANT_DIR.weight_schedule(3, base[0], target[0], config)
+    assert weights.shape == (30, 29, 8)
+    np.testing.assert_array_equal(weights[0], base[0])
+    np.testing.assert_array_equal(weights[-1], target[0])
+    # the network of the episode with those weights: m(t) = tanh(m(t-1) + tau W(t)^T s(t))
+    replay = ANT_DIR.replay(3, base[0], target[0], 2, config)
+    s, m = replay.arrays["sensors"], replay.arrays["motors"]
+    previous = np.zeros(8)
+    for t in range(replay.steps):
+        expected = np.tanh(previous + config.tau * (s[t] @ weights[t]))
+        np.testing.assert_allclose(m[t], expected, rtol=0, atol=1e-14)
+        previous = m[t]

@@ -333,6 +333,16 @@ class MujocoTask(Task):
             )
         return Replay(fitness, fault, steps, dict(arrays or {}))
 
+    def weight_schedule(self, envs, base, target, config, timing=None) -> np.ndarray:
+        """The weights of every step, (T, inputs, outputs), as an episode's network uses them: row 0
+        is `base`, row T-1 `target` (devcomp.sim.weight_schedule for this task's shape)."""
+        envs = self._check_envs(envs)
+        shape = self.shape(envs)
+        base = self._sheets("base", base, shape)
+        target = base if target is None else self._sheets("target", target, shape)
+        timing = None if timing is None else self._sheets("timing", timing, shape)
+        return _core.weight_schedule(base, target, self._native_config(config), timing, shape)
+
     def describe(self) -> dict[str, Any]:
         return {**super().describe(), "gymnasium": self.body.env_id}
 
