@@ -10,7 +10,7 @@ import re
 import pytest
 
 import devcomp
-from devcomp import selection, treatments
+from devcomp import selection, tasks, treatments
 from devcomp.study import PRESETS, Study
 from devcomp.study.model import PROSE_SIM
 
@@ -39,12 +39,16 @@ PROMISES = {
     ),
     r"schedules": lambda p, _: len(scheduled(p)) > 1 and {"dc", "control"} <= set(p.treatments),
     r"selection": lambda p, _: len(p.selections) > 1 and selection.DEFAULT in p.selections,
+    # a task's name: the study is of that task (a preset without one is of the published quadruped)
+    "|".join(map(re.escape, tasks.names())): lambda p, name: p.task in name.split("-e")[0],
 }
+#: words of several parts, matched whole
+COMPOUND = "|".join(["base-mutation", *(re.escape(n) for n in tasks.names() if "-" in n)])
 
 
 def promises(name):
     """(word, check, argument) for each word of `name`; a word with no promise fails."""
-    words = re.findall(r"base-mutation|[^-]+", name)
+    words = re.findall(COMPOUND + r"|[^-]+", name)
     found = []
     for word in words:
         matches = [(pattern, check) for pattern, check in PROMISES.items() if re.fullmatch(pattern, word)]
@@ -66,6 +70,8 @@ def test_a_preset_is_what_its_name_says(name):
         assert p.sim == {}, name
     if not any(re.fullmatch(r"e\d+", w) for w in words) and name != "paper":
         assert p.envs == (2,), name
+    if not any(n in name for n in tasks.names()):
+        assert p.task == tasks.DEFAULT, name
 
 
 @pytest.mark.parametrize("name", sorted(PRESETS))
@@ -79,7 +85,14 @@ def test_a_preset_names_only_registered_plugins_and_makes_a_study(name):
     assert p.description and p.seeds >= 1
     sim = devcomp.SimConfig(**p.sim)
     study = Study(
-        p.treatments, p.envs, tuple(range(p.seeds)), p.population, p.generations, sim, selections=p.selections
+        p.treatments,
+        p.envs,
+        tuple(range(p.seeds)),
+        p.population,
+        p.generations,
+        sim,
+        selections=p.selections,
+        task=p.task,
     )
     assert len(study.cells()) == len(p.treatments) * len(p.selections) * len(p.envs) * p.seeds
 

@@ -144,6 +144,25 @@ PRESETS = {
         selections=("truncation", "worst-env", "lexicase", "afpo"),
         description="DC and control under four selection methods, about an hour",
     ),
+    # docs/results/tasks.md: the paper's setting on MuJoCo bodies (the tasks extra)
+    "cheetah-dir-e2": StudyPreset(
+        ("dc", "control", "random"),
+        (2,),
+        10,
+        20,
+        120,
+        description="HalfCheetah forward and backward, one controller: about an hour on 2 cores",
+        task="cheetah-dir",
+    ),
+    "ant-dir-e4": StudyPreset(
+        ("dc", "control", "random"),
+        (4,),
+        10,
+        20,
+        120,
+        description="Ant toward +x, -x, +y and -y, one controller: several core-hours",
+        task="ant-dir",
+    ),
 }
 
 
