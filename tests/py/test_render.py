@@ -89,6 +89,14 @@ def test_replay_of_a_cheetah_run_renders_its_champion(tmp_path, capsys):
         last = np.array(image.convert("RGB"))
     assert first.std() > 10 and not np.array_equal(first, last)
     assert (out / "trajectories.png").is_file() and (out / "timeseries-backward-developing.png").is_file()
+    # a developing simulation shows its weights as the core ran them: the base at step 0, the target at the end
+    champion = replay.run_champion(run_dir)
+    developing = [r for r in replay.replay_champion(champion) if r.developmental][0]
+    t = champion.treatment
+    sim = t.simulations[t.developing_simulation[developing.env]]
+    assert developing.weights.shape == (30, *t.sheet_shape)
+    assert np.array_equal(developing.weights[0], champion.genome[sim["base"]])
+    assert np.array_equal(developing.weights[-1], champion.genome[sim["target"]])
 
 
 @pytest.mark.skipif("cheetah-dir" not in tasks.names(), reason="the MuJoCo tasks are not in this build")

@@ -36,7 +36,7 @@ class Replayed:
     recorded: float  # the fitness the run wrote down
     recorded_fault: bool | None  # None where the run did not record it (generation tables)
     evaluation: Evaluation | None  # the quadruped's replay with its per-step record; None on another task
-    weights: np.ndarray | None = None  # (T, 5, 8) the quadruped's developing weights as the core ran them
+    weights: np.ndarray | None = None  # (T, inputs, outputs) the developing weights as the core ran them
     record: tasks.Replay | None = None  # another task's replay (Task.replay); None on the quadruped
     task: tasks.Task = tasks.get(tasks.DEFAULT)
 
@@ -169,10 +169,13 @@ def replay_champion(champion: RunChampion, envs: Sequence[int] | None = None) ->
                 )
                 r = Replayed(*first, evaluation, weights)
             else:
-                record = t.task.replay(
-                    t.envs, arguments["base"], arguments["target"], e, arguments["config"], arguments.get("timing")
-                )
-                r = Replayed(*first, None, record=record, task=t.task)
+                base, target, config = arguments["base"], arguments["target"], arguments["config"]
+                timing = arguments.get("timing")
+                record = t.task.replay(t.envs, base, target, e, config, timing)
+                # a task whose schedule can be read back (the MuJoCo ones) shows its developing weights
+                schedule = getattr(t.task, "weight_schedule", None)
+                weights = schedule(t.envs, base, target, config, timing) if schedule and sim["developmental"] else None
+                r = Replayed(*first, None, weights, record=record, task=t.task)
             replayed.append(r)
             if r.fitness != r.recorded or (fault is not None and fault != (r.fault is not None)):
                 mismatches.append(

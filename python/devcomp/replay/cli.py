@@ -134,7 +134,9 @@ def write_task_pictures(
     )
     for r, record in zip(replayed, records):
         save(
-            viz.task_timeseries_plot(record, f"{title}{r.env_name}, {r.label}: fitness {r.fitness:.6f}"),
+            viz.task_timeseries_plot(
+                record, f"{title}{r.env_name}, {r.label}: fitness {r.fitness:.6f}", weights=r.weights
+            ),
             f"timeseries-{r.env_name}-{r.kind}.png",
         )
     environment = render.gymnasium_environment(replayed[0].task)
