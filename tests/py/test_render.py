@@ -113,3 +113,30 @@ def test_a_cheetah_study_analyzes_with_its_own_baseline_on_axes_that_show_it(tmp
     assert forward < 0 < backward  # a zero controller drifts a little, and so scores below zero going forward
     assert f"forward {forward:.4f}, backward {backward:.4f}" in text and "paper: median min" not in text
     assert "Fitness on a linear axis" in text and (out / "best-dc-E2.png").is_file()
+
+
+@pytest.mark.skipif("ant-dir" not in tasks.names(), reason="the MuJoCo tasks are not in this build")
+def test_ant_dir_at_four_environments_runs_analyzes_and_replays_from_the_command_lines(tmp_path, capsys):
+    from devcomp import experiment
+    from devcomp.study import cli as study_cli
+
+    run_dir = tmp_path / "run"
+    argv = ["--task", "ant-dir", "--treatment", "dc", "--envs", "4", "--population", "4", "--generations", "2"]
+    assert experiment.main(argv + ["--steps", "30", "--out", str(run_dir), "--quiet"]) == 0
+    assert "task ant-dir: dc, E=4 (+x, -x, +y, -y)" in capsys.readouterr().out
+    out = tmp_path / "replay"
+    assert replay.main([str(run_dir), "--out", str(out), "--every", "5", "--env", "3", "--animate", "3"]) == 0
+    assert capsys.readouterr().out.count("= recorded") == 2  # -y, static and developing
+    with Image.open(out / "walk--y.gif") as image:
+        frames = image.n_frames
+        first = np.array(image.convert("RGB"))
+        image.seek(frames - 1)
+        last = np.array(image.convert("RGB"))
+    assert first.std() > 10 and (frames == 1 or not np.array_equal(first, last))
+    study = tmp_path / "study"
+    grid = ["--task", "ant-dir", "--treatments", "dc", "control", "--envs", "4", "--seeds", "1"]
+    small = ["--population", "4", "--generations", "2", "--steps", "20", "--workers", "1", "--quiet"]
+    assert study_cli.main(["run", "--out", str(study), *grid, *small]) == 0
+    assert study_cli.main(["analyze", str(study), "--resamples", "100"]) == 0
+    text = (study / "report" / "report.md").read_text()
+    assert "ant-dir" in text and "+x" in text and "paper: median min" not in text
