@@ -332,7 +332,7 @@ def test_an_interrupt_during_generation_0_does_not_claim_a_kept_generation(tmp_p
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(evolution.engine, "evaluate_batch", interrupted)
+    monkeypatch.setattr(devcomp.sim, "evaluate_batch", interrupted)
     out = tmp_path / "run"
     assert experiment.main(["--treatment", "dc", "--steps", "20", "--quiet", "--out", str(out)]) == 130
     err = capsys.readouterr().err
@@ -342,7 +342,7 @@ def test_an_interrupt_during_generation_0_does_not_claim_a_kept_generation(tmp_p
 
 
 def test_hints_are_shell_quoted(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(evolution.engine, "evaluate_batch", lambda *a, **k: (_ for _ in ()).throw(KeyboardInterrupt))
+    monkeypatch.setattr(devcomp.sim, "evaluate_batch", lambda *a, **k: (_ for _ in ()).throw(KeyboardInterrupt))
     out = tmp_path / "my runs" / "it's here"
     assert experiment.main(["--treatment", "dc", "--steps", "20", "--quiet", "--out", str(out)]) == 130
     hint = capsys.readouterr().err.split(" --resume ", 1)[1].split(" starts")[0]
