@@ -47,7 +47,7 @@ def cost_table(results: Results) -> tuple[Table, dict]:
     # simulation time scales with its steps; the paper preset runs the published 1000
     steps_ratio = SimConfig().steps / results.study.sim.steps
     paper, paper_total = model.PRESETS["paper"], 0.0
-    for e in paper.envs:
+    for e in paper_envs(results):
         for t in paper.treatments:
             share, ms = _share_and_ms(measured, Variant(t), e, overall_ms)
             ms *= steps_ratio
@@ -61,6 +61,11 @@ def cost_table(results: Results) -> tuple[Table, dict]:
         "measured_core_seconds": total_seconds,
     }
     return Table(columns, rows), summary
+
+
+def paper_envs(results: Results) -> tuple[int, ...]:
+    """The paper preset's E that the study's task has (all three for the quadruped; 2 for cheetah-dir)."""
+    return tuple(e for e in model.PRESETS["paper"].envs if e <= results.task.max_envs)
 
 
 def _share_and_ms(measured, t, e, overall_ms):

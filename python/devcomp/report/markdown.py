@@ -10,6 +10,7 @@ from string import Template
 
 from .. import tasks
 from ..analysis import PAPER_CLAIM, POWER_TRIALS, Results, Table
+from ..analysis.cost import paper_envs
 from ..analysis.format import missing, number, p_value
 from ..sim import SimConfig
 from ..study import model
@@ -188,7 +189,7 @@ def report_markdown(
         ms_per_simulation=f"{cost['overall_core_ms_per_simulation']:.1f}",
         published_steps=SimConfig().steps,
         paper_treatments=", ".join(paper.treatments),
-        paper_envs=", ".join(map(str, paper.envs)),
+        paper_envs=", ".join(map(str, paper_envs(results))),
         paper_core_hours=f"{cost['paper_core_hours']:,.0f}",
     )
 
