@@ -1,15 +1,12 @@
 #include "devcomp/mujoco_episode.hpp"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
-#include <exception>
-#include <mutex>
 #include <sstream>
 #include <stdexcept>
-#include <thread>
 
 #include "devcomp/network.hpp"
+#include "devcomp/parallel.hpp"
 
 namespace devcomp {
 
@@ -241,34 +238,14 @@ void simulate_mujoco_batch(const MujocoBody& body, const std::vector<MujocoData>
   for (const MujocoData& d : data) check_data(d);
   const std::size_t size = static_cast<std::size_t>(body.shape().weights());
 
-  // Workers pull the next episode; each result lands in its own slot and every
-  // episode starts from a full reset, so which thread and which mjData ran it
-  // cannot change any result.
-  std::atomic<std::size_t> next{0};
-  std::exception_ptr failure;
-  std::mutex failure_lock;
-  auto work = [&](const MujocoData& d) {
-    try {
-      for (std::size_t k = next++; k < n; k = next++) {
-        const double* timing = timings ? timings + k * size : nullptr;
-        const MujocoOutcome outcome =
-            run(body, d, bases + k * size, targets + k * size, timing, environments[k], config, nullptr);
-        fitness[k] = outcome.fitness;
-        faults[k] = !outcome.fault.empty();
-      }
-    } catch (...) {
-      std::lock_guard<std::mutex> hold(failure_lock);
-      if (!failure) failure = std::current_exception();
-      next = n;
-    }
-  };
-  const std::size_t threads = std::min(data.size(), std::max<std::size_t>(n, 1));
-  std::vector<std::thread> pool;
-  pool.reserve(threads - 1);
-  for (std::size_t h = 1; h < threads; ++h) pool.emplace_back(work, std::cref(data[h]));
-  work(data[0]);  // the calling thread is a worker too
-  for (std::thread& thread : pool) thread.join();
-  if (failure) std::rethrow_exception(failure);
+  // Every episode starts from a full reset, so which mjData ran it cannot change its result.
+  parallel_for(n, data.size(), [&](std::size_t k, std::size_t worker) {
+    const double* timing = timings ? timings + k * size : nullptr;
+    const MujocoOutcome outcome = run(body, data[worker], bases + k * size, targets + k * size, timing,
+                                      environments[k], config, nullptr);
+    fitness[k] = outcome.fitness;
+    faults[k] = !outcome.fault.empty();
+  });
 }
 
 }  // namespace devcomp

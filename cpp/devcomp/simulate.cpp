@@ -1,17 +1,14 @@
 #include "devcomp/simulate.hpp"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
-#include <exception>
-#include <mutex>
 #include <sstream>
 #include <stdexcept>
-#include <thread>
 
 #include "devcomp/development.hpp"
 #include "devcomp/network.hpp"
 #include "devcomp/ode_runtime.hpp"
+#include "devcomp/parallel.hpp"
 #include "devcomp/robot.hpp"
 
 namespace devcomp {
@@ -180,34 +177,13 @@ void simulate_batch(std::size_t n, const double* bases, const double* targets, c
     if (timings) check_timing(timings + k * kWeights, "timings", index);
   }
 
-  // Workers pull the next simulation index; each result lands in its own slot,
-  // so the assignment of simulations to threads cannot change any result.
-  std::atomic<std::size_t> next{0};
-  std::exception_ptr failure;
-  std::mutex failure_lock;
-  auto work = [&] {
-    try {
-      for (std::size_t k = next++; k < n; k = next++) {
-        const double* timing = timings ? timings + k * kWeights : nullptr;
-        const Outcome outcome = run_guarded(bases + k * kWeights, targets + k * kWeights, timing,
-                                            environments[k], config, nullptr);
-        fitness[k] = outcome.fitness;
-        faults[k] = !outcome.fault.empty();
-      }
-    } catch (...) {
-      std::lock_guard<std::mutex> hold(failure_lock);
-      if (!failure) failure = std::current_exception();
-      next = n;
-    }
-  };
-  const auto helpers =
-      static_cast<std::size_t>(std::min<std::size_t>(threads, std::max<std::size_t>(n, 1)) - 1);
-  std::vector<std::thread> pool;
-  pool.reserve(helpers);
-  for (std::size_t h = 0; h < helpers; ++h) pool.emplace_back(work);
-  work();  // the calling thread is a worker too
-  for (std::thread& thread : pool) thread.join();
-  if (failure) std::rethrow_exception(failure);
+  parallel_for(n, static_cast<std::size_t>(threads), [&](std::size_t k, std::size_t) {
+    const double* timing = timings ? timings + k * kWeights : nullptr;
+    const Outcome outcome =
+        run_guarded(bases + k * kWeights, targets + k * kWeights, timing, environments[k], config, nullptr);
+    fitness[k] = outcome.fitness;
+    faults[k] = !outcome.fault.empty();
+  });
 }
 
 void weight_schedule(const double* w0, const double* we, const SimConfig& config, const double* timing,

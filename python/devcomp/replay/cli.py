@@ -41,15 +41,8 @@ SUMMARY = "replay.json"
 MAX_FPS = 100  # a GIF's frame delay is in hundredths of a second
 
 
-def write_pictures(
-    replayed: Sequence[Replayed], out, animate_env: int | None = None, every: int = 10, fps: int = 10, title: str = ""
-) -> list[Path]:
-    """trajectories.png, timeseries-ENV-KIND.png per simulation, walk-ENV.gif/.mp4 of one static one."""
-    if replayed and replayed[0].evaluation is None:
-        return write_task_pictures(replayed, out, animate_env, every, fps, title)
-    out = _out_dir(out)
-    written = []
-    title = f"{title}\n" if title else ""
+def _saver(out: Path, written: list[Path]):
+    """save(fig, name): the figure as out/name, listed in `written`; a failed write is a WriteError."""
 
     def save(fig, name):
         path = out / name
@@ -58,6 +51,20 @@ def write_pictures(
         except OSError as exc:
             raise runio.WriteError(path, exc) from exc
         written.append(path)
+
+    return save
+
+
+def write_pictures(
+    replayed: Sequence[Replayed], out, animate_env: int | None = None, every: int = 10, fps: int = 10, title: str = ""
+) -> list[Path]:
+    """trajectories.png, timeseries-ENV-KIND.png per simulation, walk-ENV.gif/.mp4 of one static one."""
+    if replayed and replayed[0].evaluation is None:
+        return write_task_pictures(replayed, out, animate_env, every, fps, title)
+    out = _out_dir(out)
+    written: list[Path] = []
+    title = f"{title}\n" if title else ""
+    save = _saver(out, written)
 
     save(
         viz.trajectory_plot(
@@ -117,15 +124,8 @@ def write_task_pictures(
     records = [r.record for r in replayed if r.record is not None]
     if len(records) != len(replayed):
         raise ValueError("write_task_pictures draws the replays of a task other than the quadruped")
-    written = []
-
-    def save(fig, name):
-        path = out / name
-        try:
-            fig.savefig(path, dpi=100)
-        except OSError as exc:
-            raise runio.WriteError(path, exc) from exc
-        written.append(path)
+    written: list[Path] = []
+    save = _saver(out, written)
 
     labels = [f"{r.env_name}, {r.label}" for r in replayed]
     save(
