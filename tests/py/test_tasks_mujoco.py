@@ -298,3 +298,21 @@ def test_the_weight_schedule_is_the_episodes():
         expected = np.tanh(previous + config.tau * (s[t] @ weights[t]))
         np.testing.assert_allclose(m[t], expected, rtol=0, atol=1e-14)
         previous = m[t]
+
+
+@pytest.mark.parametrize("command", ["experiment", "study"])
+def test_without_gymnasium_the_commands_refuse_a_mujoco_task_in_one_line_and_write_nothing(tmp_path, command):
+    argv = {
+        "experiment": ["--task", "cheetah-dir", "--treatment", "dc", "--out", "run"],
+        "study": ["run", "--task", "cheetah-dir", "--preset", "tiny", "--out", "study"],
+    }[command]
+    module = {"experiment": "devcomp.experiment", "study": "devcomp.study.cli"}[command]
+    script = f"import sys; sys.modules['gymnasium'] = None; from {module} import main; sys.exit(main({argv!r}))"
+    done = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, capture_output=True, text=True)
+    assert done.returncode == 2, done.stderr
+    assert (
+        done.stderr.strip()
+        .splitlines()[-1]
+        .endswith("task cheetah-dir needs Gymnasium with MuJoCo (gymnasium is missing): pip install 'devcomp[tasks]'")
+    )
+    assert list(tmp_path.iterdir()) == []
