@@ -40,10 +40,14 @@ PROMISES = {
     r"schedules": lambda p, _: len(scheduled(p)) > 1 and {"dc", "control"} <= set(p.treatments),
     r"selection": lambda p, _: len(p.selections) > 1 and selection.DEFAULT in p.selections,
     # a task's name: the study is of that task (a preset without one is of the published quadruped)
-    "|".join(map(re.escape, tasks.names())): lambda p, name: p.task in name.split("-e")[0],
+    "|".join(map(re.escape, sorted(tasks.names(), key=len, reverse=True))): lambda p, name: (
+        p.task == re.sub(r"-e\d+$", "", name)
+    ),
 }
 #: words of several parts, matched whole
-COMPOUND = "|".join(["base-mutation", *(re.escape(n) for n in tasks.names() if "-" in n)])
+COMPOUND = "|".join(
+    ["base-mutation", *(re.escape(n) for n in sorted(tasks.names(), key=len, reverse=True) if "-" in n)]
+)
 
 
 def promises(name):

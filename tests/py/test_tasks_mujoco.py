@@ -15,7 +15,7 @@ import pytest
 
 from devcomp import tasks
 from devcomp.sim import SimConfig
-from devcomp.tasks.mujoco import ANT_DIR, CHEETAH_DIR, MujocoTask
+from devcomp.tasks.mujoco import ANT_DIR, ANT_DIR_FULL, CHEETAH_DIR, MujocoTask
 
 gym = pytest.importorskip("gymnasium", reason="the MuJoCo tasks need the tasks extra: pip install 'devcomp[tasks]'")
 mujoco = pytest.importorskip("mujoco", reason="the MuJoCo tasks need the tasks extra: pip install 'devcomp[tasks]'")
@@ -42,7 +42,7 @@ def gymnasium_rewards(task, envs, env, actions):
     rewards, observations = [], []
     for action in actions:
         observation, reward, terminated, _, info = g.step(action)
-        if task is ANT_DIR:
+        if task in (ANT_DIR, ANT_DIR_FULL):
             # Gymnasium's own reward goes +x; another direction from its info, in its order of operations
             velocity = direction.sign * (info["x_velocity"] if direction.axis == 0 else info["y_velocity"])
             reward = (velocity + info["reward_survive"]) - ((-info["reward_ctrl"]) + (-info["reward_contact"]))
@@ -63,6 +63,7 @@ def gymnasium_rewards(task, envs, env, actions):
         (ANT_DIR, 4, 0, 1.0),
         (ANT_DIR, 4, 2, 0.3),
         (ANT_DIR, 4, 3, 0.3),
+        (ANT_DIR_FULL, 4, 1, 1.0),
     ],
     ids=lambda p: getattr(p, "name", str(p)),
 )
@@ -87,6 +88,17 @@ def test_ant_episodes_end_when_unhealthy():
     assert replay.fault is None and replay.steps < 300
     z = replay.arrays["qpos"][:, 2]
     assert (0.2 <= z).all() and (z <= 1.0).all()  # healthy at every sensing time, so the last step fell
+
+
+def test_ant_dir_full_episodes_go_on_after_a_fall_with_no_healthy_reward():
+    base, target = sheets(ANT_DIR, 2, seed=3)
+    falls = ANT_DIR.replay(2, base[0], target[0], 0, SimConfig(steps=300))
+    full = ANT_DIR_FULL.replay(2, base[0], target[0], 0, SimConfig(steps=300))
+    assert falls.steps < full.steps == 300
+    # the same episode up to the fall, then the steps after it go on being scored
+    np.testing.assert_array_equal(full.arrays["rewards"][: falls.steps], falls.arrays["rewards"])
+    z = full.arrays["qpos"][:, 2]
+    assert ((z < 0.2) | (z > 1.0)).any()
 
 
 def test_cheetah_episodes_never_end_early():
@@ -275,10 +287,11 @@ def test_no_mujoco_log_file_is_written(tmp_path):
 
 
 def test_the_tasks_are_registered_with_what_they_take():
-    assert {"cheetah-dir", "ant-dir"} <= set(tasks.names())
+    assert {"cheetah-dir", "ant-dir", "ant-dir-full"} <= set(tasks.names())
+    assert ANT_DIR_FULL.env_names == ANT_DIR.env_names and ANT_DIR_FULL.shape(4) == ANT_DIR.shape(4)
     assert CHEETAH_DIR.env_names == ("forward", "backward")
     assert ANT_DIR.env_names == ("+x", "-x", "+y", "-y")
-    for task in (CHEETAH_DIR, ANT_DIR):
+    for task in (CHEETAH_DIR, ANT_DIR, ANT_DIR_FULL):
         assert task.accepts == {"steps", "tau", "schedule", "onset", "steepness", "exponent"}
         task.check_config(SimConfig(steps=50, tau=0.2, schedule="power", exponent=3.0))
 

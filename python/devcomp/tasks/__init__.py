@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from ..registry import Registry
 from .base import Replay, Task, TaskUnavailable
-from .mujoco import ANT_DIR, CHEETAH_DIR
+from .mujoco import ANT_DIR, ANT_DIR_FULL, CHEETAH_DIR
 from .quadruped import QUADRUPED
 
 DEFAULT = "quadruped"
@@ -43,5 +43,6 @@ def names() -> tuple[str, ...]:
 register(QUADRUPED)
 register(CHEETAH_DIR)
 register(ANT_DIR)
+register(ANT_DIR_FULL)
 
 __all__ = ["DEFAULT", "Replay", "Task", "TaskUnavailable", "get", "names", "register", "unregister"]

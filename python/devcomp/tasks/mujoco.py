@@ -20,7 +20,7 @@ import ctypes
 import glob
 import os
 import threading
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -382,4 +382,19 @@ ANT_DIR = MujocoTask(
         terminate_when_unhealthy=True,
     ),
     (Direction("+x", X, 1.0), Direction("-x", X, -1.0), Direction("+y", Y, 1.0), Direction("-y", Y, -1.0)),
+)
+
+# ant-dir with every episode its full length: a fall costs the healthy reward of the steps after it
+# instead of ending the episode. Under ant-dir's termination, with the paper's network, the control
+# cost of near-saturated motors exceeds the healthy reward, so falling at once beats staying up
+# (docs/results/tasks.md); without termination every genome is scored over 1000 steps.
+ANT_DIR_FULL = MujocoTask(
+    "ant-dir-full",
+    "Ant-v5 along +x, -x, +y or -y, episodes never cut short by a fall (MuJoCo)",
+    replace(
+        ANT_DIR.body,
+        make_kwargs=ANT_DIR.body.make_kwargs + (("terminate_when_unhealthy", False),),
+        terminate_when_unhealthy=False,
+    ),
+    ANT_DIR.directions,
 )
