@@ -261,50 +261,57 @@ def _as_float64(name: str, value, shape: str) -> np.ndarray:
     return converted
 
 
-def _matrix(name: str, value) -> np.ndarray:
-    array = _as_float64(name, value, str(WEIGHT_SHAPE))
-    if array.shape != WEIGHT_SHAPE:
-        raise ValueError(f"{name} must have shape {WEIGHT_SHAPE}, got {array.shape}")
-    return array
-
-
-def _stack(name: str, value, n: int | None = None) -> np.ndarray:
-    """A stack of weight matrices, (N, 5, 8); `n` fixes N when given."""
-    expected = f"({'N' if n is None else n}, {WEIGHT_SHAPE[0]}, {WEIGHT_SHAPE[1]})"
+def _shaped(name: str, value, shape: tuple[int, ...]) -> np.ndarray:
+    """`value` as C-contiguous float64 of `shape`, where -1 is a length of any size (N)."""
+    expected = "(" + ", ".join("N" if s < 0 else str(s) for s in shape) + ")"
     array = _as_float64(name, value, expected)
-    if array.ndim != 3 or array.shape[1:] != WEIGHT_SHAPE or (n is not None and array.shape[0] != n):
+    if array.ndim != len(shape) or any(s >= 0 and a != s for a, s in zip(array.shape, shape)):
         raise ValueError(f"{name} must have shape {expected}, got {array.shape}")
     return array
 
 
-def _not_an_environment(what: str, value) -> ValueError:
+def _matrix(name: str, value) -> np.ndarray:
+    return _shaped(name, value, WEIGHT_SHAPE)
+
+
+def _stack(name: str, value, n: int | None = None) -> np.ndarray:
+    """A stack of weight matrices, (N, 5, 8); `n` fixes N when given."""
+    return _shaped(name, value, (-1 if n is None else n,) + WEIGHT_SHAPE)
+
+
+_ENVIRONMENT_NAMES = tuple(e.name for e in ENVIRONMENTS)
+
+
+def _not_an_environment(what: str, value, names: tuple[str, ...], of: str) -> ValueError:
     # The core's wording (check_environment), for values it could not even receive.
-    names = ", ".join(f"{e.index} {e.name}" for e in ENVIRONMENTS)
-    return ValueError(f"{what} = {value} is not an environment ({names})")
+    allowed = ", ".join(f"{i} {name}" for i, name in enumerate(names))
+    return ValueError(f"{what} = {value} is not an environment{of} ({allowed})")
 
 
-def _env_index(value, what: str = "env") -> int:
+def _env_index(value, what: str = "env", names: tuple[str, ...] = _ENVIRONMENT_NAMES, of: str = "") -> int:
+    """An environment index among `names` (the quadruped's four unless given); `of` names whose
+    environments they are in the error (" of ant-dir at E = 2")."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
-        raise ValueError(f"{what} must be an integer environment index 0..{len(ENVIRONMENTS) - 1}, got {value!r}")
-    if not 0 <= value < len(ENVIRONMENTS):
-        raise _not_an_environment(what, value)
+        raise ValueError(f"{what} must be an integer environment index 0..{len(names) - 1}, got {value!r}")
+    if not 0 <= value < len(names):
+        raise _not_an_environment(what, value, names, of)
     return int(value)
 
 
-def _env_indices(envs, n: int) -> np.ndarray:
+def _env_indices(envs, n: int, names: tuple[str, ...] = _ENVIRONMENT_NAMES, of: str = "") -> np.ndarray:
     """(n,) int32 environment indices from an int or n integers, each checked before narrowing."""
     if np.ndim(envs) == 0:
-        return np.full(n, _env_index(envs, "envs"), dtype=np.int32)
+        return np.full(n, _env_index(envs, "envs", names, of), dtype=np.int32)
     raw = np.asarray(envs)
     if raw.shape != (n,):
         raise ValueError(f"envs must be an int or have shape ({n},), got {raw.shape}")
     if raw.dtype == object:  # e.g. Python ints beyond int64: check each one
-        return np.array([_env_index(e, f"envs[{k}]") for k, e in enumerate(raw)], dtype=np.int32)
+        return np.array([_env_index(e, f"envs[{k}]", names, of) for k, e in enumerate(raw)], dtype=np.int32)
     if raw.size and not np.issubdtype(raw.dtype, np.integer):
         raise ValueError(f"envs must hold integer environment indices, got dtype {raw.dtype}")
-    bad = np.flatnonzero((raw < 0) | (raw >= len(ENVIRONMENTS)))
+    bad = np.flatnonzero((raw < 0) | (raw >= len(names)))
     if bad.size:
-        raise _not_an_environment(f"envs[{bad[0]}]", raw[bad[0]])
+        raise _not_an_environment(f"envs[{bad[0]}]", raw[bad[0]], names, of)
     return np.ascontiguousarray(raw, dtype=np.int32)
 
 

@@ -257,55 +257,24 @@ class MujocoTask(Task):
             raise ValueError(f"task {self.name} has E = 1 to {self.max_envs} environments, got {envs!r}")
         return int(envs)
 
-    def _env_index(self, value, envs: int, what: str = "env") -> int:
-        if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
-            raise ValueError(f"{what} must be an integer environment index 0..{envs - 1}, got {value!r}")
-        if not 0 <= value < envs:
-            raise self._not_an_environment(what, value, envs)
-        return int(value)
-
-    def _not_an_environment(self, what: str, value, envs: int) -> ValueError:
-        allowed = ", ".join(f"{i} {name}" for i, name in enumerate(self.env_names[:envs]))
-        return ValueError(f"{what} = {value} is not an environment of {self.name} at E = {envs} ({allowed})")
-
-    def _env_indices(self, env, n: int, envs: int) -> np.ndarray:
-        """(n,) int32 environment indices from an int or n integers."""
-        if np.ndim(env) == 0:
-            return np.full(n, self._env_index(env, envs, "envs"), dtype=np.int32)
-        raw = np.asarray(env)
-        if raw.shape != (n,):
-            raise ValueError(f"envs must be an int or have shape ({n},), got {raw.shape}")
-        if raw.size and not np.issubdtype(raw.dtype, np.integer):
-            raise ValueError(f"envs must hold integer environment indices, got dtype {raw.dtype}")
-        bad = np.flatnonzero((raw < 0) | (raw >= envs))
-        if bad.size:
-            raise self._not_an_environment(f"envs[{bad[0]}]", raw[bad[0]], envs)
-        return np.ascontiguousarray(raw, dtype=np.int32)
-
-    def _sheets(self, name: str, value, shape: tuple[int, ...]) -> np.ndarray:
-        expected = "(" + ", ".join("N" if s < 0 else str(s) for s in shape) + ")"
-        array = sim._as_float64(name, value, expected)
-        if array.ndim != len(shape) or any(s >= 0 and a != s for a, s in zip(array.shape, shape)):
-            raise ValueError(f"{name} must have shape {expected}, got {array.shape}")
-        return array
+    def _of(self, envs: int) -> tuple[tuple[str, ...], str]:
+        """The environments at E = `envs`, and how an error names whose they are."""
+        return self.env_names[:envs], f" of {self.name} at E = {envs}"
 
     def _native_config(self, config: SimConfig | None) -> _core.SimConfig:
-        if config is None:
-            config = SimConfig()
-        if not isinstance(config, SimConfig):
-            raise ValueError(f"config must be a devcomp.SimConfig, got {type(config).__name__}")
-        self.check_config(config)
-        return config._native()
+        native = sim._native_config(config)  # names a config that is not a SimConfig
+        self.check_config(SimConfig() if config is None else config)
+        return native
 
     def evaluate_batch(self, envs, bases, targets, env, config, threads=None, timings=None) -> BatchResult:
         simulator = self._simulate()
         envs = self._check_envs(envs)
         inputs, outputs = self.shape(envs)
-        bases = self._sheets("bases", bases, (-1, inputs, outputs))
+        bases = sim._shaped("bases", bases, (-1, inputs, outputs))
         n = bases.shape[0]
-        targets = bases if targets is None else self._sheets("targets", targets, (n, inputs, outputs))
-        timings = None if timings is None else self._sheets("timings", timings, (n, inputs, outputs))
-        indices = self._env_indices(env, n, envs)
+        targets = bases if targets is None else sim._shaped("targets", targets, (n, inputs, outputs))
+        timings = None if timings is None else sim._shaped("timings", timings, (n, inputs, outputs))
+        indices = sim._env_indices(env, n, *self._of(envs))
         native = self._native_config(config)
         threads = sim._thread_count(threads)
         with self._lock:
@@ -320,10 +289,10 @@ class MujocoTask(Task):
         simulator = self._simulate()
         envs = self._check_envs(envs)
         inputs, outputs = self.shape(envs)
-        base = self._sheets("base", base, (inputs, outputs))
-        target = base if target is None else self._sheets("target", target, (inputs, outputs))
-        timing = None if timing is None else self._sheets("timing", timing, (inputs, outputs))
-        index = self._env_index(env, envs)
+        base = sim._shaped("base", base, (inputs, outputs))
+        target = base if target is None else sim._shaped("target", target, (inputs, outputs))
+        timing = None if timing is None else sim._shaped("timing", timing, (inputs, outputs))
+        index = sim._env_index(env, "env", *self._of(envs))
         native = self._native_config(config)
         with self._lock:
             body = simulator.native_body(self, envs)
@@ -338,9 +307,9 @@ class MujocoTask(Task):
         is `base`, row T-1 `target` (devcomp.sim.weight_schedule for this task's shape)."""
         envs = self._check_envs(envs)
         shape = self.shape(envs)
-        base = self._sheets("base", base, shape)
-        target = base if target is None else self._sheets("target", target, shape)
-        timing = None if timing is None else self._sheets("timing", timing, shape)
+        base = sim._shaped("base", base, shape)
+        target = base if target is None else sim._shaped("target", target, shape)
+        timing = None if timing is None else sim._shaped("timing", timing, shape)
         return _core.weight_schedule(base, target, self._native_config(config), timing, shape)
 
     def describe(self) -> dict[str, Any]:
