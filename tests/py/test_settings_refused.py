@@ -134,15 +134,17 @@ def test_a_study_json_without_checkpoint_every_accepts_one(tiny_study, tmp_path)
 
 
 def test_paper_table_grids_grow_and_a_shrink_is_refused_naming_the_cells(tmp_path, capsys, in_process):
-    """docs/results/studies/paper-table.sh's phases, at a tiny size: 3 treatments x 5 seeds, then the
-    preset's 10 seeds, then its whole grid (reverse DC added); the first phase again would drop cells."""
+    """docs/results/studies/paper-table.sh's phases, at a tiny size: 3 treatments x 5 seeds, then
+    the preset's 4 treatments (reverse DC added) at the same seeds, then its whole grid of 10 seeds;
+    the first phase again would drop cells."""
     out = tmp_path / "table"
     base = ["run", "--out", str(out), "--checkpoint-every", "2", "--preset", "table-e34", "--envs", "1"]
     base += ["--population", "4", "--generations", "2", "--steps", "10", "--workers", "1", "--quiet"]
     three = ["--treatments", "dc", "control", "random"]
-    phases = [three + ["--seeds", "2"], three + ["--seeds", "3"], ["--seeds", "3"]]
-    for phase in phases:
+    phases = [three + ["--seeds", "2"], ["--seeds", "2"], ["--seeds", "3"]]
+    for phase, cells in zip(phases, (3 * 2, 4 * 2, 4 * 3)):
         assert study.main(base + phase) == 0
+        assert len(load_study(out).cells()) == cells
     assert len(load_study(out).cells()) == 4 * 3
     before = (out / "study.json").read_bytes()
     line = one_error_line(capsys, study.main, base + phases[0])

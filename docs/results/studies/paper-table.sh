@@ -16,12 +16,12 @@ main() {  # a function, so bash has read all of it before it starts (the file ma
   enter_studies "$0"
   run base-mutation --preset base-mutation --adopt-from pop200-g150      # 1: W0-only mutation
   run table-e2 --preset table-e2 --adopt-from pop200-g150                # 2: reverse DC at E = 2
-  # 3: E = 3 and 4, seeds 0-4 of both before seeds 5-9 (run_order goes seed by seed), so that a
-  # cut leaves both rows with the same seeds; then 4: reverse DC at E = 3 and 4 (the preset's grid).
+  # 3: E = 3 and 4, DC, control and random, seeds 0-4 of both E; then 4: reverse DC at seeds 0-4,
+  # so that every cell of the table has the same 5 seeds before any has 10 (at ~42 ms a simulation
+  # the 25 hours reach no further); then seeds 5-9 of all four, seed by seed (run_order).
   # A phase whose grid the study has grown past is skipped: run again, it would drop cells.
-  local three=(--treatments dc control random)
-  grown table-e34 5 dc control random || run table-e34 --preset table-e34 "${three[@]}" --seeds 5
-  grown table-e34 10 dc control random || run table-e34 --preset table-e34 "${three[@]}"
+  grown table-e34 5 dc control random || run table-e34 --preset table-e34 --treatments dc control random --seeds 5
+  grown table-e34 5 dc control random reverse-dc || run table-e34 --preset table-e34 --seeds 5
   run table-e34 --preset table-e34
   # 5: the whole budget at E = 2, seeds 2, 3, ... of the sequential plan in paper-e2/plan.json
   # (docs/results/paper-table.md); only with what is left of the hours.
