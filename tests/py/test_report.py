@@ -200,3 +200,90 @@ def test_figure_limits_say_what_they_leave_out():
         assert low < 0.08 and high > 0.3
     finally:
         plt.close(fig)
+
+
+def test_an_empty_evaluations_axis_has_whole_numbers_not_milli(tmp_path):
+    """A panel with no finished runs keeps matplotlib's 0-1 axis: no "200m" (milli) ticks there."""
+    import matplotlib.pyplot as plt
+
+    from devcomp.report.figures import evaluations_axis
+
+    fig, (ax, bx) = plt.subplots(1, 2)
+    try:
+        evaluations_axis(ax)
+        bx.plot([0, 1500], [0.1, 0.2])
+        evaluations_axis(bx)
+        fig.canvas.draw()
+        empty = [t.get_text() for t in ax.get_xticklabels() if t.get_text()]
+        assert empty and all(s.isdigit() for s in empty), empty
+        assert "1.5k" in [t.get_text() for t in bx.get_xticklabels()]
+    finally:
+        plt.close(fig)
+
+
+def test_a_reference_line_is_kept_in_view_and_never_counted_as_clipped():
+    import matplotlib.pyplot as plt
+
+    from devcomp.report.figures import set_limits
+
+    fig, (ax, bx, cx) = plt.subplots(1, 3)
+    try:
+        walkers = np.linspace(0.23, 0.295, 40)  # far above standing still: robust limits fence it out
+        ax.set_yscale("log")
+        assert set_limits(ax, [walkers], log=True, keep=[0.1111]) is None
+        low, high = ax.get_ylim()
+        assert low < 0.1111 and high > 0.295
+        # nothing drawn but the line: a readable axis around it, every tick label its own
+        bx.set_yscale("log")
+        assert set_limits(bx, [], log=True, keep=[0.1111]) is None
+        low, high = bx.get_ylim()
+        assert low < 0.07 and high > 0.2
+        fig.canvas.draw()
+        labels = [t.get_text() for t in bx.get_yticklabels() if t.get_text()]
+        assert len(labels) >= 3 and len(set(labels)) == len(labels), labels
+        # a faulted run's 0 cannot be shown on a log axis: said, and counted apart from the low values
+        cx.set_yscale("log")
+        said = set_limits(cx, [np.r_[np.linspace(0.1, 0.12, 30), 0.0, 0.0]], log=True, keep=[0.1111])
+        assert said == "clipped: 2 value(s) below it (2 of them 0 or less: faulted)", said
+    finally:
+        plt.close(fig)
+
+
+def test_a_narrow_log_axis_gives_each_tick_its_own_label():
+    import matplotlib.pyplot as plt
+
+    from devcomp.report.figures import set_limits
+
+    fig, ax = plt.subplots()
+    try:
+        ax.set_yscale("log")
+        set_limits(ax, [np.full(20, 0.1111)], log=True)  # every run the same: a very narrow axis
+        fig.canvas.draw()
+        labels = [t.get_text() for t in ax.get_yticklabels() if t.get_text()]
+        assert len(labels) >= 2 and len(set(labels)) == len(labels), labels
+    finally:
+        plt.close(fig)
+
+
+def test_dc_against_reverse_dc_has_a_panel_for_each_E(tmp_path):
+    """The paper compares its two developmental treatments at E = 2, 3 and 4: a study at E = 3 and 4
+    gets the figure with one panel each."""
+    import copy
+
+    from devcomp.analysis import Results
+    from devcomp.study import Study
+
+    base = synthetic(tmp_path)
+    groups = {}
+    for e in (3, 4):
+        for old, new in (("dc", "dc"), ("random", "reverse-dc")):
+            g = copy.deepcopy(base.groups[(study.Variant(old), 2)])
+            g.treatment, g.envs = study.Variant(new), e
+            groups[(study.Variant(new), e)] = g
+    s = Study(("dc", "reverse-dc"), (3, 4), base.study.seeds, population=4, generations=20, sim=base.study.sim)
+    r = Results(s, tmp_path / "e34", groups, base.states, base.log)
+    out = report.write_report(r, tmp_path / "report", resamples=200)
+    svg = svg_text(out / "dc-vs-reverse-dc.svg")
+    for e in (3, 4):
+        assert f"DC against reverse DC, E = {e}: worst environment" in svg
+    assert "![dc-vs-reverse-dc](dc-vs-reverse-dc.png)" in (out / "report.md").read_text()

@@ -136,8 +136,7 @@ def _compare_figure(studies: Sequence[Results], out: Path) -> tuple[str, str | N
     axes[0, 0].set_ylabel("run champion's static fitness" + (" (log scale)" if log else ""))
     if log:
         axes[0, 0].set_yscale("log")
-    keep = [] if studies[0].task.published else [stand_still]  # the zero controller's line in view
-    clipped = set_limits(axes[0, 0], [*everything, [stand_still]], log, keep)
+    clipped = set_limits(axes[0, 0], everything, log, keep=[stand_still])  # its line in view, never "clipped"
     fig.tight_layout()
     save_figure(fig, out, "champions-by-study")
     return "champions-by-study", clipped, log

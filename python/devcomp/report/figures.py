@@ -51,10 +51,12 @@ def save_figure(fig, out: Path, name: str) -> list[str]:
 
 def evaluations_axis(ax) -> None:
     """Label an x axis of evaluations in thousands past 1000 ("600k"): a paper-sized budget's plain
-    numbers ("600000") are so wide that neighbouring tick labels run together."""
-    from matplotlib.ticker import EngFormatter
+    numbers ("600000") are so wide that neighbouring tick labels run together. Whole numbers only
+    (an empty panel's axis runs 0 to 1, and evaluations have no fractions)."""
+    from matplotlib.ticker import FuncFormatter, MaxNLocator
 
-    ax.xaxis.set_major_formatter(EngFormatter(sep=""))
+    ax.xaxis.set_major_locator(MaxNLocator("auto", steps=[1, 2, 2.5, 5, 10], integer=True))  # AutoLocator, whole
+    ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v / 1000:g}k" if abs(v) >= 1000 else f"{v:g}"))
 
 
 def _thin(n: int) -> np.ndarray:
@@ -80,9 +82,9 @@ class Figures:
         self.files += save_figure(fig, self.out, name)
 
     def _limits(self, ax, values, where: str, log: bool = True, fitness: bool = True) -> None:
-        # on another task than the quadruped the zero controller's line is always in view (on the
-        # quadruped the axes are as they always were)
-        keep = [self.stand_still] if fitness and not self.results.task.published else []
+        # `values` are what is drawn from the runs; a fitness axis also keeps its standing-still
+        # line in view, a reference that is never counted as clipped
+        keep = [self.stand_still] if fitness else []
         clipped = set_limits(ax, values, log, keep)
         if clipped:
             self.notes.append(f"{where}: {clipped}")
@@ -116,7 +118,7 @@ class Figures:
             ax.fill_between(x[keep], b.low, b.high, color=colour, alpha=0.2, lw=0)
             drawn += [b.centre, b.low, b.high]
         if not drawn:
-            ax.text(0.5, 0.5, "no finished runs yet", transform=ax.transAxes, ha="center", color="0.4")
+            ax.text(0.5, 0.62, "no finished runs yet", transform=ax.transAxes, ha="center", color="0.4")
         return [np.concatenate(drawn)] if drawn else []
 
     def fitness(self) -> str:
@@ -127,8 +129,8 @@ class Figures:
             groups = [r.groups[(v, e)] for v in r.variants]
             for i, (column, what) in enumerate((("fitness_max", "best"), ("fitness_min", "worst"))):
                 ax = axes[i, j]
-                drawn = self._curves(ax, groups, column) + [[self.stand_still]]
-                log = self._log(ax, drawn, "fitness")
+                drawn = self._curves(ax, groups, column)
+                log = self._log(ax, drawn + [[self.stand_still]], "fitness")
                 ax.axhline(self.stand_still, color="0.4", ls=":", lw=1, label="standing still")
                 self._limits(ax, drawn, f"fitness figure, E={e}, {what} environment", log)
                 ax.set_title(f"E = {e}: {what} environment")
@@ -184,18 +186,20 @@ class Figures:
         r = self.results
         # the paper's own comparison of its two developmental treatments
         dc, reverse = Variant("dc"), Variant("reverse-dc")
-        if not {dc, reverse} <= set(r.variants) or 2 not in r.study.envs:
+        if not {dc, reverse} <= set(r.variants):
             return None
-        fig, ax = self.plt.subplots(figsize=(6, 4.2))
-        drawn = self._curves(ax, [r.groups[(dc, 2)], r.groups[(reverse, 2)]], "fitness_min") + [[self.stand_still]]
-        log = self._log(ax, drawn, "dc-vs-reverse-dc")
-        ax.axhline(self.stand_still, color="0.4", ls=":", lw=1, label="standing still")
-        self._limits(ax, drawn, "DC vs reverse DC figure", log)
-        ax.set_title(f"DC against reverse DC{self.on_task}, E = 2: worst environment")
-        ax.set_xlabel("evaluations (nominal simulations)")
-        ax.set_ylabel("min fitness (static), median, 95% CI")
-        ax.grid(alpha=0.3, which="both")
-        ax.legend(fontsize=8)
+        envs = r.study.envs  # one panel per E: the paper makes this comparison at E = 2, 3 and 4
+        fig, axes = self.plt.subplots(1, len(envs), figsize=(1.4 + 4.6 * len(envs), 4.2), squeeze=False)
+        for ax, e in zip(axes[0], envs):
+            drawn = self._curves(ax, [r.groups[(dc, e)], r.groups[(reverse, e)]], "fitness_min")
+            log = self._log(ax, drawn + [[self.stand_still]], "dc-vs-reverse-dc")
+            ax.axhline(self.stand_still, color="0.4", ls=":", lw=1, label="standing still")
+            self._limits(ax, drawn, f"DC vs reverse DC figure, E={e}", log)
+            ax.set_title(f"DC against reverse DC{self.on_task}, E = {e}: worst environment")
+            ax.set_xlabel("evaluations (nominal simulations)")
+            ax.set_ylabel("min fitness (static), median, 95% CI")
+            ax.grid(alpha=0.3, which="both")
+            ax.legend(fontsize=8)
         fig.tight_layout()
         self.save(fig, "dc-vs-reverse-dc")
         return "dc-vs-reverse-dc"
@@ -296,9 +300,8 @@ class Figures:
             squeeze=False,
             sharey=True,
         )
-        everything: list = [[self.stand_still]]
-        everything += [tab[c] for g in r.groups.values() for tab in g.tables for c in ("fitness_min", "fitness_max")]
-        log = self._scale("specialisation", everything)  # one scale: the y axis is shared
+        everything = [tab[c] for g in r.groups.values() for tab in g.tables for c in ("fitness_min", "fitness_max")]
+        log = self._scale("specialisation", everything + [[self.stand_still]])  # one scale: the y axis is shared
         for i, e in enumerate(envs):
             for j, v in enumerate(variants):
                 ax, g = axes[i, j], r.groups[(v, e)]
@@ -310,7 +313,7 @@ class Figures:
                     specialist = tab["fitness_min"][-1] < self.stand_still
                     ax.plot(x, tab["fitness_min"], color=colour, lw=1.4 if specialist else 0.8, alpha=0.9)
                 if not g.runs:
-                    ax.text(0.5, 0.5, "no finished runs yet", transform=ax.transAxes, ha="center", color="0.4")
+                    ax.text(0.5, 0.62, "no finished runs yet", transform=ax.transAxes, ha="center", color="0.4")
                 ax.axhline(self.stand_still, color="0.4", ls=":", lw=1)
                 if log:
                     ax.set_yscale("log")
@@ -361,14 +364,31 @@ def _keep_in_view(lim: stats.Limits, values: np.ndarray, keep, log: bool) -> sta
     return stats.Limits(low, high, below, int(np.sum(v > high)), lim.largest)
 
 
+def _around(keep, log: bool) -> stats.Limits | None:
+    """Limits for a panel with nothing drawn but its reference lines: a factor 2 either side on a
+    log axis, half the largest magnitude (at least 1) on a linear one."""
+    k = np.asarray(keep, float).ravel()
+    k = k[np.isfinite(k) & ((k > 0) if log else True)]
+    if not len(k):
+        return None
+    if log:
+        return stats.Limits(float(k.min() / 2), float(k.max() * 2), 0, 0, np.nan)
+    half = max(1.0, 0.5 * float(np.abs(k).max()))
+    return stats.Limits(float(k.min() - half), float(k.max() + half), 0, 0, np.nan)
+
+
 def set_limits(ax, values, log: bool = True, keep=()) -> str | None:
     """Robust y limits for `ax`, widened to hold the values `keep` (a reference line that must be
-    seen); what they leave out is written on the axis and returned."""
+    seen, never counted as clipped); what they leave out of `values` is written on the axis and
+    returned."""
     values = np.concatenate([np.ravel(np.asarray(v, float)) for v in values]) if len(values) else np.array([])
     lim = stats.robust_limits(values, log=log)
     if math.isnan(lim.low):
-        return None
-    if len(keep):
+        empty = _around(keep, log)
+        if empty is None:
+            return None
+        lim = empty
+    elif len(keep):
         lim = _keep_in_view(lim, values, keep, log)
     ax.set_ylim(lim.low, lim.high)
     if log:
@@ -377,7 +397,8 @@ def set_limits(ax, values, log: bool = True, keep=()) -> str | None:
     if lim.above:
         said.append(f"{lim.above} value(s) above the axis (largest {lim.largest:.3g})")
     if lim.below:
-        said.append(f"{lim.below} value(s) below it" + (" (incl. faulted, scored 0)" if log else ""))
+        faulted = int(np.sum(values <= 0)) if log else 0  # a log axis cannot show a faulted run's 0
+        said.append(f"{lim.below} value(s) below it" + (f" ({faulted} of them 0 or less: faulted)" if faulted else ""))
     if not said:
         return None
     text = "clipped: " + "; ".join(said)
@@ -390,14 +411,17 @@ def _plain_log_ticks(ax) -> None:
     put evenly spaced plain ticks (0.105, not 1.05 x 10^-1) on such a narrow log axis."""
     from matplotlib.ticker import FixedLocator, FuncFormatter, MaxNLocator, NullLocator
 
-    plain = FuncFormatter(lambda v, _: f"{v:.3g}")
     low, high = ax.get_ylim()
+    digits = 3
     if high / low < 20:
         ticks = _log_ticks(low, high)
-        # a very narrow axis is nearly linear: plain evenly spaced ticks suit it
-        ax.yaxis.set_major_locator(FixedLocator(ticks) if len(ticks) >= 3 else MaxNLocator(7))
+        if len(ticks) < 3:  # a very narrow axis is nearly linear: plain evenly spaced ticks suit it
+            ticks = [t for t in MaxNLocator(7).tick_values(low, high) if low <= t <= high]
+        ax.yaxis.set_major_locator(FixedLocator(ticks))
         ax.yaxis.set_minor_locator(NullLocator())
-    ax.yaxis.set_major_formatter(plain)
+        # as many digits as it takes for neighbouring ticks to read differently
+        digits = next((d for d in range(3, 10) if len({f"{t:.{d}g}" for t in ticks}) == len(ticks)), 10)
+    ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:.{digits}g}"))
 
 
 def _log_ticks(low: float, high: float, most: int = 8) -> list[float]:

@@ -115,7 +115,7 @@ CAPTIONS = {
     "95% bootstrap bands, over the nominal-simulation budget; dotted: standing still.",
     "compression": "Compression: the champion's mean distance between base and targets (DC: W0 "
     "to each We; reverse DC: each Be to T), mean over runs with a 95% band.",
-    "dc-vs-reverse-dc": "DC against reverse DC at E = 2: median min fitness with 95% bands.",
+    "dc-vs-reverse-dc": "DC against reverse DC at each E: median min fitness with 95% bands.",
     "champions": "Run champions' static fitness in each environment, log scale; points are runs.",
     "specialisation": "Every run's generational champion over the budget: worst environment solid (thick "
     "for a run that ends as a specialist), best environment dashed; dotted: standing still.",
@@ -222,7 +222,7 @@ def _figures_text(figures: Sequence[str], notes: Sequence[str], linear: Collecti
     """Each figure with its caption, then what the axes clipped (or that nothing was)."""
     text = "".join(f"![{name}]({name}.png)\n\n{_caption(name, linear)} ([SVG]({name}.svg))\n\n" for name in figures)
     if "dc-vs-reverse-dc" not in figures:
-        text += "(No DC against reverse DC figure: the study lacks reverse DC or E = 2.)\n\n"
+        text += "(No DC against reverse DC figure: the study lacks DC or reverse DC.)\n\n"
     if notes:
         text += (
             "Axes are set from the data robustly, so that one blown-up run cannot flatten a panel; "
