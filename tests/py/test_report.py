@@ -265,7 +265,7 @@ def test_a_narrow_log_axis_gives_each_tick_its_own_label():
         plt.close(fig)
 
 
-def test_dc_against_reverse_dc_has_a_panel_for_each_E(tmp_path):
+def test_a_study_at_e3_and_e4_has_its_dc_reverse_panels_and_its_paper_effects(tmp_path):
     """The paper compares its two developmental treatments at E = 2, 3 and 4: a study at E = 3 and 4
     gets the figure with one panel each."""
     import copy
@@ -286,4 +286,12 @@ def test_dc_against_reverse_dc_has_a_panel_for_each_E(tmp_path):
     svg = svg_text(out / "dc-vs-reverse-dc.svg")
     for e in (3, 4):
         assert f"DC against reverse DC, E = {e}: worst environment" in svg
-    assert "![dc-vs-reverse-dc](dc-vs-reverse-dc.png)" in (out / "report.md").read_text()
+    text = (out / "report.md").read_text()
+    assert "![dc-vs-reverse-dc](dc-vs-reverse-dc.png)" in text
+    # the power paragraph gives the paper's effects at this study's E, not at E = 2
+    from devcomp.analysis import paper_shift
+
+    for e in (3, 4):
+        assert f"at E = {e}: DC over control {paper_shift(e, 'dc', 'control'):.2f}, " in text
+        assert f"control over random {paper_shift(e, 'control', 'random'):.2f}" in text
+    assert "at E = 2" not in text and paper_shift(4, "dc", "control") > 1.5  # the paper's largest gap

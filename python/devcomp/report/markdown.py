@@ -5,15 +5,17 @@ paper's table, the tests, the figures, the best runs). Its Markdown tables serve
 
 from __future__ import annotations
 
+import math
 from collections.abc import Collection, Sequence
 from string import Template
 
 from .. import tasks
-from ..analysis import PAPER_CLAIM, POWER_TRIALS, Results, Table
+from ..analysis import PAPER_CLAIM, PAPER_PAIRS, POWER_TRIALS, Results, Table, paper_shift
 from ..analysis.cost import paper_envs
 from ..analysis.format import missing, number, p_value
 from ..sim import SimConfig
 from ..study import model
+from ..study.model import Variant
 from ..treatments import make_treatment
 
 # A backslash at a line's end joins it to the next: each paragraph is one line of Markdown.
@@ -91,21 +93,20 @@ about **${paper_core_hours} core-hours**. Shares for an E this study did not run
 PUBLISHED = {
     "table_heading": "The paper's table: run champions' minimum (and maximum) fitness",
     "table_paper": ", what the paper's +/- appears to be. The paper's value is beside ours. A robot that stands still",
-    "power_text": Template(
-        "The paper: ${paper_claim}. `power`: the chance that the test, at its sample sizes and its family's "
-        "Bonferroni level, finds the paper's own effect for that pair (normal samples shifted by the paper's "
-        "difference over its pooled spread: DC over control 1.03 at E = 2, DC over random 1.29; ${power_trials} "
-        "Monte-Carlo trials of the exact test); none where the paper gives no numbers for the pair. Below 0.8, a "
-        "non-significant result says little."
-    ).substitute(paper_claim=PAPER_CLAIM, power_trials=POWER_TRIALS),
     "faults_text": "Simulations the core stopped because a body left the arena or went non-finite; each scores 0 "
     "(docs/simulation.md).",
 }
+POWER_TEXT = Template(
+    "The paper: ${paper_claim}. `power`: the chance that the test, at its sample sizes and its family's "
+    "Bonferroni level, finds the paper's own effect for that pair (normal samples shifted by the paper's "
+    "difference over its pooled spread, ${effects}; ${power_trials} Monte-Carlo trials of the exact test); none "
+    "where the paper gives no numbers for the pair. Below 0.8, a non-significant result says little."
+)
+POWER_OTHER_TASK = "No `power`: the paper's effect sizes are its quadruped's, so they are not a yardstick here."
 OTHER_TASK = {
     "table_heading": "Run champions' minimum (and maximum) fitness",
     "table_paper": ". The paper's numbers are its quadruped's and are not set beside another task. A zero "
     "controller (every weight 0: the body makes no move)",
-    "power_text": "No `power`: the paper's effect sizes are its quadruped's, so they are not a yardstick here.",
     "faults_text": "Simulations the task counted as faults (for a MuJoCo body: an increase of MuJoCo's bad "
     "position, velocity or acceleration warnings; docs/tasks.md).",
 }
@@ -149,6 +150,7 @@ def report_markdown(
         simulator = f"; the settings the task takes: {taken}."
     return REPORT.substitute(
         **(PUBLISHED if task.published else OTHER_TASK),
+        power_text=_power_text(s.envs) if task.published else POWER_OTHER_TASK,
         on_task="" if quadruped else f" on task `{task.name}`",
         task_line=""
         if quadruped
@@ -191,6 +193,20 @@ def report_markdown(
         paper_treatments=", ".join(paper.treatments),
         paper_envs=", ".join(map(str, paper_envs(results))),
         paper_core_hours=f"{cost['paper_core_hours']:,.0f}",
+    )
+
+
+def _power_text(envs: Sequence[int]) -> str:
+    """The power paragraph, with the paper's effect for each of its pairs at each E of the study
+    (the paper's table has E = 2, 3 and 4; at another E it gives none)."""
+
+    def pair(e: int, a: str, b: str) -> str:
+        return f"{Variant(a).label} over {Variant(b).label} {paper_shift(e, a, b):.2f}"
+
+    at = [e for e in envs if not math.isnan(paper_shift(e))]
+    effects = "; ".join(f"at E = {e}: " + ", ".join(pair(e, a, b) for a, b in PAPER_PAIRS) for e in at)
+    return POWER_TEXT.substitute(
+        paper_claim=PAPER_CLAIM, power_trials=POWER_TRIALS, effects=effects or "the paper gives none at this E"
     )
 
 
