@@ -21,7 +21,8 @@ tests/py/test_layers.py, which holds this list as its table):
 4. studies and analysis: `study.model`, `study.status`, `study.run`, `study.worker`,
    `study.runners`, `study.lock`, `study.monitor` (many runs, on a pool or Dask), `cluster`
    (where Dask puts them), `analysis` (a study's runs read into tables and tests),
-   `study.plan` (a whole-budget study's sequential plan), `drift` (mutation alone, the null model).
+   `study.plan` (a whole-budget study's sequential plan), `study.simcache` (simulations a study's
+   runs share), `drift` (mutation alone, the null model).
 5. what is drawn and written for people: `viz` (figures), `web` (the 3-D page), `report`
    (report.md, compare), `replay.champion` (a champion re-simulated and checked),
    `replay.render` (a MuJoCo body's replay drawn headless).

@@ -68,6 +68,7 @@ LAYERS = {
     "devcomp.study.lock": 4,
     "devcomp.study.monitor": 4,
     "devcomp.study.plan": 4,
+    "devcomp.study.simcache": 4,
     "devcomp.cluster": 4,
     "devcomp.analysis": 4,
     "devcomp.analysis.*": 4,

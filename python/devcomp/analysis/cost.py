@@ -21,7 +21,7 @@ def cost_table(results: Results) -> tuple[Table, dict]:
     """
     attempts: dict[str, list[dict]] = {}
     for r in results.log:
-        if r.get("simulations", 0) > 0 and r.get("seconds", 0) > 0:
+        if r.get("simulations", 0) - r.get("cached", 0) > 0 and r.get("seconds", 0) > 0:
             attempts.setdefault(r["run"], []).append(r)
     columns = ["grid", "E", "treatment", "runs", "simulated_share", "core_ms_per_simulation", "core_hours"]
     rows, measured = [], {}
@@ -38,7 +38,7 @@ def cost_table(results: Results) -> tuple[Table, dict]:
             for seed in g.seeds:
                 for r in attempts.get(Cell(v.treatment, e, seed, v.selection, v.mutation).name, []):
                     seconds += r["seconds"] * r.get("threads", 1)
-                    sims += r["simulations"]
+                    sims += r["simulations"] - r.get("cached", 0)  # run, not answered by the cache
             total_seconds, total_sims = total_seconds + seconds, total_sims + sims
             ms = model.ms_per_simulation(seconds, sims)
             measured[(v, e)] = (share, ms)

@@ -42,7 +42,8 @@ def _core_seconds(attempt: dict) -> float:
 
 
 def _simulations(attempt: dict) -> int:
-    return attempt.get("simulations", 0)
+    """The simulations an attempt ran: those its run asked for, less those the cache answered."""
+    return attempt.get("simulations", 0) - attempt.get("cached", 0)
 
 
 def read_progress(study_dir) -> Progress:

@@ -17,10 +17,12 @@ import time
 from pathlib import Path
 from typing import Any
 
-from .. import evolution, runio
+from .. import evolution, runio, tasks
 from ..interrupt import interrupt_on_signals, stopping
 from ..runio import RunDirError
+from . import simcache
 from .model import Cell, RunStatus, Study, append_log, run_dir, run_status
+from .simcache import SimCache
 
 _pool_cores: tuple[int, Any] | None = None  # in a pool worker: (the pool's cores, a shared count of its runs going)
 
@@ -121,11 +123,22 @@ def run_one(study_dict: dict, study_dir: str, cell: tuple, threads: int | None, 
     def saved(generation: int, genomes) -> None:
         checkpoints.append([generation, evolution.distinct_genomes(genomes)])
 
+    cache = _cache(study, study_dir, cell)
+    if cache is not None:
+        record["cached"] = 0  # simulations answered from the cache, not run
+
+    def evaluator():
+        if cache is None:
+            return None
+        return cache.evaluator(study.treatment(cell.treatment, cell.envs).evaluate_batch)
+
     try:
         with cores:
-            result = _run_or_resume(study, d, cell, status, cores, checkpoint_every, saved)
+            result = _run_or_resume(study, d, cell, status, cores, checkpoint_every, saved, evaluator())
     except KeyboardInterrupt:
         record["threads"] = cores.mean
+        if cache is not None:
+            record["cached"] = cache.hits
         # the engine saved its last generation: log what this attempt cost, so a study's measured
         # core-hours count work done across interruptions too (the study process may be gone)
         try:
@@ -150,6 +163,8 @@ def run_one(study_dict: dict, study_dir: str, cell: tuple, threads: int | None, 
         raise
     seconds = time.monotonic() - started
     action = "started" if status.state == "new" else ("repaired" if damage else "resumed")
+    if cache is not None:
+        record["cached"] = cache.hits
     return {
         **record,
         "threads": cores.mean,
@@ -192,8 +207,26 @@ def _travels(exc: BaseException) -> bool:
     return True
 
 
+def _cache(study: Study, study_dir, cell: Cell) -> SimCache | None:
+    """The run's simulation cache, where another run of the study can share its simulations:
+    random search (no heredity) in a study of several E, whose runs of one seed draw the same
+    genomes at every E. (A treatment with heredity shares only its generation 0, too little to
+    keep a record of every simulation for.)"""
+    if study.treatment(cell.treatment, cell.envs).heredity or len(study.envs) < 2:
+        return None
+    folder = Path(study_dir) / simcache.FOLDER / f"seed{cell.seed}"
+    return SimCache(folder, cell.name, tasks.get(study.task), cell.envs)
+
+
 def _run_or_resume(
-    study: Study, d: Path, cell: Cell, status: RunStatus, threads: evolution.Threads, checkpoint_every, on_save
+    study: Study,
+    d: Path,
+    cell: Cell,
+    status: RunStatus,
+    threads: evolution.Threads,
+    checkpoint_every,
+    on_save,
+    evaluator=None,
 ):
     if status.state == "new":
         return evolution.run(
@@ -211,9 +244,15 @@ def _run_or_resume(
             mutation=cell.variant.mutation_name,
             on_save=on_save,
             task=study.task,
+            evaluator=evaluator,
         )
     return evolution.resume(
-        d, generations=study.generations, threads=threads, checkpoint_every=checkpoint_every, on_save=on_save
+        d,
+        generations=study.generations,
+        threads=threads,
+        checkpoint_every=checkpoint_every,
+        on_save=on_save,
+        evaluator=evaluator,
     )
 
 

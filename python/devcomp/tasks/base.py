@@ -56,6 +56,13 @@ class Task:
         """(inputs, outputs) of the controller at E = `envs`: one genome sheet's shape."""
         raise NotImplementedError
 
+    def world_key(self, envs: int) -> str:
+        """What, beyond the environment index, the settings and the weights, a simulation at E =
+        `envs` depends on: runs whose keys agree share simulations (`devcomp.study.simcache`).
+        By default E itself (an environment may look different at another E); a task whose
+        environments are the same at every E returns a constant."""
+        return f"E={envs}"
+
     def evaluate_batch(
         self, envs: int, bases, targets, env, config: SimConfig, threads: int | None = None, timings=None
     ) -> BatchResult:

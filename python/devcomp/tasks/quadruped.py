@@ -20,6 +20,9 @@ class Quadruped(Task):
     def shape(self, envs: int) -> tuple[int, int]:
         return sim.WEIGHT_SHAPE
 
+    def world_key(self, envs: int) -> str:
+        return ""  # environment e's light is where it is at any E: a simulation does not depend on E
+
     def evaluate_batch(self, envs, bases, targets, env, config, threads=None, timings=None):
         return sim.evaluate_batch(bases, targets, env, config=config, threads=threads, timings=timings)
 
