@@ -81,6 +81,18 @@ def main() -> None:
             f"round {r}: plain {plain_s:.2f} s, miss / plain {ratios['miss'][-1]:.4f}, "
             f"hit / plain {ratios['hit'][-1]:.4f} ({hits.hits} of {len(three[0])} from the cache)"
         )
+    # the cache's own work per simulation (keys, lookups, records), around a simulator that costs
+    # nothing: the part of `miss` that is not simulation, far below the wall clock's noise above
+    instant = lambda bases, *_, **__: (plain.fitness[: len(bases)], plain.faults[: len(bases)])  # noqa: E731
+    folder = Path(tempfile.mkdtemp(prefix="bench-simcache-"))
+    try:
+        t0 = time.perf_counter()
+        SimCache(folder, "random-E4-seed0", quadruped, 4).evaluate(instant, *four, config)
+        own = (time.perf_counter() - t0) / len(four[0])
+    finally:
+        shutil.rmtree(folder)
+    per_simulation = plain_s / len(four[0])
+    print(f"the cache's own work: {own * 1e6:.1f} us a simulation, {own / per_simulation:.2e} of one simulation")
     n = len(four[0])
     print(
         f"{n} simulations of {a.steps} steps a round; median miss / plain {np.median(ratios['miss']):.4f}, "
