@@ -121,3 +121,41 @@ def test_random_search_at_two_E_shares_simulations_and_its_files_do_not_change(t
     # the status counts the simulations run, not those the cache answered
     progress = devcomp.study.status.read_progress(tmp_path / "shared")
     assert progress.simulations == first["simulations"] + second["simulations"] - second["cached"]
+
+
+def test_the_eta_and_run_order_count_a_covered_run_as_nearly_free():
+    from devcomp.study import model
+
+    both = Study(("random", "control"), (3, 4), (0, 1), population=200, generations=150)
+    cell = {(c.treatment, c.envs, c.seed): c for c in both.cells()}
+    covered, top = cell[("random", 3, 0)], cell[("random", 4, 0)]
+    assert model.covered(both, covered) and not model.covered(both, top)
+    assert not model.keeps_cache(both, cell[("control", 3, 0)])  # heredity: no cache
+    alone = Study(("random",), (3,), (0,), population=200, generations=150)
+    nominal = model.cell_cost(alone, alone.cells()[0])
+    assert nominal == 200 * 3 * 150  # random search simulates everything
+    assert model.cell_cost(both, covered) == nominal / simcache.VERIFY_EVERY
+    assert model.cell_cost(both, top) == 200 * 4 * 150
+    # so random search at E = 3 starts last in its seed, after the run whose simulations it takes
+    new = {c: model.RunStatus("new", 0, 150) for c in both.cells()}
+    order = [(c.treatment, c.envs) for c in model.run_order(both, new) if c.seed == 0]
+    assert order[-1] == ("random", 3) and order.index(("random", 4)) < order.index(("random", 3))
+    # a task whose world changes with E shares nothing: the run costs what it simulates
+    ant = Study(("random",), (3, 4), (0,), population=4, generations=2, task="ant-dir")
+    three = next(c for c in ant.cells() if c.envs == 3)
+    assert model.keeps_cache(ant, three) and not model.covered(ant, three)
+
+
+def test_the_paper_estimate_leaves_out_what_the_cache_answers(tmp_path):
+    from synthetic_study import synthetic
+
+    from devcomp.analysis import cost_table
+
+    table, _ = cost_table(synthetic(tmp_path))
+    paper = {
+        (row[1], row[2]): row[-1] for row in table.rows if row[0] == "paper preset (estimate)"
+    }  # (E, treatment) -> core-hours
+    # random search at E = 2 and 3 takes its simulations from E = 4's runs; the other treatments do not
+    for e in (2, 3):
+        assert paper[(e, "random")] == pytest.approx(paper[(4, "random")] * e / 4 / simcache.VERIFY_EVERY)
+        assert paper[(e, "control")] > 100 * paper[(e, "random")]

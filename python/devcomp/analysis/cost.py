@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from ..sim import SimConfig
-from ..study import model
+from ..study import model, simcache
 from ..study.model import Cell, Variant
 from .format import Table
 from .results import Results
@@ -47,9 +47,13 @@ def cost_table(results: Results) -> tuple[Table, dict]:
     # simulation time scales with its steps; the paper preset runs the published 1000
     steps_ratio = SimConfig().steps / results.study.sim.steps
     paper, paper_total = model.PRESETS["paper"], 0.0
-    for e in paper_envs(results):
+    envs = paper_envs(results)
+    grid = model.Study(paper.treatments, envs, (0,), paper.population, paper.generations, task=results.study.task)
+    for e in envs:
         for t in paper.treatments:
             share, ms = _share_and_ms(measured, Variant(t), e, overall_ms)
+            if model.covered(grid, Cell(t, e, 0)):  # the simulation cache answers the run
+                share /= simcache.VERIFY_EVERY
             ms *= steps_ratio
             hours = paper.seeds * paper.generations * paper.population * e * share * ms / 3.6e6
             paper_total += hours

@@ -21,6 +21,7 @@ from .. import evolution, mutation as mutation_mod, registry, runio, selection a
 from ..runio import RunDirError
 from ..sim import SimConfig
 from ..treatments import Treatment
+from . import simcache
 
 STUDY_FORMAT = "devcomp-study-1"
 STUDY_FILE = "study.json"
@@ -419,7 +420,27 @@ def cell_cost(study: Study, cell: Cell) -> float:
     generations = t.generations(study.generations)
     per_generation = study.population * len(t.simulations)
     share = expected_share(cell.variant, cell.envs)
-    return per_generation * (1 + (generations - 1) * share)
+    nominal = per_generation * (1 + (generations - 1) * share)
+    # a run the simulation cache answers simulates only the hits it checks
+    return nominal / simcache.VERIFY_EVERY if covered(study, cell) else nominal
+
+
+def keeps_cache(study: Study, cell: Cell) -> bool:
+    """Whether a run keeps a simulation cache (`devcomp.study.simcache`): random search (no
+    heredity) in a study of several E, whose runs of one seed draw the same genomes at every E.
+    (A treatment with heredity shares only its generation 0: too little to record every
+    simulation for.)"""
+    return not study.treatment(cell.treatment, cell.envs).heredity and len(study.envs) > 1
+
+
+def covered(study: Study, cell: Cell) -> bool:
+    """Whether every simulation of a run is one that another run of the study simulates: a run
+    that keeps a cache, below the study's largest E, on a task whose world is the same at both
+    (the run of its seed at the largest E draws the same genomes and sees its environments)."""
+    if not keeps_cache(study, cell):
+        return False
+    top, task = max(study.envs), tasks.get(study.task)
+    return cell.envs < top and task.world_key(cell.envs) == task.world_key(top)
 
 
 def run_order(study: Study, statuses: dict[Cell, RunStatus]) -> list[Cell]:

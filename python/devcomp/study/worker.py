@@ -21,7 +21,7 @@ from .. import evolution, runio, tasks
 from ..interrupt import interrupt_on_signals, stopping
 from ..runio import RunDirError
 from . import simcache
-from .model import Cell, RunStatus, Study, append_log, run_dir, run_status
+from .model import Cell, RunStatus, Study, append_log, keeps_cache, run_dir, run_status
 from .simcache import SimCache
 
 _pool_cores: tuple[int, Any] | None = None  # in a pool worker: (the pool's cores, a shared count of its runs going)
@@ -208,11 +208,8 @@ def _travels(exc: BaseException) -> bool:
 
 
 def _cache(study: Study, study_dir, cell: Cell) -> SimCache | None:
-    """The run's simulation cache, where another run of the study can share its simulations:
-    random search (no heredity) in a study of several E, whose runs of one seed draw the same
-    genomes at every E. (A treatment with heredity shares only its generation 0, too little to
-    keep a record of every simulation for.)"""
-    if study.treatment(cell.treatment, cell.envs).heredity or len(study.envs) < 2:
+    """The run's simulation cache, where another run of the study can share its simulations."""
+    if not keeps_cache(study, cell):
         return None
     folder = Path(study_dir) / simcache.FOLDER / f"seed{cell.seed}"
     return SimCache(folder, cell.name, tasks.get(study.task), cell.envs)
