@@ -102,7 +102,7 @@ def test_damaged_and_torn_records_are_dropped_and_a_wrong_one_is_caught(tmp_path
         SimCache(tmp_path, "c", QUADRUPED, 4, verify_every=1).evaluate(Counting(), bases, targets, env, SHORT)
 
 
-def test_random_search_at_two_E_shares_simulations_and_its_files_do_not_change(tmp_path, tree):
+def test_random_search_at_two_E_shares_simulations_and_its_files_do_not_change(tmp_path, tree, capsys):
     grid = Study(("random",), (1, 2), (0,), population=4, generations=3, sim=SHORT)
     assert not run_study(grid, tmp_path / "shared", workers=1).failed
     alone = Study(("random",), (1,), (0,), population=4, generations=3, sim=SHORT)  # one E: no cache
@@ -121,6 +121,9 @@ def test_random_search_at_two_E_shares_simulations_and_its_files_do_not_change(t
     # the status counts the simulations run, not those the cache answered
     progress = devcomp.study.status.read_progress(tmp_path / "shared")
     assert progress.simulations == first["simulations"] + second["simulations"] - second["cached"]
+    assert progress.cached == second["cached"]
+    assert devcomp.study.main(["status", str(tmp_path / "shared")]) == 0
+    assert f"; {second['cached']:,} more answered by the simulation cache" in capsys.readouterr().out
 
 
 def test_the_eta_and_run_order_count_a_covered_run_as_nearly_free():
@@ -147,9 +150,8 @@ def test_the_eta_and_run_order_count_a_covered_run_as_nearly_free():
 
 
 def test_the_paper_estimate_leaves_out_what_the_cache_answers(tmp_path):
-    from synthetic_study import synthetic
-
     from devcomp.analysis import cost_table
+    from synthetic_study import synthetic
 
     table, _ = cost_table(synthetic(tmp_path))
     paper = {

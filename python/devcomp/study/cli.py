@@ -414,6 +414,7 @@ def _status(dirs) -> int:
             f"  cost so far: {p.core_seconds / 3600:.2f} core-hours, {p.simulations:,} simulations"
             + (f" at {ms:.1f} ms each" if p.simulations else "")
             + f" (log.jsonl: interrupted attempts{adopted} included)"
+            + (f"; {p.cached:,} more answered by the simulation cache" if p.cached else "")
         )
         if p.left:
             hours = ""

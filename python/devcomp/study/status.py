@@ -22,6 +22,7 @@ class Progress(NamedTuple):
     left: float  # expected simulations still to run (cell_cost of the generations not yet done)
     recent_core_seconds: float  # the latest attempts holding RECENT_SIMULATIONS: what the ETA goes by
     recent_simulations: int
+    cached: int = 0  # simulations the simulation cache answered instead (devcomp.study.simcache)
 
     @property
     def core_ms_per_simulation(self) -> float:
@@ -74,4 +75,5 @@ def read_progress(study_dir) -> Progress:
         left,
         sum(map(_core_seconds, recent)),
         sum(map(_simulations, recent)),
+        sum(r.get("cached", 0) for r in attempts),
     )
