@@ -1,6 +1,7 @@
 """The docs say what the package is: docs/extending.md's code runs (with small settings for the long
 ones), and its tables and docs/evolution.md's list every built-in and every `TreatmentSpec` field."""
 
+import csv
 import dataclasses
 import json
 import re
@@ -79,3 +80,23 @@ def test_extending_md_lists_every_treatment_spec_field():
 def test_evolution_md_lists_every_built_in_treatment(built_ins):
     rows = table_rows((DOCS / "evolution.md").read_text(), "| treatment |")
     assert set().union(*(ticked(r[0]) for r in rows)) == set(built_ins["treatment"])
+
+
+def test_paper_table_py_prints_the_committed_e2_row_and_tests():
+    """docs/results/studies/paper_table.py, on the committed table-e2 report: the numbers of its CSVs
+    in paper-table.md's layout (a cell missing from every study given says it is queued)."""
+    script = DOCS / "results" / "studies" / "paper_table.py"
+    study = DOCS / "results" / "studies" / "table-e2"
+    out = subprocess.run([sys.executable, str(script), str(study)], capture_output=True, text=True, check=True).stdout
+    with open(study / "report" / "table.csv") as f:
+        dc = next(r for r in csv.DictReader(f) if r["treatment"] == "dc")
+    want = f"{float(dc['median_min']):.4f} [{float(dc['min_ci_low']):.4f}, {float(dc['min_ci_high']):.4f}]"
+    assert f"{want}, {dc['runs']} runs (paper 0.1103)" in out
+    tests = [line for line in out.splitlines() if line.startswith("| 2 | ")]
+    assert [t.split(" | ")[1] for t in tests[1:]] == [
+        "DC vs control",
+        "DC vs random",
+        "control vs random",
+        "DC vs reverse DC",
+    ]
+    assert "(its own test)" in tests[-1] and "none in the paper" in tests[-1]

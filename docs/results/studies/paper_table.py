@@ -1,0 +1,71 @@
+"""The two tables of docs/results/paper-table.md, from the reports of the studies behind it.
+
+    python docs/results/studies/paper_table.py [STUDY_DIR ...]   (default: table-e2 table-e34)
+
+Reads each study's `report/table.csv` and `report/tests.csv` (what `python -m devcomp.study analyze`
+writes; run it on each study first) and prints, in Markdown, the cells (a row per E, a column per
+treatment: median worst-environment fitness [95% CI], runs, the paper's median) and the tests (per
+E: the paper's 3 pairs, then DC against reverse DC on its own).
+"""
+
+from __future__ import annotations
+
+import csv
+import sys
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+TREATMENTS = ("random", "control", "dc", "reverse-dc")
+LABEL = {"random": "random", "control": "control", "dc": "DC", "reverse-dc": "reverse DC"}
+
+
+def rows(study: Path, name: str) -> list[dict]:
+    with open(study / "report" / name) as f:
+        return list(csv.DictReader(f))
+
+
+def cell(r: dict | None) -> str:
+    if r is None:
+        return "queued"
+    paper = f" (paper {float(r['paper_median_min']):.4f})" if r["paper_median_min"] else ""
+    n = int(r["runs"])
+    if n == 0:
+        return "no run finished" + paper
+    if n == 1:
+        return f"{float(r['median_min']):.4f}, 1 run" + paper
+    low, high = float(r["min_ci_low"]), float(r["min_ci_high"])
+    return f"{float(r['median_min']):.4f} [{low:.4f}, {high:.4f}], {n} runs" + paper
+
+
+def test_row(r: dict) -> str:
+    power = f"{float(r['power_at_paper_effect']):.2f}" if r["power_at_paper_effect"] else "-"
+    shift = f"{float(r['paper_shift']):.2f} sd" if r["paper_shift"] else "none in the paper"
+    bonferroni = f"{float(r['p_bonferroni']):.4f}" if r["family"] == "paper" else "(its own test)"
+    cl = f"{float(r['common_language']):.2f} [{float(r['cl_low']):.2f}, {float(r['cl_high']):.2f}]"
+    return (
+        f"| {r['E']} | {LABEL[r['a']]} vs {LABEL[r['b']]} | {r['n_a']}, {r['n_b']} | {float(r['U']):g} | "
+        f"{float(r['p']):.4f} ({r['method']}) | {bonferroni} | {cl} | {shift} | {power} |"
+    )
+
+
+def main(studies: list[Path]) -> None:
+    cells: dict[tuple[int, str], dict] = {}
+    tests: list[dict] = []
+    for study in studies:
+        for r in rows(study, "table.csv"):
+            if r["treatment"] in TREATMENTS:
+                cells[(int(r["E"]), r["treatment"])] = r
+        tests += [r for r in rows(study, "tests.csv") if r["family"] in ("paper", "dc-reverse")]
+    print("| E | " + " | ".join(LABEL[t] for t in TREATMENTS) + " |")
+    print("|---" * (len(TREATMENTS) + 1) + "|")
+    for e in sorted({e for e, _ in cells}):
+        print(f"| {e} | " + " | ".join(cell(cells.get((e, t))) for t in TREATMENTS) + " |")
+    print()
+    print("| E | pair | n | U | p (method) | Bonferroni (3) | CL [95% CI] | the paper's effect | power |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for r in sorted(tests, key=lambda r: (int(r["E"]), r["family"] != "paper")):
+        print(test_row(r))
+
+
+if __name__ == "__main__":
+    main([Path(a) for a in sys.argv[1:]] or [HERE / "table-e2", HERE / "table-e34"])
