@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import devcomp
-from devcomp import tasks
+from devcomp import report, tasks
 from devcomp.study import Study, run_study, simcache
 from devcomp.study.simcache import CacheMismatch, SimCache
 from devcomp.treatments import make_treatment
@@ -153,7 +153,8 @@ def test_the_paper_estimate_leaves_out_what_the_cache_answers(tmp_path):
     from devcomp.analysis import cost_table
     from synthetic_study import synthetic
 
-    table, _ = cost_table(synthetic(tmp_path))
+    table, summary = cost_table(synthetic(tmp_path))
+    assert summary["paper_covered"]
     paper = {
         (row[1], row[2]): row[-1] for row in table.rows if row[0] == "paper preset (estimate)"
     }  # (E, treatment) -> core-hours
@@ -161,3 +162,6 @@ def test_the_paper_estimate_leaves_out_what_the_cache_answers(tmp_path):
     for e in (2, 3):
         assert paper[(e, "random")] == pytest.approx(paper[(4, "random")] * e / 4 / simcache.VERIFY_EVERY)
         assert paper[(e, "control")] > 100 * paper[(e, "random")]
+    # and the report says so
+    text = (report.write_report(synthetic(tmp_path), tmp_path / "report", resamples=200) / "report.md").read_text()
+    assert "random search below the preset's largest E simulates only the hits it checks" in text

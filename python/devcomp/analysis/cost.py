@@ -46,7 +46,7 @@ def cost_table(results: Results) -> tuple[Table, dict]:
     overall_ms = model.ms_per_simulation(total_seconds, total_sims)
     # simulation time scales with its steps; the paper preset runs the published 1000
     steps_ratio = SimConfig().steps / results.study.sim.steps
-    paper, paper_total = model.PRESETS["paper"], 0.0
+    paper, paper_total, covered = model.PRESETS["paper"], 0.0, False
     envs = paper_envs(results)
     grid = model.Study(paper.treatments, envs, (0,), paper.population, paper.generations, task=results.study.task)
     for e in envs:
@@ -54,6 +54,7 @@ def cost_table(results: Results) -> tuple[Table, dict]:
             share, ms = _share_and_ms(measured, Variant(t), e, overall_ms)
             if model.covered(grid, Cell(t, e, 0)):  # the simulation cache answers the run
                 share /= simcache.VERIFY_EVERY
+                covered = True
             ms *= steps_ratio
             hours = paper.seeds * paper.generations * paper.population * e * share * ms / 3.6e6
             paper_total += hours
@@ -61,6 +62,7 @@ def cost_table(results: Results) -> tuple[Table, dict]:
     summary = {
         "overall_core_ms_per_simulation": overall_ms * steps_ratio,
         "paper_core_hours": paper_total,
+        "paper_covered": covered,  # some of its runs take their simulations from others
         "measured_simulations": total_sims,
         "measured_core_seconds": total_seconds,
     }

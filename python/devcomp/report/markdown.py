@@ -85,7 +85,7 @@ ${ms_per_simulation} ms per ${published_steps}-step simulation on one core. At t
 simulations actually run (reuse), the paper preset (`--preset paper`: ${paper_seeds} seeds x \
 ${paper_treatments} x E = ${paper_envs}, P = ${paper_population}, G = ${paper_generations}) would take \
 about **${paper_core_hours} core-hours**. Shares for an E this study did not run are the expected ones \
-(docs/evolution.md) scaled by what was measured at another E; see [cost.md](cost.md).
+(docs/evolution.md) scaled by what was measured at another E${paper_cache}; see [cost.md](cost.md).
 """)
 
 # The parts of the report that differ on a task other than the published quadruped; the paper's
@@ -193,6 +193,10 @@ def report_markdown(
         paper_treatments=", ".join(paper.treatments),
         paper_envs=", ".join(map(str, paper_envs(results))),
         paper_core_hours=f"{cost['paper_core_hours']:,.0f}",
+        paper_cache="; random search below the preset's largest E simulates only the hits it checks, its "
+        "simulations being those of its seed's run at the largest E (the simulation cache, docs/study.md)"
+        if cost["paper_covered"]
+        else "",
     )
 
 
