@@ -45,7 +45,7 @@ def test_a_second_run_of_the_seed_gets_the_same_bits_without_simulating(tmp_path
     # verifying every hit simulates each again, and they agree
     checking, every = SimCache(tmp_path, "random-E2-seed0", QUADRUPED, 2, verify_every=1), Counting()
     assert checking.evaluate(every, bases, targets, env, SHORT).fitness.tobytes() == want.fitness.tobytes()
-    assert every.asked == 6
+    assert every.asked == 6 and checking.hits == 0  # a verified hit was run: not counted as answered
 
 
 def test_every_input_is_in_the_key(tmp_path):

@@ -38,7 +38,7 @@ class CacheMismatch(RuntimeError):
     """A cached result differed from the simulation run again: the cache is not to be trusted."""
 
 
-def _check(key: bytes, fitness: np.ndarray, fault: np.ndarray) -> bytes:
+def _check(key: bytes, fitness: np.float64, fault: np.uint8) -> bytes:
     return hashlib.blake2b(key + fitness.tobytes() + fault.tobytes(), digest_size=7).digest()
 
 
@@ -53,7 +53,7 @@ class SimCache:
         self.world = f"devcomp-simcache-1\0{task.name}\0{task.world_key(envs)}\0".encode()
         self.known: dict[bytes, tuple[float, bool]] = {}
         self.read_to: dict[Path, int] = {}
-        self.hits = 0  # simulations answered from the cache (those verified included)
+        self.hits = 0  # simulations answered from the cache and not run (those verified were run)
         self.dropped = 0  # damaged records skipped
 
     def evaluator(self, inner):
@@ -92,7 +92,7 @@ class SimCache:
                     )
             fitness[rows], faults[rows] = got_fitness, got_faults
             self._write([keys[i] for i in rows[~checked]], got_fitness[~checked], got_faults[~checked])
-        self.hits += int(hit.sum())
+        self.hits += int((hit & ~verify).sum())
         return BatchResult(fitness, faults)
 
     def _keys(self, bases, targets, env, config: SimConfig, timings) -> list[bytes]:
