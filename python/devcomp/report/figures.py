@@ -90,8 +90,9 @@ class Figures:
             self.notes.append(f"{where}: {clipped}")
 
     def _scale(self, figure: str, values) -> bool:
-        """Whether `figure`'s fitness axis is a log one (`fitness_log`); a linear one is recorded."""
-        log = fitness_log(self.results.task, values)
+        """Whether `figure`'s fitness axis, with the runs' `values` and its standing-still line, is a
+        log one (`fitness_log`); a linear one is recorded."""
+        log = fitness_log(self.results.task, [*values, [self.stand_still]])
         if not log and figure not in self.linear:
             self.linear.append(figure)
         return log
@@ -130,7 +131,7 @@ class Figures:
             for i, (column, what) in enumerate((("fitness_max", "best"), ("fitness_min", "worst"))):
                 ax = axes[i, j]
                 drawn = self._curves(ax, groups, column)
-                log = self._log(ax, drawn + [[self.stand_still]], "fitness")
+                log = self._log(ax, drawn, "fitness")
                 ax.axhline(self.stand_still, color="0.4", ls=":", lw=1, label="standing still")
                 self._limits(ax, drawn, f"fitness figure, E={e}, {what} environment", log)
                 ax.set_title(f"E = {e}: {what} environment")
@@ -192,7 +193,7 @@ class Figures:
         fig, axes = self.plt.subplots(1, len(envs), figsize=(1.4 + 4.6 * len(envs), 4.2), squeeze=False)
         for ax, e in zip(axes[0], envs):
             drawn = self._curves(ax, [r.groups[(dc, e)], r.groups[(reverse, e)]], "fitness_min")
-            log = self._log(ax, drawn + [[self.stand_still]], "dc-vs-reverse-dc")
+            log = self._log(ax, drawn, "dc-vs-reverse-dc")
             ax.axhline(self.stand_still, color="0.4", ls=":", lw=1, label="standing still")
             self._limits(ax, drawn, f"DC vs reverse DC figure, E={e}", log)
             ax.set_title(f"DC against reverse DC{self.on_task}, E = {e}: worst environment")
@@ -258,7 +259,7 @@ class Figures:
                     ticks.append(pos)
                     labels.append(f"{v.label}\n{name}" if i == 0 else name)
             # on a log axis, boxes of the positive values; every run is also drawn as a point
-            log = self._scale("champions", data + [[self.stand_still]])
+            log = self._scale("champions", data)
             shown = [d[d > 0] if log else d[np.isfinite(d)] for d in data]
             boxed = [(d, pos, c) for d, pos, c in zip(shown, positions, colours) if len(d)]
             if boxed:
@@ -301,7 +302,7 @@ class Figures:
             sharey=True,
         )
         everything = [tab[c] for g in r.groups.values() for tab in g.tables for c in ("fitness_min", "fitness_max")]
-        log = self._scale("specialisation", everything + [[self.stand_still]])  # one scale: the y axis is shared
+        log = self._scale("specialisation", everything)  # one scale: the y axis is shared
         for i, e in enumerate(envs):
             for j, v in enumerate(variants):
                 ax, g = axes[i, j], r.groups[(v, e)]
@@ -346,12 +347,14 @@ def fitness_log(task: tasks.Task, values) -> bool:
     return bool(len(v)) and bool(np.all(v > 0))
 
 
-def _keep_in_view(lim: stats.Limits, values: np.ndarray, keep, log: bool) -> stats.Limits:
-    """`lim` widened to hold the values `keep` (a reference line), with what it leaves out counted again."""
+def _shown(keep, log: bool) -> np.ndarray:
+    """The reference values an axis can show: finite, and above zero on a log axis."""
     k = np.asarray(keep, float).ravel()
-    k = k[np.isfinite(k) & ((k > 0) if log else True)]
-    if not len(k):
-        return lim
+    return k[np.isfinite(k) & ((k > 0) if log else True)]
+
+
+def _keep_in_view(lim: stats.Limits, values: np.ndarray, k: np.ndarray, log: bool) -> stats.Limits:
+    """`lim` widened to hold the reference values `k` (`_shown`), with what it leaves out counted again."""
     to = np.log10 if log else (lambda x: x)
     back = (lambda x: 10.0**x) if log else (lambda x: x)
     low, high = to(lim.low), to(lim.high)
@@ -364,13 +367,9 @@ def _keep_in_view(lim: stats.Limits, values: np.ndarray, keep, log: bool) -> sta
     return stats.Limits(low, high, below, int(np.sum(v > high)), lim.largest)
 
 
-def _around(keep, log: bool) -> stats.Limits | None:
-    """Limits for a panel with nothing drawn but its reference lines: a factor 2 either side on a
-    log axis, half the largest magnitude (at least 1) on a linear one."""
-    k = np.asarray(keep, float).ravel()
-    k = k[np.isfinite(k) & ((k > 0) if log else True)]
-    if not len(k):
-        return None
+def _around(k: np.ndarray, log: bool) -> stats.Limits:
+    """Limits for a panel with nothing drawn but its reference values `k` (`_shown`, not empty): a
+    factor 2 either side on a log axis, half the largest magnitude (at least 1) on a linear one."""
     if log:
         return stats.Limits(float(k.min() / 2), float(k.max() * 2), 0, 0, np.nan)
     half = max(1.0, 0.5 * float(np.abs(k).max()))
@@ -382,14 +381,13 @@ def set_limits(ax, values, log: bool = True, keep=()) -> str | None:
     seen, never counted as clipped); what they leave out of `values` is written on the axis and
     returned."""
     values = np.concatenate([np.ravel(np.asarray(v, float)) for v in values]) if len(values) else np.array([])
-    lim = stats.robust_limits(values, log=log)
+    lim, k = stats.robust_limits(values, log=log), _shown(keep, log)
     if math.isnan(lim.low):
-        empty = _around(keep, log)
-        if empty is None:
+        if not len(k):
             return None
-        lim = empty
-    elif len(keep):
-        lim = _keep_in_view(lim, values, keep, log)
+        lim = _around(k, log)
+    elif len(k):
+        lim = _keep_in_view(lim, values, k, log)
     ax.set_ylim(lim.low, lim.high)
     if log:
         _plain_log_ticks(ax)

@@ -19,6 +19,7 @@ came from it. The cache is local (git-ignored), and deleting it only makes runs 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 from pathlib import Path
 
@@ -57,10 +58,7 @@ class SimCache:
         self.dropped = 0  # damaged records skipped
 
     def evaluator(self, inner):
-        def evaluate(bases, targets, env, config: SimConfig, threads=None, **extra):
-            return self.evaluate(inner, bases, targets, env, config, threads, **extra)
-
-        return evaluate
+        return functools.partial(self.evaluate, inner)
 
     def evaluate(self, inner, bases, targets, env, config: SimConfig, threads=None, **extra) -> BatchResult:
         bases, targets = np.ascontiguousarray(bases, float), np.ascontiguousarray(targets, float)
@@ -72,8 +70,8 @@ class SimCache:
         hit = np.array([k is not None for k in known], dtype=bool)
         verify = hit & np.array([int.from_bytes(k[:4], "little") % self.verify_every == 0 for k in keys], dtype=bool)
         run = ~hit | verify
-        fitness = np.array([k[0] if k else np.nan for k in known], dtype=float)
-        faults = np.array([bool(k[1]) if k else False for k in known], dtype=bool)
+        fitness = np.array([np.nan if k is None else k[0] for k in known], dtype=float)
+        faults = np.array([k is not None and k[1] for k in known], dtype=bool)
         if run.any():
             more = {"timings": np.asarray(timings)[run]} if timings is not None else {}
             got_fitness, got_faults = (
@@ -148,5 +146,6 @@ class SimCache:
         except OSError:
             return  # a full disk: the run goes on, only slower next time
         # our own records are known already: skip them when the file is read again
-        if self.read_to.get(self.own, 0) + records.nbytes == self.own.stat().st_size:
-            self.read_to[self.own] = self.own.stat().st_size
+        size = self.own.stat().st_size
+        if self.read_to.get(self.own, 0) + records.nbytes == size:
+            self.read_to[self.own] = size

@@ -22,7 +22,6 @@ from ..interrupt import interrupt_on_signals, stopping
 from ..runio import RunDirError
 from . import simcache
 from .model import Cell, RunStatus, Study, append_log, keeps_cache, run_dir, run_status
-from .simcache import SimCache
 
 _pool_cores: tuple[int, Any] | None = None  # in a pool worker: (the pool's cores, a shared count of its runs going)
 
@@ -124,21 +123,15 @@ def run_one(study_dict: dict, study_dir: str, cell: tuple, threads: int | None, 
         checkpoints.append([generation, evolution.distinct_genomes(genomes)])
 
     cache = _cache(study, study_dir, cell)
-    if cache is not None:
-        record["cached"] = 0  # simulations answered from the cache, not run
-
-    def evaluator():
-        if cache is None:
-            return None
-        return cache.evaluator(study.treatment(cell.treatment, cell.envs).evaluate_batch)
+    evaluator = None if cache is None else cache.evaluator(study.treatment(cell.treatment, cell.envs).evaluate_batch)
 
     try:
         with cores:
-            result = _run_or_resume(study, d, cell, status, cores, checkpoint_every, saved, evaluator())
+            result = _run_or_resume(study, d, cell, status, cores, checkpoint_every, saved, evaluator)
     except KeyboardInterrupt:
         record["threads"] = cores.mean
         if cache is not None:
-            record["cached"] = cache.hits
+            record["cached"] = cache.hits  # simulations answered from the cache, not run
         # the engine saved its last generation: log what this attempt cost, so a study's measured
         # core-hours count work done across interruptions too (the study process may be gone)
         try:
@@ -207,12 +200,12 @@ def _travels(exc: BaseException) -> bool:
     return True
 
 
-def _cache(study: Study, study_dir, cell: Cell) -> SimCache | None:
+def _cache(study: Study, study_dir, cell: Cell) -> simcache.SimCache | None:
     """The run's simulation cache, where another run of the study can share its simulations."""
     if not keeps_cache(study, cell):
         return None
     folder = Path(study_dir) / simcache.FOLDER / f"seed{cell.seed}"
-    return SimCache(folder, cell.name, tasks.get(study.task), cell.envs)
+    return simcache.SimCache(folder, cell.name, tasks.get(study.task), cell.envs)
 
 
 def _run_or_resume(
