@@ -102,6 +102,20 @@ def test_damaged_and_torn_records_are_dropped_and_a_wrong_one_is_caught(tmp_path
         SimCache(tmp_path, "c", QUADRUPED, 4, verify_every=1).evaluate(Counting(), bases, targets, env, SHORT)
 
 
+def test_a_run_resumed_after_a_torn_write_appends_in_step(tmp_path):
+    """A run killed in the middle of a write resumes by cutting its file back to whole records, so
+    what it appends afterwards is read, not dropped as out of step."""
+    bases, targets, env = batch(4)
+    SimCache(tmp_path, "a", QUADRUPED, 4).evaluate(Counting(), bases[:2], targets[:2], env[:2], SHORT)
+    path = tmp_path / "a.bin"
+    path.write_bytes(path.read_bytes() + b"\x01\x02\x03")  # killed mid-write
+    SimCache(tmp_path, "a", QUADRUPED, 4).evaluate(Counting(), bases, targets, env, SHORT)  # resumed
+    assert path.stat().st_size == 4 * simcache.RECORD.itemsize
+    other, inner = SimCache(tmp_path, "b", QUADRUPED, 4, verify_every=10**9), Counting()
+    other.evaluate(inner, bases, targets, env, SHORT)
+    assert inner.asked == 0 and other.hits == 4 and other.dropped == 0
+
+
 def test_random_search_at_two_E_shares_simulations_and_its_files_do_not_change(tmp_path, tree, capsys):
     grid = Study(("random",), (1, 2), (0,), population=4, generations=3, sim=SHORT)
     assert not run_study(grid, tmp_path / "shared", workers=1).failed
