@@ -140,6 +140,17 @@ def test_random_search_at_two_E_shares_simulations_and_its_files_do_not_change(t
     assert f"; {second['cached']:,} more answered by the simulation cache" in capsys.readouterr().out
 
 
+def test_a_covered_run_waits_for_the_run_covering_it(tmp_path):
+    """With a slot free for each, random search at E = 1 would start beside E = 2's run, run ahead
+    of it and simulate nearly everything again: it starts once that run has finished."""
+    grid = Study(("random",), (1, 2), (0,), population=4, generations=3, sim=SHORT)
+    assert not run_study(grid, tmp_path, workers=2).failed
+    log = [json.loads(line) for line in (tmp_path / "log.jsonl").read_text().splitlines()]
+    assert [r["run"] for r in log] == ["random-E2-seed0", "random-E1-seed0"]
+    covered = log[1]
+    assert covered["simulations"] == 4 * 3 and covered["cached"] >= covered["simulations"] - 1
+
+
 def test_the_eta_and_run_order_count_a_covered_run_as_nearly_free():
     from devcomp.study import model
 

@@ -443,6 +443,13 @@ def covered(study: Study, cell: Cell) -> bool:
     return cell.envs < top and task.world_key(cell.envs) == task.world_key(top)
 
 
+def covering(study: Study, cell: Cell) -> Cell | None:
+    """The run whose simulations answer a covered run's (`covered`): its seed's at the largest E.
+    A covered run starts only once that one has finished (`run_study`); started beside it, it would
+    run ahead of it and simulate nearly everything again."""
+    return cell._replace(envs=max(study.envs)) if covered(study, cell) else None
+
+
 def run_order(study: Study, statuses: dict[Cell, RunStatus]) -> list[Cell]:
     """The unfinished runs in the order to start them.
 

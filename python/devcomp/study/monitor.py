@@ -30,11 +30,10 @@ class Monitor:
         self.start_work = self._work()
         self.started = time.monotonic()
         self.last_log = 0.0
-        self.slots, self.bar = 1, None
+        self.bar = None
         self._mtimes: dict[Cell, int] = {}
 
     def start(self, slots: int, sharing: str) -> None:
-        self.slots = slots
         left = len(self.cost) - len(self.finished_cells)
         self._say(
             f"study {self.study_dir}: {len(self.cost)} runs, {len(self.finished_cells)} finished, "
@@ -52,7 +51,7 @@ class Monitor:
                 dynamic_ncols=True,
                 bar_format="{l_bar}{bar}| {elapsed}<{remaining} {postfix}",
             )
-        self.update(left)
+        self.update(min(slots, left), max(0, left - slots))
 
     def _work(self) -> float:
         return sum(self.cost[c] * min(1.0, self.completed[c] / self.target[c]) for c in self.cost)
@@ -86,14 +85,12 @@ class Monitor:
         self.failed_cells.add(cell)
         self._say(f"{cell.name}: FAILED: {error}")
 
-    def update(self, pending: int) -> None:
+    def update(self, running: int, left: int) -> None:
         if self.mode is None:
             return
         self._refresh()
         work = self._work()
         done = len(self.finished_cells)
-        running = min(self.slots, pending)
-        left = pending - running
         elapsed = time.monotonic() - self.started
         rate = (work - self.start_work) / elapsed if elapsed > 0 else 0.0
         eta = (self.total - work) / rate if rate > 0 else float("nan")
@@ -103,7 +100,7 @@ class Monitor:
         if self.bar is not None:
             self.bar.set_postfix_str(status, refresh=False)
             self.bar.update(round(work) - self.bar.n)
-        elif time.monotonic() - self.last_log >= 60 or pending == 0:
+        elif time.monotonic() - self.last_log >= 60 or running + left == 0:
             self.last_log = time.monotonic()
             self._say(
                 f"{status}; {work / self.total:.0%} of the work, elapsed {_duration(elapsed)}, eta {_duration(eta)}"

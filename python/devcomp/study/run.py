@@ -29,6 +29,7 @@ from .model import (
     append_log,
     check_cells,
     check_growth,
+    covering,
     load_study,
     read_log,
     run_dir,
@@ -86,7 +87,9 @@ def run_study(
     adopt_from: tuple = (),
     connect_timeout: float = cluster.CONNECT_TIMEOUT,
 ) -> Summary:
-    """Run every unfinished cell of `study` into `study_dir`, in `run_order`.
+    """Run every unfinished cell of `study` into `study_dir`, in `run_order`, as many at once as
+    the runner has slots; a run the simulation cache covers starts once the run covering it is done
+    (`model.covering`).
 
     Local pool by default: `workers` processes (default: one per core, at most one
     per run), each run's simulations on `threads` threads (default: the cores shared
@@ -151,10 +154,22 @@ def run_study(
         monitor.start(runner.slots(), sharing)
         interrupted = False
         try:
-            pending = {
-                runner.submit(study.to_dict(), str(study_dir), tuple(c), threads, study.checkpoint_every): c
-                for c in todo
-            }
+            pending: dict = {}  # future -> cell: the runs handed to the runner
+            waiting = list(todo)  # the rest, in run order
+
+            def hand_out() -> None:
+                # as many runs as the runner has slots (read each time: a cluster may grow), each
+                # the first in order that is ready: a covered run waits for the one covering it
+                unfinished = set(pending.values()) | set(waiting)
+                while waiting and len(pending) < runner.slots():
+                    cell = next((c for c in waiting if covering(study, c) not in unfinished), None)
+                    if cell is None:
+                        return
+                    waiting.remove(cell)
+                    args = (study.to_dict(), str(study_dir), tuple(cell), threads, study.checkpoint_every)
+                    pending[runner.submit(*args)] = cell
+
+            hand_out()
             while pending:
                 finished_now = runner.wait(list(pending), timeout=monitor.interval)
                 for future in finished_now:
@@ -176,7 +191,8 @@ def run_study(
                         continue
                     done.append(record)
                     monitor.finished(cell, record)
-                monitor.update(len(pending))
+                hand_out()
+                monitor.update(len(pending), len(waiting))
         except KeyboardInterrupt:
             interrupted = True
             runner.interrupt()
