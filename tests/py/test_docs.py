@@ -92,7 +92,7 @@ def test_paper_table_py_prints_the_committed_e2_row_and_tests():
         dc = next(r for r in csv.DictReader(f) if r["treatment"] == "dc")
     want = f"{float(dc['median_min']):.4f} [{float(dc['min_ci_low']):.4f}, {float(dc['min_ci_high']):.4f}]"
     assert f"{want}, {dc['runs']} runs (paper 0.1103)" in out
-    tests = [line for line in out.splitlines() if line.startswith("| 2 | ")]
+    tests = [line for line in out.splitlines() if line.startswith("| 2 | ") and " vs " in line]
     assert [t.split(" | ")[1] for t in tests[1:]] == [
         "DC vs control",
         "DC vs random",
@@ -100,3 +100,8 @@ def test_paper_table_py_prints_the_committed_e2_row_and_tests():
         "DC vs reverse DC",
     ]
     assert "(its own test)" in tests[-1] and "none in the paper" in tests[-1]
+    # the numbers the paper's two statements are read by: DC's generalists, median, CL over reverse DC
+    with open(study / "report" / "specialisation.csv") as f:
+        spec = next(r for r in csv.DictReader(f) if r["treatment"] == "dc")
+    generalists = int(spec["runs"]) - int(spec["specialists_at_end"])
+    assert f"| 2 | {generalists} of {spec['runs']} | {float(dc['median_min']):.4f} | 0.79 [0.56, 0.95] |" in out

@@ -5,7 +5,10 @@
 Reads each study's `report/table.csv` and `report/tests.csv` (what `python -m devcomp.study analyze`
 writes; run it on each study first) and prints, in Markdown, the cells (a row per E, a column per
 treatment: median worst-environment fitness [95% CI], runs, the paper's median) and the tests (per
-E: the paper's 3 pairs, then DC against reverse DC on its own).
+E: the paper's 3 pairs, then DC against reverse DC on its own), and the numbers by which
+paper-table.md reads the paper's two statements about E = 3 and 4 (per E: DC's generalists at the
+end, from `report/specialisation.csv`, its median worst environment, and the common-language effect
+of DC over reverse DC).
 """
 
 from __future__ import annotations
@@ -51,11 +54,13 @@ def test_row(r: dict) -> str:
 def main(studies: list[Path]) -> None:
     cells: dict[tuple[int, str], dict] = {}
     tests: list[dict] = []
+    specialisation: dict[tuple[int, str], dict] = {}
     for study in studies:
         for r in rows(study, "table.csv"):
             if r["treatment"] in TREATMENTS:
                 cells[(int(r["E"]), r["treatment"])] = r
         tests += [r for r in rows(study, "tests.csv") if r["family"] in ("paper", "dc-reverse")]
+        specialisation.update({(int(r["E"]), r["treatment"]): r for r in rows(study, "specialisation.csv")})
     print("| E | " + " | ".join(LABEL[t] for t in TREATMENTS) + " |")
     print("|---" * (len(TREATMENTS) + 1) + "|")
     for e in sorted({e for e, _ in cells}):
@@ -65,6 +70,19 @@ def main(studies: list[Path]) -> None:
     print("|---|---|---|---|---|---|---|---|---|")
     for r in sorted(tests, key=lambda r: (int(r["E"]), r["family"] != "paper")):
         print(test_row(r))
+    print()
+    print("| E | DC's generalists at the end | DC's median worst environment | CL of DC over reverse DC [95% CI] |")
+    print("|---|---|---|---|")
+    reverse = {int(r["E"]): r for r in tests if r["family"] == "dc-reverse"}
+    for e in sorted({e for e, t in cells if t == "dc"}):
+        dc, gap = specialisation.get((e, "dc")), reverse.get(e)
+        generalists = "-" if dc is None else f"{int(dc['runs']) - int(dc['specialists_at_end'])} of {dc['runs']}"
+        cl = (
+            "-"
+            if gap is None
+            else f"{float(gap['common_language']):.2f} [{float(gap['cl_low']):.2f}, {float(gap['cl_high']):.2f}]"
+        )
+        print(f"| {e} | {generalists} | {float(cells[(e, 'dc')]['median_min']):.4f} | {cl} |")
 
 
 if __name__ == "__main__":
