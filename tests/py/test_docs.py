@@ -93,7 +93,7 @@ def test_paper_table_py_prints_the_committed_e2_row_and_tests():
     want = f"{float(dc['median_min']):.4f} [{float(dc['min_ci_low']):.4f}, {float(dc['min_ci_high']):.4f}]"
     assert f"{want}, {dc['runs']} runs (paper 0.1103)" in out
     tests = [line for line in out.splitlines() if line.startswith("| 2 | ") and " vs " in line]
-    assert [t.split(" | ")[1] for t in tests[1:]] == [
+    assert [t.split(" | ")[1] for t in tests] == [
         "DC vs control",
         "DC vs random",
         "control vs random",
