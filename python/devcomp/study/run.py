@@ -156,13 +156,14 @@ def run_study(
         try:
             pending: dict = {}  # future -> cell: the runs handed to the runner
             waiting = list(todo)  # the rest, in run order
+            waits_for = {c: covering(study, c) for c in todo}  # a covered run waits for the one covering it
 
             def hand_out() -> None:
                 # as many runs as the runner has slots (read each time: a cluster may grow), each
-                # the first in order that is ready: a covered run waits for the one covering it
+                # the first in order whose run to wait for (if any) is done
                 unfinished = set(pending.values()) | set(waiting)
                 while waiting and len(pending) < runner.slots():
-                    cell = next((c for c in waiting if covering(study, c) not in unfinished), None)
+                    cell = next((c for c in waiting if waits_for[c] not in unfinished), None)
                     if cell is None:
                         return
                     waiting.remove(cell)

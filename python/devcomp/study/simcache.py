@@ -57,7 +57,7 @@ class SimCache:
         self.read_to: dict[Path, int] = {}
         self.hits = 0  # simulations answered from the cache and not run (those verified were run)
         self.dropped = 0  # damaged records skipped
-        self.trimmed = False  # our own file cut back to whole records (once, before our first append)
+        self._trim()
 
     def evaluator(self, inner):
         return functools.partial(self.evaluate, inner)
@@ -143,7 +143,6 @@ class SimCache:
             self.known[key] = (float(f), bool(u))
         self.folder.mkdir(parents=True, exist_ok=True)
         try:
-            self._trim()
             with open(self.own, "ab") as out:
                 out.write(records.tobytes())
         except OSError:
@@ -154,15 +153,12 @@ class SimCache:
             self.read_to[self.own] = size
 
     def _trim(self) -> None:
-        """Cut our own file back to whole records before we first append to it: a run killed in the
-        middle of a write leaves a torn record at its end, and every record appended after it would
-        be out of step and dropped. Only this run writes this file, so cutting it is safe."""
-        if self.trimmed:
-            return
-        self.trimmed = True
-        if self.own.exists():
+        """Cut our own file back to whole records before we append to it: a run killed in the middle
+        of a write leaves a torn record at its end, and every record appended after it would be out
+        of step and dropped. Only this run writes this file, so cutting it is safe."""
+        try:
             size = self.own.stat().st_size
-            whole = size - size % RECORD.itemsize
-            if whole != size:
-                os.truncate(self.own, whole)
-                self.read_to[self.own] = min(self.read_to.get(self.own, 0), whole)
+            if size % RECORD.itemsize:
+                os.truncate(self.own, size - size % RECORD.itemsize)
+        except OSError:
+            pass  # no file yet (or an unwritable disk, which `_write` meets too)
