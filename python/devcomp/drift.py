@@ -56,12 +56,7 @@ def drift(
     shape: (S, 5, 8) on the quadruped), each taking `mutations` mutations of the run's operator
     (`mutation`; None: the treatment's own), with no selection."""
     t = make_treatment(treatment, envs, task)
-    start = np.asarray(start, dtype=float)
-    if start.shape != t.genome_shape:
-        raise ValueError(
-            f"start should be one genome of shape {t.genome_shape} for {treatment} on task {t.task.name}, "
-            f"got {start.shape}"
-        )
+    start = _genome(t, start)
     if mutations < 0:
         raise ValueError(f"mutations must be at least 0, got {mutations}")
     operator = mutation_mod.get(t.spec.mutation if mutation is None else mutation)
@@ -73,6 +68,44 @@ def drift(
     tail = 100 * (1 - CONFIDENCE) / 2
     low, high = np.percentile(values, [tail, 100 - tail])
     return Drift(float(t.compression(start)), mutations, float(np.mean(values)), float(low), float(high))
+
+
+def _genome(t, start) -> np.ndarray:
+    start = np.asarray(start, dtype=float)
+    if start.shape != t.genome_shape:
+        raise ValueError(
+            f"start should be one genome of shape {t.genome_shape} for {t.name} on task {t.task.name}, "
+            f"got {start.shape}"
+        )
+    return start
+
+
+def drift_curve(
+    treatment: str,
+    envs: int,
+    start: np.ndarray,
+    counts,
+    mutation: str | None = None,
+    lineages: int = 2000,
+    seed: int = 0,
+    task: str = tasks.DEFAULT,
+) -> np.ndarray:
+    """`drift(...).mean` at each mutation count of `counts`, from one pass of the same lineages:
+    equal to calling `drift` once per count with the same `lineages` and `seed`."""
+    t = make_treatment(treatment, envs, task)
+    start = _genome(t, start)
+    counts = np.asarray(counts, dtype=int)
+    if np.any(counts < 0):
+        raise ValueError(f"mutation counts must be at least 0, got {counts.min()}")
+    operator = mutation_mod.get(t.spec.mutation if mutation is None else mutation)
+    genomes = np.repeat(start[None], lineages, axis=0)
+    wanted = set(counts.tolist())
+    means = {0: float(np.mean(t.compression(genomes)))}
+    rng = np.random.default_rng(seed)
+    for m, later in enumerate(neutral_lineages(operator, genomes, rng, int(counts.max(initial=0))), start=1):
+        if m in wanted:  # compression only where asked: a lineage's counts are a few of the steps
+            means[m] = float(np.mean(t.compression(later)))
+    return np.array([means[m] for m in counts.tolist()])
 
 
 def neutral_lineages(operator, genomes: np.ndarray, rng: np.random.Generator, mutations: int) -> Iterator[np.ndarray]:
@@ -117,6 +150,45 @@ def lineage_mutations(champions: np.ndarray, first: int, last: int) -> LineageMu
         int(np.sum(c[-1] != c[0])),
         int(np.sum(step)),
     )
+
+
+class LineageCounts(NamedTuple):
+    """A run's champion lineage from generation 0: where it started, and at each generation g the
+    fewest and the most mutations it can have taken since, if each champion descends from the one
+    before: its champion changes (each at least one mutation), and g (a lineage takes at most one
+    mutation a generation) or the weight differences summed, whichever is smaller. Where a champion
+    comes from another lineage the counts are a reference, not that lineage's own."""
+
+    start: np.ndarray  # generation 0's champion (S, inputs, outputs)
+    lower: np.ndarray  # (G,) int
+    upper: np.ndarray  # (G,) int
+
+
+def lineage_counts(champions: np.ndarray) -> LineageCounts:
+    """The counts of every generation at once, from a run's champions (G, S, inputs, outputs)."""
+    c = np.asarray(champions)
+    step = c[1:] != c[:-1]
+    zero = np.zeros(1, dtype=int)
+    changes = np.concatenate([zero, np.cumsum(step.any(axis=(1, 2, 3)))])
+    differences = np.concatenate([zero, np.cumsum(step.sum(axis=(1, 2, 3)))])
+    return LineageCounts(c[0].copy(), changes, np.minimum(np.arange(len(c)), differences))
+
+
+def bracket_curves(
+    treatment: str,
+    envs: int,
+    lineage: LineageCounts,
+    mutation: str | None = None,
+    lineages: int = 2000,
+    seed: int = 0,
+    task: str = tasks.DEFAULT,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Mean drift from the lineage's own start at the lower and at the upper count of every
+    generation: the band a champion's compression curve is read against."""
+    both = drift_curve(
+        treatment, envs, lineage.start, np.concatenate([lineage.lower, lineage.upper]), mutation, lineages, seed, task
+    )
+    return both[: len(lineage.lower)], both[len(lineage.lower) :]
 
 
 def verdict(end: float, lower: Drift, upper: Drift) -> str:

@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 
 import devcomp
+from devcomp import drift
 from devcomp.analysis import Group, Results
 from devcomp.study import Study
 
@@ -67,6 +68,9 @@ def synthetic(tmp_path, blow_up=False, worst=None, name="synthetic", evaluations
                     developmental=developmental,
                 )
             )
+            if developmental:  # a lineage taking one mutation a generation, a third of them seen
+                start = np.random.default_rng(seed).uniform(-1, 1, (3, 5, 8))
+                g.lineages.append(drift.LineageCounts(start, np.arange(10) // 3, np.arange(10)))
         groups[(t, 2)] = g
     log = [
         {"run": f"{t}-E2-seed{k}", "seconds": 2.0, "threads": 1, "simulations": 40, "action": "started"}

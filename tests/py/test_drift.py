@@ -55,3 +55,31 @@ def test_a_direction_is_stated_only_where_both_ends_of_the_bracket_agree():
     assert drift.verdict(6.2, lower, upper) == "within drift"  # below one band, inside the other
     assert drift.verdict(5.0, lower, upper) == "fell more than drift"
     assert drift.verdict(7.5, lower, upper) == "fell less than drift"
+
+
+def test_lineage_counts_run_from_the_champion_changes_to_one_mutation_a_generation():
+    rng = np.random.default_rng(3)
+    c = np.repeat(rng.uniform(-1, 1, (1, 3, 5, 8)), 30, axis=0)
+    for g in rng.integers(1, 30, 25):  # mutate weights from random generations on, some twice
+        c[g:, rng.integers(3), rng.integers(5), rng.integers(8)] = rng.uniform(-1, 1)
+    c[20:] = rng.uniform(-1, 1, (3, 5, 8))  # an unrelated individual takes over
+    counts = drift.lineage_counts(c)
+    assert np.array_equal(counts.start, c[0])
+    for g in range(30):
+        m = drift.lineage_mutations(c, 0, g)
+        assert counts.lower[g] == m.champion_changes, g
+        assert counts.upper[g] == min(g, m.weight_differences), g
+    assert counts.upper[4] < 4 and counts.upper[-1] == 29  # summed differences below g early, g after the takeover
+
+
+def test_the_bracket_curves_are_drift_from_the_lineage_start_at_each_count():
+    t = treatments.make_treatment("dc", 2)
+    start = np.random.default_rng(7).uniform(-1, 1, (t.sheets, 5, 8))
+    lineage = drift.LineageCounts(start, np.array([0, 1, 1, 40, 200]), np.array([0, 2, 5, 150, 600]))
+    low, high = drift.bracket_curves("dc", 2, lineage, lineages=300, seed=4)
+    for k in range(5):
+        assert low[k] == drift.drift("dc", 2, start, int(lineage.lower[k]), lineages=300, seed=4).mean
+        assert high[k] == drift.drift("dc", 2, start, int(lineage.upper[k]), lineages=300, seed=4).mean
+    assert high[-1] < low[-1] < low[0] == pytest.approx(t.compression(start))  # more mutations, more fall
+    with pytest.raises(ValueError, match=r"shape \(3, 5, 8\)"):
+        drift.drift_curve("dc", 2, start[:2], [1, 2])

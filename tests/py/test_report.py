@@ -69,7 +69,7 @@ def test_figures_have_their_panels_and_labels(tmp_path):
         assert label in fitness, label
     compression = svg_text(out / "compression.svg")
     assert "DC (n=5)" in compression and "control (n=5)" not in compression
-    assert "DC: mutation alone" in compression and "control: mutation alone" not in compression
+    assert "DC: drift from each run's first champion" in compression and "control: drift" not in compression
     champions = svg_text(out / "champions.svg")
     assert "E = 2: run champions per environment" in champions and "front" in champions
 
@@ -279,6 +279,7 @@ def test_a_study_at_e3_and_e4_has_its_dc_reverse_panels_and_its_paper_effects(tm
         for old, new in (("dc", "dc"), ("random", "reverse-dc")):
             g = copy.deepcopy(base.groups[(study.Variant(old), 2)])
             g.treatment, g.envs = study.Variant(new), e
+            g.lineages = []  # E = 2's genomes have the wrong sheets here; the figure then draws no drift band
             groups[(study.Variant(new), e)] = g
     s = Study(("dc", "reverse-dc"), (3, 4), base.study.seeds, population=4, generations=20, sim=base.study.sim)
     r = Results(s, tmp_path / "e34", groups, base.states, base.log)

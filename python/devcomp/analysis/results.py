@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import evolution, runio, tasks
+from .. import drift, evolution, runio, tasks
 from ..runio import RunDirError
 from ..study import model
 from ..study.model import Study, Variant
@@ -34,6 +34,8 @@ class Group:
     champion_faulted: list[bool] = field(default_factory=list)
     tables: list[np.ndarray] = field(default_factory=list)  # generations.csv per run
     distinct_genomes: list[int] = field(default_factory=list)  # in each run's final population
+    # developmental runs: each champion lineage's start and mutation bracket, for drift (devcomp.drift)
+    lineages: list[drift.LineageCounts] = field(default_factory=list)
 
     def __post_init__(self):
         if isinstance(self.treatment, str):
@@ -135,6 +137,8 @@ def collect(study_dir) -> Results:
             if status.state == "finished":
                 champion, table = runio.read_champion(d), runio.read_table(d)
                 population = runio.read_population(d)
+                developmental = s.treatment(cell.treatment, cell.envs).developmental
+                lineage = drift.lineage_counts(runio.read_champions(d)) if developmental else None
         except RunDirError as exc:
             # one damaged run must not hide the others; the report names it
             states["partial"] += 1
@@ -149,4 +153,6 @@ def collect(study_dir) -> Results:
         g.champion_faulted.append(bool(np.any(champion.faults)))
         g.tables.append(table)
         g.distinct_genomes.append(evolution.distinct_genomes(population))
+        if lineage is not None:
+            g.lineages.append(lineage)
     return Results(s, study_dir, groups, states, model.read_log(study_dir), problems)

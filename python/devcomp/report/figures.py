@@ -12,14 +12,15 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import replay, stats, tasks, viz
-from ..analysis import Results, neutral_compression
+from .. import drift, replay, stats, tasks, viz
+from ..analysis import Results
 from ..runio import atomic_write
 from ..study import model
 from ..study.model import Cell, Variant
 from ..treatments import make_treatment
 
 CURVE_POINTS = 300  # per curve: enough for the eye, and it bounds the bootstrap's cost
+DRIFT_LINEAGES = 500  # per run in the compression figure's null band: its mean to about 1%
 
 
 def pyplot():
@@ -81,10 +82,10 @@ class Figures:
     def save(self, fig, name: str) -> None:
         self.files += save_figure(fig, self.out, name)
 
-    def _limits(self, ax, values, where: str, log: bool = True, fitness: bool = True) -> None:
-        # `values` are what is drawn from the runs; a fitness axis also keeps its standing-still
-        # line in view, a reference that is never counted as clipped
-        keep = [self.stand_still] if fitness else []
+    def _limits(self, ax, values, where: str, log: bool = True, fitness: bool = True, keep=()) -> None:
+        # `values` are what is drawn from the runs; references (`keep`, and a fitness axis's
+        # standing-still line) are kept in view and never counted as clipped
+        keep = [*keep, self.stand_still] if fitness else list(keep)
         clipped = set_limits(ax, values, log, keep)
         if clipped:
             self.notes.append(f"{where}: {clipped}")
@@ -156,32 +157,45 @@ class Figures:
             ax = axes[0, j]
             groups = [r.groups[(v, e)] for v in developmental]
             drawn = self._curves(ax, groups, "compression", "mean")
+            references = []
             for g in groups:
-                if g.runs:  # the reference: the same operator, no selection, generation g's champion g mutations
-                    x = g.tables[0]["evaluations"].astype(float)
-                    neutral = neutral_compression(
-                        g.variant.treatment, e, len(x) - 1, g.variant.mutation, task=r.study.task
-                    )
-                    ax.plot(
-                        x,
-                        neutral,
+                if g.runs and len(g.lineages) == g.runs:
+                    low, high = self._drift_band(g)
+                    ax.fill_between(
+                        g.tables[0]["evaluations"].astype(float),
+                        low,
+                        high,
                         color=r.colours[g.variant],
-                        lw=1,
-                        ls="--",
-                        label=f"{g.variant.label}: mutation alone, no selection",
+                        alpha=0.12,
+                        hatch="//",
+                        lw=0,
+                        label=f"{g.variant.label}: drift from each run's first champion, no selection",
                     )
-                    drawn.append(neutral)
-            self._limits(ax, drawn, f"compression figure, E={e}", log=False, fitness=False)
+                    references += [*low, *high]
+            self._limits(ax, drawn, f"compression figure, E={e}", log=False, fitness=False, keep=references)
             ax.set_title(f"E = {e}")
             ax.set_xlabel("evaluations (nominal simulations)")
             ax.set_ylabel("distance base to targets, mean, 95% CI")
             ax.grid(alpha=0.3)
             if drawn:
-                ax.legend(fontsize=8)
+                ax.legend(fontsize=8, loc="upper right")
         fig.suptitle(f"Compression of the generational champion (mean over runs, 95% CI){self.task_line}")
         fig.tight_layout()
         self.save(fig, "compression")
         return "compression"
+
+    def _drift_band(self, g) -> tuple[np.ndarray, np.ndarray]:
+        """The null model of g's compression curve: each run's champion lineage drifting with no
+        selection from its generation-0 champion, at the lower and at the upper count of the
+        mutations it took by each generation (devcomp.drift), mean over runs."""
+        study = self.results.study
+        curves = [
+            drift.bracket_curves(
+                g.variant.treatment, g.envs, lineage, g.variant.mutation, DRIFT_LINEAGES, seed, study.task
+            )
+            for seed, lineage in zip(g.seeds, g.lineages)
+        ]
+        return np.mean([c[0] for c in curves], axis=0), np.mean([c[1] for c in curves], axis=0)
 
     def dc_vs_reverse(self) -> str | None:
         r = self.results
