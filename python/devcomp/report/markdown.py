@@ -115,7 +115,9 @@ CAPTIONS = {
     "fitness": "Median max (top) and min (bottom) static fitness of the generational champions, "
     "95% bootstrap bands, over the nominal-simulation budget; dotted: standing still.",
     "compression": "Compression: the champion's mean distance between base and targets (DC: W0 "
-    "to each We; reverse DC: each Be to T), mean over runs with a 95% band.",
+    "to each We; reverse DC: each Be to T), mean over runs with a 95% band; hatched: drift with no "
+    "selection from each run's generation-0 champion, between its champion changes and one mutation "
+    "a generation (devcomp.drift), mean over runs.",
     "dc-vs-reverse-dc": "DC against reverse DC at each E: median min fitness with 95% bands.",
     "champions": "Run champions' static fitness in each environment, log scale; points are runs.",
     "specialisation": "Every run's generational champion over the budget: worst environment solid (thick "
