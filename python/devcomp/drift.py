@@ -15,6 +15,7 @@ bracket agrees.
 
 from __future__ import annotations
 
+import itertools
 from collections import deque
 from collections.abc import Iterator
 from typing import NamedTuple
@@ -55,29 +56,15 @@ def drift(
     """`lineages` independent lineages from the genome `start` (S sheets of `task`'s controller
     shape: (S, 5, 8) on the quadruped), each taking `mutations` mutations of the run's operator
     (`mutation`; None: the treatment's own), with no selection."""
-    t = make_treatment(treatment, envs, task)
-    start = _genome(t, start)
     if mutations < 0:
         raise ValueError(f"mutations must be at least 0, got {mutations}")
-    operator = mutation_mod.get(t.spec.mutation if mutation is None else mutation)
-    first = np.repeat(start[None], lineages, axis=0)
-    # only the last generation counts: keep one at a time
-    last = deque(neutral_lineages(operator, first, np.random.default_rng(seed), mutations), maxlen=1)
-    genomes = last[0] if last else first
+    t, steps = _from_start(treatment, envs, start, mutations, mutation, lineages, seed, task)
+    genomes = deque(steps, maxlen=1)[0]  # only the last generation counts: keep one at a time
     values = np.asarray(t.compression(genomes), dtype=float)
     tail = 100 * (1 - CONFIDENCE) / 2
     low, high = np.percentile(values, [tail, 100 - tail])
-    return Drift(float(t.compression(start)), mutations, float(np.mean(values)), float(low), float(high))
-
-
-def _genome(t, start) -> np.ndarray:
-    start = np.asarray(start, dtype=float)
-    if start.shape != t.genome_shape:
-        raise ValueError(
-            f"start should be one genome of shape {t.genome_shape} for {t.name} on task {t.task.name}, "
-            f"got {start.shape}"
-        )
-    return start
+    start_compression = float(t.compression(np.asarray(start, dtype=float)))
+    return Drift(start_compression, mutations, float(np.mean(values)), float(low), float(high))
 
 
 def drift_curve(
@@ -92,20 +79,30 @@ def drift_curve(
 ) -> np.ndarray:
     """`drift(...).mean` at each mutation count of `counts`, from one pass of the same lineages:
     equal to calling `drift` once per count with the same `lineages` and `seed`."""
-    t = make_treatment(treatment, envs, task)
-    start = _genome(t, start)
     counts = np.asarray(counts, dtype=int)
     if np.any(counts < 0):
         raise ValueError(f"mutation counts must be at least 0, got {counts.min()}")
-    operator = mutation_mod.get(t.spec.mutation if mutation is None else mutation)
-    genomes = np.repeat(start[None], lineages, axis=0)
+    t, steps = _from_start(treatment, envs, start, int(counts.max(initial=0)), mutation, lineages, seed, task)
     wanted = set(counts.tolist())
-    means = {0: float(np.mean(t.compression(genomes)))}
-    rng = np.random.default_rng(seed)
-    for m, later in enumerate(neutral_lineages(operator, genomes, rng, int(counts.max(initial=0))), start=1):
-        if m in wanted:  # compression only where asked: a lineage's counts are a few of the steps
-            means[m] = float(np.mean(t.compression(later)))
+    # compression only where asked: a lineage's counts are a few of the steps
+    means = {m: float(np.mean(t.compression(genomes))) for m, genomes in enumerate(steps) if m in wanted}
     return np.array([means[m] for m in counts.tolist()])
+
+
+def _from_start(treatment, envs, start, mutations, mutation, lineages, seed, task):
+    """The treatment, and `lineages` copies of the genome `start` after 0, 1, ..., `mutations`
+    neutral mutations of the run's operator: what `drift` and `drift_curve` both read."""
+    t = make_treatment(treatment, envs, task)
+    start = np.asarray(start, dtype=float)
+    if start.shape != t.genome_shape:
+        raise ValueError(
+            f"start should be one genome of shape {t.genome_shape} for {treatment} on task {t.task.name}, "
+            f"got {start.shape}"
+        )
+    operator = mutation_mod.get(t.spec.mutation if mutation is None else mutation)
+    first = np.repeat(start[None], lineages, axis=0)
+    rng = np.random.default_rng(seed)
+    return t, itertools.chain([first], neutral_lineages(operator, first, rng, mutations))
 
 
 def neutral_lineages(operator, genomes: np.ndarray, rng: np.random.Generator, mutations: int) -> Iterator[np.ndarray]:

@@ -20,7 +20,7 @@ from ..study.model import Cell, Variant
 from ..treatments import make_treatment
 
 CURVE_POINTS = 300  # per curve: enough for the eye, and it bounds the bootstrap's cost
-DRIFT_LINEAGES = 500  # per run in the compression figure's null band: its mean to about 1%
+DRIFT_LINEAGES = 500  # per run in the compression figure's null band: its mean to about 0.2%
 
 
 def pyplot():
