@@ -30,7 +30,7 @@ def test_report_says_how_many_runs_and_compares_with_the_paper(tmp_path):
     assert "| 2 | DC | 5 | 0.1300 [" in text and "0.1103 +/- 0.0240 | 1 of 5 (0.3750) |" in text
     assert (
         "| 2 | paper | DC vs control | 5, 5 | 0.1300, 0.0700 | 25 | 0.0079 (exact) | 0.0238 (3) | "
-        "1.00 [1.00, 1.00] | +1.00 |" in text
+        "1.00 (complete separation) | +1.00 |" in text
     )
     for figure in ("fitness", "compression", "champions"):
         assert f"![{figure}]({figure}.png)" in text
@@ -296,3 +296,43 @@ def test_a_study_at_e3_and_e4_has_its_dc_reverse_panels_and_its_paper_effects(tm
         assert f"at E = {e}: DC over control {paper_shift(e, 'dc', 'control'):.2f}, " in text
         assert f"control over random {paper_shift(e, 'control', 'random'):.2f}" in text
     assert "at E = 2" not in text and paper_shift(4, "dc", "control") > 1.5  # the paper's largest gap
+
+
+def test_tests_text_names_a_complete_separation_instead_of_its_collapsed_interval():
+    from devcomp.analysis.format import Table
+    from devcomp.report.markdown import tests_text
+
+    columns = ["E", "family", "a", "b", "n_a", "n_b", "median_min_a", "median_min_b", "U", "p", "method"]
+    columns += [
+        "p_bonferroni",
+        "pairs",
+        "common_language",
+        "cl_low",
+        "cl_high",
+        "rank_biserial",
+        "power_at_paper_effect",
+    ]
+    row = [
+        3,
+        "paper",
+        "dc",
+        "control",
+        5,
+        5,
+        0.13,
+        0.08,
+        25.0,
+        2 / 252,
+        "exact",
+        3 * 2 / 252,
+        3,
+        1.0,
+        1.0,
+        1.0,
+        1.0,
+        0.18,
+    ]
+    partial = row[:8] + [7.0, 0.31, "exact", 0.93, 3, 0.28, 0.0, 0.68, -0.44, 0.36]
+    text = tests_text(Table(columns, [row, partial]), {"dc": "DC", "control": "control"})
+    assert "1.00 (complete separation)" in text and "[1.00, 1.00]" not in text
+    assert "0.28 [0.00, 0.68]" in text

@@ -17,6 +17,8 @@ import csv
 import sys
 from pathlib import Path
 
+from devcomp.report.markdown import common_language_text
+
 HERE = Path(__file__).resolve().parent
 TREATMENTS = ("random", "control", "dc", "reverse-dc")
 LABEL = {"random": "random", "control": "control", "dc": "DC", "reverse-dc": "reverse DC"}
@@ -40,11 +42,15 @@ def cell(r: dict | None) -> str:
     return f"{float(r['median_min']):.4f} [{low:.4f}, {high:.4f}], {n} runs" + paper
 
 
+def cl_text(r: dict) -> str:
+    return common_language_text(float(r["common_language"]), float(r["cl_low"]), float(r["cl_high"]))
+
+
 def test_row(r: dict) -> str:
     power = f"{float(r['power_at_paper_effect']):.2f}" if r["power_at_paper_effect"] else "-"
     shift = f"{float(r['paper_shift']):.2f} sd" if r["paper_shift"] else "none in the paper"
     bonferroni = f"{float(r['p_bonferroni']):.4f}" if r["family"] == "paper" else "(its own test)"
-    cl = f"{float(r['common_language']):.2f} [{float(r['cl_low']):.2f}, {float(r['cl_high']):.2f}]"
+    cl = cl_text(r)
     return (
         f"| {r['E']} | {LABEL[r['a']]} vs {LABEL[r['b']]} | {r['n_a']}, {r['n_b']} | {float(r['U']):g} | "
         f"{float(r['p']):.4f} ({r['method']}) | {bonferroni} | {cl} | {shift} | {power} |"
@@ -77,11 +83,7 @@ def main(studies: list[Path]) -> None:
     for e in sorted({e for e, t in cells if t == "dc"}):
         dc, gap = specialisation.get((e, "dc")), reverse.get(e)
         generalists = "-" if dc is None else f"{int(dc['runs']) - int(dc['specialists_at_end'])} of {dc['runs']}"
-        cl = (
-            "-"
-            if gap is None
-            else f"{float(gap['common_language']):.2f} [{float(gap['cl_low']):.2f}, {float(gap['cl_high']):.2f}]"
-        )
+        cl = "-" if gap is None else cl_text(gap)
         print(f"| {e} | {generalists} | {float(cells[(e, 'dc')]['median_min']):.4f} | {cl} |")
 
 

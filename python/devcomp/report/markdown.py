@@ -52,7 +52,9 @@ own; `other`, every other pair, one exploratory family. p is exact (scipy's exac
 without ties, the distribution conditional on the ties counted in full while C(n_a + n_b, n_a) <= \
 10^6) or a seeded permutation test of 10^5 resamples past that; `method` says which. \
 Common-language effect size CL = U / (n_a n_b), the chance that a run of `a` beats one of `b` \
-(ties count half); rank-biserial r = 2 CL - 1. ${power_text}
+(ties count half), with its 95% percentile-bootstrap interval, except at complete separation (CL 0 or \
+1), where no resample can break it and the interval would collapse to the point; rank-biserial \
+r = 2 CL - 1. ${power_text}
 
 ${tests}
 
@@ -358,6 +360,14 @@ def _interval(low: float, high: float) -> str:
     return "" if missing(low) else f"[{low:.2f}, {high:.2f}]"
 
 
+def common_language_text(cl: float, low: float, high: float) -> str:
+    """CL with its bootstrap interval; at complete separation (CL 0 or 1) no resample can break it,
+    so the interval collapses to the point and is named for what it is instead of printed."""
+    if cl in (0.0, 1.0):
+        return f"{cl:.2f} (complete separation)"
+    return f"{cl:.2f} {_interval(low, high)}"
+
+
 def tests_text(t: Table, labels: dict[str, str], published: bool = True) -> str:
     """The Mann-Whitney tests in Markdown, or why there are none; the power to see the paper's
     effect only where the study's task is the paper's quadruped (`published`)."""
@@ -379,7 +389,7 @@ def tests_text(t: Table, labels: dict[str, str], published: bool = True) -> str:
                 f"{r[i['U']]:g}",
                 f"{p_value(r[i['p']])} ({r[i['method']]})",
                 f"{p_value(r[i['p_bonferroni']])} ({r[i['pairs']]})",
-                f"{r[i['common_language']]:.2f} {_interval(r[i['cl_low']], r[i['cl_high']])}",
+                common_language_text(r[i["common_language"]], r[i["cl_low"]], r[i["cl_high"]]),
                 f"{r[i['rank_biserial']]:+.2f}",
                 "-" if missing(power) else number(power, 2),
             ]
