@@ -10,7 +10,9 @@ How many mutations a lineage took between two generations is not in the run file
 champions are), so it is bracketed: `lineage_mutations` gives lower bounds (champion changes,
 changed sheets, weights that differ at the end) and an upper one (every weight difference between
 consecutive champions, summed); `verdict` states a direction only where drift at both ends of the
-bracket agrees.
+bracket agrees. Drift starts from the lineage's generation-0 champion (`drift`), or, where a run's
+last champion descends from another generation-0 genome, one not on record, from fresh draws of the
+initial distribution (`drift_from_random`).
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from typing import NamedTuple
 import numpy as np
 
 from . import mutation as mutation_mod, tasks
+from .evolution.engine import initial_genomes
 from .treatments import make_treatment
 
 CONFIDENCE = 0.95
@@ -56,14 +59,53 @@ def drift(
     """`lineages` independent lineages from the genome `start` (S sheets of `task`'s controller
     shape: (S, 5, 8) on the quadruped), each taking `mutations` mutations of the run's operator
     (`mutation`; None: the treatment's own), with no selection."""
+    _check_count(mutations)
+    t, steps = _from_start(treatment, envs, start, mutations, mutation, lineages, seed, task)
+    start_compression = float(t.compression(np.asarray(start, dtype=float)))
+    return _summary(t, steps, start_compression, mutations)
+
+
+def drift_from_random(
+    treatment: str,
+    envs: int,
+    mutations: int,
+    mutation: str | None = None,
+    lineages: int = 4000,
+    seed: int = 0,
+    task: str = tasks.DEFAULT,
+) -> Drift:
+    """`drift` for a lineage whose start is not on record: one that took a run's champion over from
+    another generation-0 genome, of which only the champions are saved. Its null starts where every
+    lineage of a run starts, `lineages` independent draws of the initial distribution; `start` is
+    their mean compression."""
+    _check_count(mutations)
+    t, steps = random_lineages(treatment, envs, mutations, mutation, lineages, seed, task)
+    first = next(steps)
+    return _summary(t, itertools.chain([first], steps), float(np.mean(t.compression(first))), mutations)
+
+
+def random_lineages(treatment, envs, mutations, mutation, lineages, seed, task=tasks.DEFAULT):
+    """The treatment, and `lineages` fresh draws of the initial distribution (each its own
+    lineage) after 0, 1, ..., `mutations` neutral mutations of the run's operator (`mutation`;
+    None: the treatment's own)."""
+    t = make_treatment(treatment, envs, task)
+    operator = mutation_mod.get(t.spec.mutation if mutation is None else mutation)
+    rng = np.random.default_rng(seed)
+    first = initial_genomes(rng, lineages, t.sheets, t.sheet_shape)
+    return t, itertools.chain([first], neutral_lineages(operator, first, rng, mutations))
+
+
+def _check_count(mutations: int) -> None:
     if mutations < 0:
         raise ValueError(f"mutations must be at least 0, got {mutations}")
-    t, steps = _from_start(treatment, envs, start, mutations, mutation, lineages, seed, task)
+
+
+def _summary(t, steps, start_compression: float, mutations: int) -> Drift:
+    """The mean and central share of the lineages' compression after the last of `steps`."""
     genomes = deque(steps, maxlen=1)[0]  # only the last generation counts: keep one at a time
     values = np.asarray(t.compression(genomes), dtype=float)
     tail = 100 * (1 - CONFIDENCE) / 2
     low, high = np.percentile(values, [tail, 100 - tail])
-    start_compression = float(t.compression(np.asarray(start, dtype=float)))
     return Drift(start_compression, mutations, float(np.mean(values)), float(low), float(high))
 
 

@@ -35,6 +35,25 @@ def test_drift_from_a_start_genome_matches_a_direct_simulation_and_its_band_cove
         drift.drift("dc", 2, start[:2], 5)
 
 
+def test_drift_from_random_genomes_matches_a_direct_simulation_from_fresh_draws():
+    t = treatments.make_treatment("reverse-dc", 3)
+    model = drift.drift_from_random("reverse-dc", 3, 30, lineages=4000, seed=1)
+    assert model == drift.drift_from_random("reverse-dc", 3, 30, lineages=4000, seed=1)  # seeded
+    rng = np.random.default_rng(2)
+    # each lineage its own fresh start, clip(N(0, 1), -1, 1) as the engine draws a generation 0
+    starts = np.clip(rng.standard_normal((1500, t.sheets, 5, 8)), -1, 1)
+    direct = np.array([t.compression(_direct(g, 30, rng)) for g in starts])
+    assert abs(model.start - np.mean(t.compression(starts))) < 4 * np.std(t.compression(starts)) / np.sqrt(1500)
+    assert abs(model.mean - np.mean(direct)) < 4 * np.std(direct) / np.sqrt(1500)
+    inside = np.mean((direct >= model.low) & (direct <= model.high))
+    assert 0.93 <= inside <= 0.97
+    # wider than drift from one genome: the starts differ as well as the mutations
+    one = drift.drift("reverse-dc", 3, starts[0], 30, lineages=4000, seed=1)
+    assert model.high - model.low > one.high - one.low
+    with pytest.raises(ValueError, match="at least 0"):
+        drift.drift_from_random("dc", 2, -1)
+
+
 def test_lineage_mutation_bounds_on_a_constructed_history():
     c = np.zeros((5, 3, 5, 8))
     c[:] = 0.5

@@ -7,10 +7,9 @@ import functools
 
 import numpy as np
 
-from .. import evolution, mutation as mutation_mod, tasks
-from ..drift import neutral_lineages
+from .. import tasks
+from ..drift import random_lineages
 from ..sim import SimConfig
-from ..treatments import make_treatment
 
 
 @functools.lru_cache(maxsize=32)
@@ -31,14 +30,8 @@ def neutral_compression(
     w <- clip(N(w, |w|), -1, 1), multiplies a weight by 1 + N(0, 1): E log|1 + Z| < 0, so weights
     shrink toward 0 and the distances between sheets with them.) The sheets have `task`'s shape.
     Read-only; cached."""
-    t = make_treatment(treatment, envs, task)
-    operator = mutation_mod.get(t.spec.mutation if mutation is None else mutation)
-    rng = np.random.default_rng(seed)
-    genomes = evolution.initial_genomes(rng, lineages, t.sheets, t.sheet_shape)
-    curve = np.empty(generations + 1)
-    curve[0] = np.mean(t.compression(genomes))
-    for g, later in enumerate(neutral_lineages(operator, genomes, rng, generations), start=1):
-        curve[g] = np.mean(t.compression(later))
+    t, steps = random_lineages(treatment, envs, generations, mutation, lineages, seed, task)
+    curve = np.array([np.mean(t.compression(genomes)) for genomes in steps])
     curve.setflags(write=False)
     return curve
 
