@@ -8,7 +8,10 @@ treatment: median worst-environment fitness [95% CI], runs, the paper's median) 
 E: the paper's 3 pairs, then DC against reverse DC on its own), and the numbers by which
 paper-table.md reads the paper's two statements about E = 3 and 4 (per E: DC's generalists at the
 end, from `report/specialisation.csv`, its median worst environment, and the common-language effect
-of DC over reverse DC).
+of DC over reverse DC); last, each evolving treatment's E = 2 runs against its E = 3 and E = 4 runs
+(exploratory: Mann-Whitney on the worst environments, from `report/runs.csv`, and Fisher's exact
+test on the generalists at the end; random search's runs of one seed are one search scored at each
+E, not independent samples, so it gets none).
 """
 
 from __future__ import annotations
@@ -17,6 +20,9 @@ import csv
 import sys
 from pathlib import Path
 
+from scipy.stats import fisher_exact
+
+from devcomp import stats
 from devcomp.report.markdown import common_language_text
 
 HERE = Path(__file__).resolve().parent
@@ -61,7 +67,10 @@ def main(studies: list[Path]) -> None:
     cells: dict[tuple[int, str], dict] = {}
     tests: list[dict] = []
     specialisation: dict[tuple[int, str], dict] = {}
+    worst: dict[tuple[int, str], list[float]] = {}
     for study in studies:
+        for r in rows(study, "runs.csv"):
+            worst.setdefault((int(r["E"]), r["treatment"]), []).append(float(r["champion_min"]))
         for r in rows(study, "table.csv"):
             if r["treatment"] in TREATMENTS:
                 cells[(int(r["E"]), r["treatment"])] = r
@@ -85,6 +94,23 @@ def main(studies: list[Path]) -> None:
         generalists = "-" if dc is None else f"{int(dc['runs']) - int(dc['specialists_at_end'])} of {dc['runs']}"
         cl = "-" if gap is None else cl_text(gap)
         print(f"| {e} | {generalists} | {float(cells[(e, 'dc')]['median_min']):.4f} | {cl} |")
+
+    print()
+    print("| treatment | E = 2 against | U | p (method) | generalists at the end | Fisher p |")
+    print("|---|---|---|---|---|---|")
+    for t in ("control", "dc", "reverse-dc"):
+        for e in (3, 4):
+            if (2, t) in specialisation and (e, t) in specialisation and len(worst.get((e, t), [])) >= 2:
+                print(between_e(t, e, worst, specialisation))
+
+
+def between_e(t: str, e: int, worst: dict, specialisation: dict) -> str:
+    """Treatment `t`'s E = 2 runs against its E = `e` runs, one exploratory table row."""
+    m = stats.mann_whitney(worst[(2, t)], worst[(e, t)])
+    ends = [specialisation[(k, t)] for k in (2, e)]
+    table = [[int(r["runs"]) - int(r["specialists_at_end"]), int(r["specialists_at_end"])] for r in ends]
+    shares = ", ".join(f"{g} of {g + s}" for g, s in table)
+    return f"| {LABEL[t]} | E = {e} | {m.u:g} | {m.p:.4f} ({m.method}) | {shares} | {fisher_exact(table).pvalue:.3f} |"
 
 
 if __name__ == "__main__":
