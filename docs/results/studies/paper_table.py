@@ -1,6 +1,7 @@
 """The two tables of docs/results/paper-table.md, from the reports of the studies behind it.
 
     python docs/results/studies/paper_table.py [STUDY_DIR ...]   (default: table-e2 table-e34)
+    python docs/results/studies/paper_table.py --runs STUDY_DIR   (the per-run tables)
 
 Reads each study's `report/table.csv` and `report/tests.csv` (what `python -m devcomp.study analyze`
 writes; run it on each study first) and prints, in Markdown, the cells (a row per E, a column per
@@ -12,6 +13,10 @@ of DC over reverse DC); last, each evolving treatment's E = 2 runs against its E
 (exploratory: Mann-Whitney on the worst environments, from `report/runs.csv`, and Fisher's exact
 test on the generalists at the end; random search's runs of one seed are one search scored at each
 E, not independent samples, so it gets none).
+
+With `--runs`, the per-run tables of paper-table.md instead: each finished run's champion, its
+static fitness in every environment (from `champion.npz`; the worst in bold), and whether the report
+counts it a specialist (below standing still somewhere, from `report/runs.csv`).
 """
 
 from __future__ import annotations
@@ -22,6 +27,7 @@ from pathlib import Path
 
 from scipy.stats import fisher_exact
 
+import devcomp
 from devcomp import stats
 from devcomp.report.markdown import common_language_text
 
@@ -113,5 +119,21 @@ def between_e(t: str, e: int, worst: dict, specialisation: dict) -> str:
     return f"| {LABEL[t]} | E = {e} | {m.u:g} | {m.p:.4f} ({m.method}) | {shares} | {fisher_exact(table).pvalue:.3f} |"
 
 
+def runs(study: Path) -> None:
+    print("| run | fitness per environment | worst | a specialist? |")
+    print("|---|---|---|---|")
+    for r in rows(study, "runs.csv"):
+        name = f"{r['treatment']}-E{r['E']}-seed{r['seed']}"
+        fitness = devcomp.load_champion(study / "runs" / name).env_fitness
+        shown = " / ".join(f"**{f:.4f}**" if f == min(fitness) else f"{f:.4f}" for f in fitness)
+        specialist = "yes" if r["specialist_at_end"] == "True" else "no"
+        print(
+            f"| {LABEL[r['treatment']]}, E = {r['E']}, seed {r['seed']} | {shown} | {min(fitness):.4f} | {specialist} |"
+        )
+
+
 if __name__ == "__main__":
-    main([Path(a) for a in sys.argv[1:]] or [HERE / "table-e2", HERE / "table-e34"])
+    if sys.argv[1:2] == ["--runs"] and len(sys.argv) == 3:
+        runs(Path(sys.argv[2]))
+    else:
+        main([Path(a) for a in sys.argv[1:]] or [HERE / "table-e2", HERE / "table-e34"])
