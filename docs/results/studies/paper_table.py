@@ -12,7 +12,8 @@ end, from `report/specialisation.csv`, its median worst environment, and the com
 of DC over reverse DC); last, each evolving treatment's E = 2 runs against its E = 3 and E = 4 runs
 (exploratory: Mann-Whitney on the worst environments, from `report/runs.csv`, and Fisher's exact
 test on the generalists at the end; random search's runs of one seed are one search scored at each
-E, not independent samples, so it gets none).
+E, not independent samples, so it gets none); and how often 5 runs a side would separate completely
+if the true CL were E = 2's (a normal shift; 200,000 simulated pairs of samples, seed 0).
 
 With `--runs`, the per-run tables of paper-table.md instead: each finished run's champion, its
 static fitness in every environment (from `champion.npz`; the worst in bold), and whether the report
@@ -25,7 +26,8 @@ import csv
 import sys
 from pathlib import Path
 
-from scipy.stats import fisher_exact
+import numpy as np
+from scipy.stats import fisher_exact, norm
 
 import devcomp
 from devcomp import stats
@@ -108,6 +110,21 @@ def main(studies: list[Path]) -> None:
         for e in (3, 4):
             if (2, t) in specialisation and (e, t) in specialisation and len(worst.get((e, t), [])) >= 2:
                 print(between_e(t, e, worst, specialisation))
+    if 2 in reverse:
+        cl = float(reverse[2]["common_language"])
+        u = separation(cl, 5)
+        print(
+            f"\nIf the true CL of DC over reverse DC were E = 2's {cl:.2f}, 5 runs a side give U = 25 (complete "
+            f"separation) with chance {np.mean(u == 25):.3f} and U >= 24 with {np.mean(u >= 24):.3f}."
+        )
+
+
+def separation(cl: float, n: int, samples: int = 200_000) -> np.ndarray:
+    """Mann-Whitney's U of `samples` pairs of n-run samples whose normal shift gives CL `cl`."""
+    rng = np.random.default_rng(0)
+    a = rng.normal(np.sqrt(2) * norm.ppf(cl), 1, (samples, n))
+    b = rng.normal(0, 1, (samples, n))
+    return (a[:, :, None] > b[:, None, :]).sum(axis=(1, 2))
 
 
 def between_e(t: str, e: int, worst: dict, specialisation: dict) -> str:
