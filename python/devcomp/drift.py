@@ -89,10 +89,9 @@ def random_lineages(treatment, envs, mutations, mutation, lineages, seed, task=t
     lineage) after 0, 1, ..., `mutations` neutral mutations of the run's operator (`mutation`;
     None: the treatment's own)."""
     t = make_treatment(treatment, envs, task)
-    operator = mutation_mod.get(t.spec.mutation if mutation is None else mutation)
     rng = np.random.default_rng(seed)
     first = initial_genomes(rng, lineages, t.sheets, t.sheet_shape)
-    return t, itertools.chain([first], neutral_lineages(operator, first, rng, mutations))
+    return t, _steps(t, first, mutation, rng, mutations)
 
 
 def _check_count(mutations: int) -> None:
@@ -141,10 +140,17 @@ def _from_start(treatment, envs, start, mutations, mutation, lineages, seed, tas
             f"start should be one genome of shape {t.genome_shape} for {treatment} on task {t.task.name}, "
             f"got {start.shape}"
         )
-    operator = mutation_mod.get(t.spec.mutation if mutation is None else mutation)
     first = np.repeat(start[None], lineages, axis=0)
-    rng = np.random.default_rng(seed)
-    return t, itertools.chain([first], neutral_lineages(operator, first, rng, mutations))
+    return t, _steps(t, first, mutation, np.random.default_rng(seed), mutations)
+
+
+def _steps(
+    t, first: np.ndarray, mutation: str | None, rng: np.random.Generator, mutations: int
+) -> Iterator[np.ndarray]:
+    """`first`, then the lineages after each of `mutations` mutations of the run's operator
+    (`mutation`; None: the treatment's own)."""
+    operator = mutation_mod.get(t.spec.mutation if mutation is None else mutation)
+    return itertools.chain([first], neutral_lineages(operator, first, rng, mutations))
 
 
 def neutral_lineages(operator, genomes: np.ndarray, rng: np.random.Generator, mutations: int) -> Iterator[np.ndarray]:

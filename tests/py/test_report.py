@@ -300,39 +300,16 @@ def test_a_study_at_e3_and_e4_has_its_dc_reverse_panels_and_its_paper_effects(tm
 
 def test_tests_text_names_a_complete_separation_instead_of_its_collapsed_interval():
     from devcomp.analysis.format import Table
+    from devcomp.analysis.tables import TESTS_COLUMNS
     from devcomp.report.markdown import tests_text
 
-    columns = ["E", "family", "a", "b", "n_a", "n_b", "median_min_a", "median_min_b", "U", "p", "method"]
-    columns += [
-        "p_bonferroni",
-        "pairs",
-        "common_language",
-        "cl_low",
-        "cl_high",
-        "rank_biserial",
-        "power_at_paper_effect",
-    ]
-    row = [
-        3,
-        "paper",
-        "dc",
-        "control",
-        5,
-        5,
-        0.13,
-        0.08,
-        25.0,
-        2 / 252,
-        "exact",
-        3 * 2 / 252,
-        3,
-        1.0,
-        1.0,
-        1.0,
-        1.0,
-        0.18,
-    ]
-    partial = row[:8] + [7.0, 0.31, "exact", 0.93, 3, 0.28, 0.0, 0.68, -0.44, 0.36]
-    text = tests_text(Table(columns, [row, partial]), {"dc": "DC", "control": "control"})
+    separated = dict(E=3, family="paper", a="dc", b="control", n_a=5, n_b=5, median_min_a=0.13, median_min_b=0.08)
+    separated.update(U=25.0, p=2 / 252, method="exact", p_bonferroni=3 * 2 / 252, pairs=3)
+    separated.update(common_language=1.0, cl_low=1.0, cl_high=1.0, rank_biserial=1.0)
+    separated.update(paper_shift=1.18, power_at_paper_effect=0.18)
+    partial = {**separated, "U": 7.0, "p": 0.31, "p_bonferroni": 0.93, "common_language": 0.28}
+    partial.update(cl_low=0.0, cl_high=0.68, rank_biserial=-0.44, power_at_paper_effect=0.36)
+    rows = [[r[c] for c in TESTS_COLUMNS] for r in (separated, partial)]
+    text = tests_text(Table(list(TESTS_COLUMNS), rows), {"dc": "DC", "control": "control"})
     assert "1.00 (complete separation)" in text and "[1.00, 1.00]" not in text
     assert "0.28 [0.00, 0.68]" in text

@@ -90,6 +90,30 @@ def test_families(names: list[str]) -> list[tuple[str, list[tuple[str, str]]]]:
     return [(f, pairs) for f, pairs in (("paper", paper), ("dc-reverse", reverse), ("other", other)) if pairs]
 
 
+#: the columns of `tests_table`, in order (tests.csv)
+TESTS_COLUMNS = (
+    "E",
+    "family",
+    "a",
+    "b",
+    "n_a",
+    "n_b",
+    "median_min_a",
+    "median_min_b",
+    "U",
+    "p",
+    "method",
+    "p_bonferroni",
+    "pairs",
+    "common_language",
+    "cl_low",
+    "cl_high",
+    "rank_biserial",
+    "paper_shift",
+    "power_at_paper_effect",
+)
+
+
 def tests_table(results: Results) -> Table:
     """Mann-Whitney U on the run champions' minimum fitness at each E, in the families of
     `test_families`, Bonferroni within each; the p-value's method (exact, or a permutation test:
@@ -97,27 +121,7 @@ def tests_table(results: Results) -> Table:
     paper's effect inside it?); and each test's power to see the paper's own effect for that pair
     (`paper_shift`) at its sample sizes and corrected level, none where the paper gives none (and on
     any task but the published quadruped)."""
-    columns = [
-        "E",
-        "family",
-        "a",
-        "b",
-        "n_a",
-        "n_b",
-        "median_min_a",
-        "median_min_b",
-        "U",
-        "p",
-        "method",
-        "p_bonferroni",
-        "pairs",
-        "common_language",
-        "cl_low",
-        "cl_high",
-        "rank_biserial",
-        "paper_shift",
-        "power_at_paper_effect",
-    ]
+    columns = list(TESTS_COLUMNS)
     rows = []
     published = results.task.published
     for e in results.study.envs:
