@@ -12,8 +12,9 @@ end, from `report/specialisation.csv`, its median worst environment, and the com
 of DC over reverse DC); last, each evolving treatment's E = 2 runs against its E = 3 and E = 4 runs
 (exploratory: Mann-Whitney on the worst environments, from `report/runs.csv`, and Fisher's exact
 test on the generalists at the end; random search's runs of one seed are one search scored at each
-E, not independent samples, so it gets none); and how often 5 runs a side would separate completely
-if the true CL were E = 2's (a normal shift; 200,000 simulated pairs of samples, seed 0).
+E, not independent samples, so it gets none); and how often 5 runs a side (the reading fixed before
+the rows filled), and as many as the rows of E = 3 and 4 now hold, would separate completely if the
+true CL were E = 2's (a normal shift; 200,000 simulated pairs of samples, seed 0).
 
 With `--runs`, the per-run tables of paper-table.md instead: each finished run's champion, its
 static fitness in every environment (from `champion.npz`; the worst in bold), and whether the report
@@ -112,11 +113,15 @@ def main(studies: list[Path]) -> None:
                 print(between_e(t, e, worst, specialisation))
     if 2 in reverse:
         cl = float(reverse[2]["common_language"])
-        u = separation(cl, 5)
-        print(
-            f"\nIf the true CL of DC over reverse DC were E = 2's {cl:.2f}, 5 runs a side give U = 25 (complete "
-            f"separation) with chance {np.mean(u == 25):.3f} and U >= 24 with {np.mean(u >= 24):.3f}."
-        )
+        # 5 a side is the reading fixed before the rows filled; the rest are the runs the rows now hold
+        sides = {5} | {min(int(r["n_a"]), int(r["n_b"])) for e, r in reverse.items() if e > 2}
+        for n in sorted(sides):
+            u = separation(cl, n)
+            print(
+                f"\nIf the true CL of DC over reverse DC were E = 2's {cl:.2f}, {n} runs a side give U = {n * n} "
+                f"(complete separation) with chance {np.mean(u == n * n):.3f} and U >= {n * n - 1} with "
+                f"{np.mean(u >= n * n - 1):.3f}."
+            )
 
 
 def separation(cl: float, n: int, samples: int = 200_000) -> np.ndarray:
