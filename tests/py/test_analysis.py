@@ -7,7 +7,8 @@ import shutil
 import numpy as np
 import pytest
 
-from devcomp import report, study
+import devcomp
+from devcomp import analysis, report, study
 from synthetic_study import rows, synthetic
 
 
@@ -83,6 +84,33 @@ def test_analysis_of_an_unfinished_study_says_so(tiny_study_every_treatment, tmp
         "control": "2",
         "random": "2",
     }
+
+
+def test_analysis_at_fewer_seeds_is_the_analysis_of_those_seeds_alone(tiny_study_every_treatment, tmp_path):
+    # a study stopped part-way through a seed is reported at the seeds every cell holds
+    _, real_study = tiny_study_every_treatment
+    command = ["analyze", str(real_study), "--seeds", "2", "--resamples", "300", "--out", str(tmp_path / "a")]
+    assert study.main(command) == 0
+    alone = tmp_path / "alone"
+    shutil.copytree(real_study, alone)
+    for run in (alone / "runs").glob("*-seed2"):
+        shutil.rmtree(run)
+    b = report.analyze(alone, tmp_path / "b", resamples=300)
+    assert {r["runs"] for r in rows(tmp_path / "a" / "table.csv")} == {"2"}
+    for name in ("table.csv", "tests.csv"):
+        assert (tmp_path / "a" / name).read_bytes() == (b / name).read_bytes()
+    text = (tmp_path / "a" / "report.md").read_text()
+    assert "seeds 0..1 (2 per cell). The study's seeds 2 are left out of this report (`analyze --seeds 2`)." in text
+    assert "**8 of 8 finished**" in text
+    assert "left out" not in (b / "report.md").read_text()
+    with pytest.raises(ValueError, match="no seed below 1"):
+        analysis.collect(_seeds_from_one(tmp_path / "c"), seeds=1)
+
+
+def _seeds_from_one(d):
+    s = study.Study(("dc",), (2,), (1, 2), population=4, generations=6, sim=devcomp.SimConfig(steps=20))
+    study.prepare(s, d)
+    return d
 
 
 def test_specialisation_table_counts_when_and_how_long_champions_forget(tmp_path):

@@ -10,7 +10,7 @@ mutation operator, see devcomp.study.Variant).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -75,6 +75,7 @@ class Results:
     states: dict[str, int]  # finished / partial / new: counts over the grid
     log: list[dict]
     problems: list[str] = field(default_factory=list)  # runs that could not be read, and why
+    left_out_seeds: tuple = ()  # the study's seeds that `collect(seeds=...)` did not read
 
     def __post_init__(self):
         self.groups = {(Variant(v) if isinstance(v, str) else v, e): g for (v, e), g in self.groups.items()}
@@ -122,10 +123,21 @@ def _shade(colour: str, k: int) -> str:
     return to_hex(tuple(np.clip(mixed, 0, 1)))
 
 
-def collect(study_dir) -> Results:
-    """Read a study: its definition, every finished run's champion and table, the run log."""
+def collect(study_dir, seeds: int | None = None) -> Results:
+    """Read a study: its definition, every finished run's champion and table, the run log.
+
+    `seeds` = n reads seeds 0..n-1 only, so that a study cut part-way through a seed can be
+    analysed at the seeds every cell holds; `Results.study` is then the study narrowed to them.
+    """
     study_dir = Path(study_dir)
     s = model.load_study(study_dir)
+    left_out: tuple = ()
+    if seeds is not None:
+        kept = tuple(x for x in s.seeds if x < seeds)
+        if not kept:
+            raise ValueError(f"{study_dir}: no seed below {seeds} (the study has seeds {list(s.seeds)})")
+        left_out = tuple(x for x in s.seeds if x >= seeds)
+        s = replace(s, seeds=kept)
     groups, states, problems = {}, {"finished": 0, "partial": 0, "new": 0}, []
     for v in s.variants():
         for e in s.envs:
@@ -155,4 +167,4 @@ def collect(study_dir) -> Results:
         g.distinct_genomes.append(evolution.distinct_genomes(population))
         if lineage is not None:
             g.lineages.append(lineage)
-    return Results(s, study_dir, groups, states, model.read_log(study_dir), problems)
+    return Results(s, study_dir, groups, states, model.read_log(study_dir), problems, left_out)

@@ -25,7 +25,7 @@ REPORT = Template("""\
 ## Settings
 
 ${task_line}- Treatments: ${treatments}.
-- E = ${envs}; seeds ${first_seed}..${last_seed} (${seeds} per cell).
+- E = ${envs}; seeds ${first_seed}..${last_seed} (${seeds} per cell).${left_out}
 - Population P = ${population}, control-equivalent budget G = ${generations} generations \
 (${generations_text}); every run spends G x P x E nominal simulations.
 - Simulations of ${steps} steps${simulator}
@@ -167,6 +167,7 @@ def report_markdown(
         first_seed=min(s.seeds),
         last_seed=max(s.seeds),
         seeds=len(s.seeds),
+        left_out=_left_out_text(results.left_out_seeds, len(s.seeds)),
         population=s.population,
         generations=s.generations,
         generations_text=_generations_text(results),
@@ -225,6 +226,13 @@ def _baseline_text(results: Results) -> str:
     scores = results.task.baseline(envs, s.sim)
     each = ", ".join(f"{name} {value:.4f}" for name, value in zip(results.task.env_names[:envs], scores))
     return f" (the median over the environments at E = {envs}: {each})"
+
+
+def _left_out_text(left_out: Sequence[int], analysed: int) -> str:
+    if not left_out:
+        return ""
+    seeds = ", ".join(map(str, left_out))
+    return f" The study's seeds {seeds} are left out of this report (`analyze --seeds {analysed}`)."
 
 
 def _problems_text(problems: Sequence[str]) -> str:

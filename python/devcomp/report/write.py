@@ -23,10 +23,11 @@ from .figures import Figures
 from .markdown import report_markdown
 
 
-def analyze(study_dir, out=None, resamples: int = 10000, seed: int = 0) -> Path:
-    """Write the report of the study in `study_dir` into `out` (default STUDY_DIR/report)."""
+def analyze(study_dir, out=None, resamples: int = 10000, seed: int = 0, seeds: int | None = None) -> Path:
+    """Write the report of the study in `study_dir` into `out` (default STUDY_DIR/report);
+    `seeds` = n reports seeds 0..n-1 only (`analysis.collect`)."""
     out = Path(out) if out is not None else Path(study_dir) / model.REPORT
-    return write_report(collect(study_dir), out, resamples, seed)
+    return write_report(collect(study_dir, seeds), out, resamples, seed)
 
 
 def rngs(seed: int) -> tuple[np.random.Generator, np.random.Generator]:

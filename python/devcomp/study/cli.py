@@ -187,6 +187,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="bootstrap resamples for the table (default: 10000)",
     )
     a.add_argument("--seed", type=_integer(0), default=0, help="bootstrap seed (default: 0)")
+    a.add_argument(
+        "--seeds",
+        type=_integer(1, MAX_SEEDS),
+        metavar="N",
+        help="analyse seeds 0..N-1 only, the seeds every cell holds when a study stopped part-way "
+        "through a seed (default: all)",
+    )
     st = sub.add_parser(
         "status",
         help="where each study stands: runs finished, partial and not started, cost so far and left",
@@ -203,6 +210,7 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--out", type=directory, required=True, metavar="DIR")
     c.add_argument("--resamples", type=_integer(100), default=10000, metavar="N")
     c.add_argument("--seed", type=_integer(0), default=0, help="bootstrap seed (default: 0)")
+    c.add_argument("--seeds", type=_integer(1, MAX_SEEDS), metavar="N", help="compare seeds 0..N-1 only")
     return p
 
 
@@ -448,7 +456,7 @@ def _analyze(args) -> int:
     dirs = [args.study_dir] if args.command == "analyze" else args.study_dirs
     studies = []
     for d in dirs:
-        results = analysis.collect(d)
+        results = analysis.collect(d, args.seeds)
         for problem in results.problems:
             print(f"{PROG}: warning: cannot read a run, left out: {problem}", file=sys.stderr)
         if not results.states["finished"]:
