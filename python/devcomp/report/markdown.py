@@ -167,7 +167,7 @@ def report_markdown(
         first_seed=min(s.seeds),
         last_seed=max(s.seeds),
         seeds=len(s.seeds),
-        left_out=_left_out_text(results.left_out_seeds, len(s.seeds)),
+        left_out=_left_out_text(results.left_out_seeds),
         population=s.population,
         generations=s.generations,
         generations_text=_generations_text(results),
@@ -228,11 +228,12 @@ def _baseline_text(results: Results) -> str:
     return f" (the median over the environments at E = {envs}: {each})"
 
 
-def _left_out_text(left_out: Sequence[int], analysed: int) -> str:
+def _left_out_text(left_out: Sequence[int]) -> str:
     if not left_out:
         return ""
     seeds = ", ".join(map(str, left_out))
-    return f" The study's seeds {seeds} are left out of this report (`analyze --seeds {analysed}`)."
+    # --seeds at the lowest seed left out selects the same seeds, contiguous or not
+    return f" The study's seeds {seeds} are left out of this report (`analyze --seeds {min(left_out)}`)."
 
 
 def _problems_text(problems: Sequence[str]) -> str:
