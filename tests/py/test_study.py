@@ -107,6 +107,19 @@ def finished_runs(study_dir):
     return {cell.name for cell in s.cells() if study.run_status(s, study_dir, cell).state == "finished"}
 
 
+def saved_unfinished(study_dir) -> dict:
+    """Unfinished runs that have saved a generation: name -> simulations in their table."""
+    s = study.load_study(study_dir)
+    saved = {}
+    for cell in s.cells():
+        d = study.run_dir(study_dir, cell)
+        if (d / runio.TABLE).exists() and run_status(s, study_dir, cell).state == "partial":
+            simulations = int(runio.read_table(d)["simulations"][-1])
+            if simulations > 0:
+                saved[cell.name] = simulations
+    return saved
+
+
 def cli_study(out, *extra):
     return [
         sys.executable,
@@ -136,7 +149,9 @@ def test_a_killed_study_finishes_on_rerun_without_redoing_finished_runs(tmp_path
     out = tmp_path / "killed"
     proc = subprocess.Popen(cli_study(out), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, start_new_session=True)
     deadline = time.monotonic() + 60
-    while not study.read_log(out) and time.monotonic() < deadline:
+    # a SIGTERM is killed once some run has finished and an unfinished one has saved generations, so
+    # that the interrupted attempt has work to log (a run killed before its first save has none)
+    while not (study.read_log(out) and (how == "SIGKILL" or saved_unfinished(out))) and time.monotonic() < deadline:
         time.sleep(0.05)
     first = study.read_log(out)
     assert first, "no run finished within a minute"
@@ -151,6 +166,14 @@ def test_a_killed_study_finishes_on_rerun_without_redoing_finished_runs(tmp_path
     finished = finished_runs(out)
     before = {name: stamps(out / "runs" / name) for name in finished}
     assert len(finished) < 6, "the study ended before it was killed"
+    if how == "SIGTERM":
+        # an interrupted attempt logs its work, so the log accounts for every simulation kept
+        saved = saved_unfinished(out)
+        assert saved, "no unfinished run had saved a generation when the study was stopped"
+        log = study.read_log(out)
+        for name, simulations in saved.items():
+            assert any(r["run"] == name and r["action"] == "interrupted" for r in log), name
+            assert sum(r["simulations"] for r in log if r["run"] == name) == simulations, name
 
     done = subprocess.run(cli_study(out), capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
@@ -159,9 +182,8 @@ def test_a_killed_study_finishes_on_rerun_without_redoing_finished_runs(tmp_path
         assert stamps(out / "runs" / name) == before[name], name
     assert len(finished_runs(out)) == 6
     if how == "SIGTERM":
-        # an interrupted attempt logs its work, so the log accounts for every simulation kept
+        # and the resumed attempts add theirs: the log's count of each run is its table's
         log = study.read_log(out)
-        assert any(r["action"] == "interrupted" for r in log)
         for name in finished_runs(out):
             final = int(runio.read_table(out / "runs" / name)["simulations"][-1])
             assert sum(r["simulations"] for r in log if r["run"] == name) == final, name
