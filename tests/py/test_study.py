@@ -112,11 +112,9 @@ def saved_unfinished(study_dir) -> dict:
     s = study.load_study(study_dir)
     saved = {}
     for cell in s.cells():
-        d = study.run_dir(study_dir, cell)
-        if (d / runio.TABLE).exists() and run_status(s, study_dir, cell).state == "partial":
-            simulations = int(runio.read_table(d)["simulations"][-1])
-            if simulations > 0:
-                saved[cell.name] = simulations
+        status = run_status(s, study_dir, cell)
+        if status.state == "partial" and status.completed:  # a saved generation has simulated
+            saved[cell.name] = int(runio.read_table(study.run_dir(study_dir, cell))["simulations"][-1])
     return saved
 
 
@@ -149,8 +147,8 @@ def test_a_killed_study_finishes_on_rerun_without_redoing_finished_runs(tmp_path
     out = tmp_path / "killed"
     proc = subprocess.Popen(cli_study(out), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, start_new_session=True)
     deadline = time.monotonic() + 60
-    # a SIGTERM is killed once some run has finished and an unfinished one has saved generations, so
-    # that the interrupted attempt has work to log (a run killed before its first save has none)
+    # SIGTERM waits until some run has finished and an unfinished one has saved a generation, so
+    # that the interrupted attempt has work to log (a run stopped before its first save has none)
     while not (study.read_log(out) and (how == "SIGKILL" or saved_unfinished(out))) and time.monotonic() < deadline:
         time.sleep(0.05)
     first = study.read_log(out)
