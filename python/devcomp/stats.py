@@ -307,6 +307,172 @@ def normal_shift(common_language: float) -> float:
     return float(np.sqrt(2) * _scipy.norm.ppf(common_language))
 
 
+def power_standard_error(power: float, trials: int) -> float:
+    """Monte-Carlo standard error of a power estimated from `trials` independent trials."""
+    return float(math.sqrt(power * (1 - power) / trials))
+
+
+#: Ordered-group tests enumerate every assignment of the pooled values to the groups while there
+#: are at most this many; past it, a permutation test of PERMUTATIONS resamples.
+ASSIGNMENT_LIMIT = 20_000
+
+
+class OrderedTest(NamedTuple):
+    statistic: float
+    p: float  # one-sided, in the direction the test names
+    method: str  # EXACT, EXACT_TIES or PERMUTATION
+
+
+def _multinomial(sizes: Sequence[int]) -> int:
+    total, out = 0, 1
+    for n in sizes:
+        total += n
+        out *= math.comb(total, n)
+    return out
+
+
+def _assignments(sizes: Sequence[int]) -> np.ndarray:
+    """Every assignment of len = sum(sizes) positions to groups 0, 1, ... of those sizes, one a row."""
+    rows: list[np.ndarray] = []
+    labels = np.empty(sum(sizes), dtype=np.int64)
+
+    def fill(group: int, free: tuple[int, ...]) -> None:
+        if group == len(sizes) - 1:
+            labels[list(free)] = group
+            rows.append(labels.copy())
+            return
+        for chosen in itertools.combinations(free, sizes[group]):
+            labels[list(chosen)] = group
+            fill(group + 1, tuple(i for i in free if i not in chosen))
+
+    fill(0, tuple(range(len(labels))))
+    return np.array(rows)
+
+
+def _permuted_labels(sizes: Sequence[int], rng: np.random.Generator, resamples: int) -> np.ndarray:
+    base = np.repeat(np.arange(len(sizes)), sizes)
+    return rng.permuted(np.tile(base, (resamples, 1)), axis=1)
+
+
+def _upper_tail(statistic, observed: float, sizes: Sequence[int], seed: int, method: str | None):
+    """(p, method) of P(statistic >= observed) over the assignments of the pooled values to groups
+    of `sizes`: counted in full while there are at most ASSIGNMENT_LIMIT, else permuted."""
+    if method is None:
+        method = EXACT_TIES if _multinomial(sizes) <= ASSIGNMENT_LIMIT else PERMUTATION
+    # a relative tolerance keeps float sums that equal the observed value in the tail
+    tol = 1e-9 * max(1.0, abs(observed))
+    if method == EXACT_TIES:
+        values = statistic(_assignments(sizes))
+        return float(np.mean(values >= observed - tol)), method
+    if method != PERMUTATION:
+        raise ValueError(f"method must be {EXACT_TIES!r} or {PERMUTATION!r}, got {method!r}")
+    rng = np.random.default_rng(seed)
+    hits, chunk = 0, 2000
+    for start in range(0, PERMUTATIONS, chunk):
+        n = min(chunk, PERMUTATIONS - start)
+        hits += int(np.sum(statistic(_permuted_labels(sizes, rng, n)) >= observed - tol))
+    return (1 + hits) / (PERMUTATIONS + 1), method
+
+
+def _mann_whitney_null(n: int, m: int) -> np.ndarray:
+    """P(U = u), u = 0 .. n m, of Mann-Whitney's U of n values against m with no ties."""
+    sums, counts = _rank_sum_counts(np.arange(1, n + m + 1), n)
+    out = np.zeros(n * m + 1)
+    out[sums - n * (n + 1) // 2] = counts / counts.sum()
+    return out
+
+
+def jonckheere(samples: Sequence[ArrayLike], seed: int = 0, method: str | None = None) -> OrderedTest:
+    """Jonckheere-Terpstra test of a steady decline along the order of `samples` (group 0 first).
+
+    The statistic J counts the pairs (x in an earlier group, y in a later one) with x > y, ties 1/2;
+    p = P(J >= observed) when every assignment of the pooled values to groups of these sizes is
+    equally likely (no difference between the groups). Without ties p is exact: J is the sum over
+    groups of the Mann-Whitney U of the group against all later ones, independent under that null,
+    so its distribution is their convolution. With ties: the conditional distribution, counted over
+    every assignment while there are at most ASSIGNMENT_LIMIT, else a permutation test of
+    PERMUTATIONS resamples seeded by `seed`. `method` forces EXACT_TIES or PERMUTATION (for tests)."""
+    groups = [np.asarray(g, float) for g in samples]
+    if len(groups) < 2 or any(len(g) == 0 for g in groups):
+        raise ValueError(f"Jonckheere-Terpstra needs 2 or more non-empty groups, got sizes {[len(g) for g in groups]}")
+    sizes = [len(g) for g in groups]
+    pooled = np.concatenate(groups)
+    labels = np.repeat(np.arange(len(groups)), sizes)
+    beats = (pooled[:, None] > pooled[None, :]) + 0.5 * (pooled[:, None] == pooled[None, :])
+
+    def statistic(lab: np.ndarray) -> np.ndarray:
+        earlier = lab[..., :, None] < lab[..., None, :]
+        return (earlier * beats).sum(axis=(-2, -1))
+
+    observed = float(statistic(labels))
+    if method is None and len(np.unique(pooled)) == len(pooled):
+        dist = np.ones(1)
+        for i, n in enumerate(sizes[:-1]):
+            dist = np.convolve(dist, _mann_whitney_null(n, sum(sizes[i + 1 :])))
+        p = float(dist[int(round(observed)) :].sum())
+        return OrderedTest(observed, min(1.0, p), EXACT)
+    p, method = _upper_tail(statistic, observed, sizes, seed, method)
+    return OrderedTest(observed, p, method)
+
+
+def midpoint_test(
+    low: ArrayLike, middle: ArrayLike, high: ArrayLike, seed: int = 0, method: str | None = None
+) -> OrderedTest:
+    """Does the middle group lie above the midpoint of the two outer ones? A permutation test of the
+    contrast of mean pooled ranks T = mean rank(middle) - (mean rank(low) + mean rank(high)) / 2
+    (midranks for ties), one-sided: p = P(T >= observed) when every assignment of the pooled values to
+    groups of these sizes is equally likely.
+
+    A steady decline puts the middle group at the midpoint (T near 0); a step between the middle
+    and the high group puts it with the low one (T > 0). With equal outer sizes T rises with the
+    middle group's rank sum alone, so p is the exact (conditional on ties) one-sided rank-sum test of
+    the middle group against the outer two pooled; otherwise the assignments are counted in full
+    while at most ASSIGNMENT_LIMIT, else permuted (PERMUTATIONS resamples seeded by `seed`)."""
+    groups = [np.asarray(g, float) for g in (low, middle, high)]
+    if any(len(g) == 0 for g in groups):
+        raise ValueError(f"the midpoint test needs a value in each group, got sizes {[len(g) for g in groups]}")
+    sizes = [len(g) for g in groups]
+    pooled = np.concatenate(groups)
+    ranks = _scipy.rankdata(pooled)
+    labels = np.repeat(np.arange(3), sizes)
+    weights = np.array([-0.5 / sizes[0], 1.0 / sizes[1], -0.5 / sizes[2]])
+
+    def statistic(lab: np.ndarray) -> np.ndarray:
+        return (weights[lab] * ranks).sum(axis=-1)
+
+    observed = float(statistic(labels))
+    if method is None and sizes[0] == sizes[2]:
+        doubled = np.rint(2 * ranks).astype(np.int64)
+        sums, counts = _rank_sum_counts(doubled, sizes[1])
+        p = counts[sums >= int(doubled[labels == 1].sum())].sum() / counts.sum()
+        exact = EXACT if len(np.unique(pooled)) == len(pooled) else EXACT_TIES
+        return OrderedTest(observed, float(p), exact)
+    p, method = _upper_tail(statistic, observed, sizes, seed, method)
+    return OrderedTest(observed, p, method)
+
+
+def common_language_difference(
+    a1: ArrayLike, b1: ArrayLike, a2: ArrayLike, b2: ArrayLike, rng: np.random.Generator, resamples: int = 10000
+) -> Estimate:
+    """CL(a1 over b1) - CL(a2 over b2) with a 95% percentile-bootstrap interval that resamples each
+    of the four samples on its own (independent runs); n is the smallest sample. NaN interval with
+    fewer than 2 values in a sample."""
+    samples = [np.asarray(s, float) for s in (a1, b1, a2, b2)]
+    value = float(_common_language(samples[0], samples[1]) - _common_language(samples[2], samples[3]))
+    n = min(len(s) for s in samples)
+    if n < 2:
+        return Estimate(value, float("nan"), float("nan"), n)
+    diffs = np.empty(resamples)
+    chunk = max(1, 2_000_000 // max(len(samples[0]) * len(samples[1]), len(samples[2]) * len(samples[3])))
+    for start in range(0, resamples, chunk):
+        k = min(chunk, resamples - start)
+        drawn = [s[rng.integers(0, len(s), (k, len(s)))] for s in samples]
+        diffs[start : start + k] = _common_language(drawn[0], drawn[1]) - _common_language(drawn[2], drawn[3])
+    tail = 100 * (1 - CONFIDENCE) / 2
+    low, high = np.percentile(diffs, [tail, 100 - tail])
+    return Estimate(value, float(low), float(high), n)
+
+
 class Limits(NamedTuple):
     low: float
     high: float

@@ -206,3 +206,93 @@ def test_power_uses_the_exact_test_and_both_sample_sizes():
     x, y = r.standard_normal((500, 8)), r.standard_normal((500, 6)) + 1.2
     by_hand = np.mean(mannwhitneyu(x, y, axis=1, method="exact").pvalue < 0.05)
     assert stats.power(1.2, 8, 0.05, np.random.default_rng(1), 500, n_b=6) == by_hand
+
+
+def _brute_force_upper_tail(groups, statistic):
+    """P(statistic >= observed) over every distinct assignment of the pooled values to the groups,
+    listed as the distinct permutations of the group labels."""
+    pooled = np.concatenate([np.asarray(g, float) for g in groups])
+    labels = tuple(np.repeat(np.arange(len(groups)), [len(g) for g in groups]))
+    observed = statistic(pooled, np.array(labels))
+    arrangements = set(itertools.permutations(labels))
+    hits = sum(statistic(pooled, np.array(a)) >= observed - 1e-9 for a in arrangements)
+    return observed, hits / len(arrangements)
+
+
+def _jonckheere_by_hand(pooled, labels):
+    return sum(
+        (pooled[i] > pooled[j]) + 0.5 * (pooled[i] == pooled[j])
+        for i in range(len(pooled))
+        for j in range(len(pooled))
+        if labels[i] < labels[j]
+    )
+
+
+def _midpoint_by_hand(pooled, labels):
+    ranks = [1 + sum(v < x for v in pooled) + (sum(v == x for v in pooled) - 1) / 2 for x in pooled]
+    mean = [np.mean([r for r, lab in zip(ranks, labels) if lab == g]) for g in range(3)]
+    return mean[1] - (mean[0] + mean[2]) / 2
+
+
+@pytest.mark.parametrize(
+    "groups",
+    [
+        ([0.9, 0.7, 0.8], [0.5, 0.6, 0.75], [0.1, 0.55]),  # no ties: the convolution
+        ([3, 2, 2], [2, 1], [1, 0, 2]),  # ties: the conditional enumeration
+        ([0.2, 0.1], [0.3, 0.4, 0.35], [0.9, 0.8]),  # a rise: p near 1
+    ],
+)
+def test_jonckheere_equals_a_brute_force_permutation(groups):
+    observed, p = _brute_force_upper_tail(groups, _jonckheere_by_hand)
+    test = stats.jonckheere(groups)
+    assert test.statistic == pytest.approx(observed)
+    assert test.p == pytest.approx(p, abs=1e-12)
+    forced = stats.jonckheere(groups, method=stats.EXACT_TIES)
+    assert forced.p == pytest.approx(p, abs=1e-12)
+    # the permutation test estimates the same p
+    assert stats.jonckheere(groups, method=stats.PERMUTATION).p == pytest.approx(p, abs=0.01)
+
+
+@pytest.mark.parametrize(
+    "groups",
+    [
+        ([0.9, 0.7, 0.8], [0.85, 0.6, 0.75], [0.1, 0.55, 0.2]),  # equal outer sizes: the rank sum
+        ([3, 2, 2], [2, 3, 1], [1, 0, 2]),  # equal outer sizes, ties
+        ([0.9, 0.7], [0.65, 0.6, 0.75], [0.1, 0.55, 0.2, 0.3]),  # unequal outer sizes: enumeration
+        ([1, 1, 2], [1, 2], [0, 1, 1, 1]),  # unequal, ties
+    ],
+)
+def test_midpoint_test_equals_a_brute_force_permutation(groups):
+    observed, p = _brute_force_upper_tail(groups, _midpoint_by_hand)
+    test = stats.midpoint_test(*groups)
+    assert test.statistic == pytest.approx(observed)
+    assert test.p == pytest.approx(p, abs=1e-12)
+    assert stats.midpoint_test(*groups, method=stats.EXACT_TIES).p == pytest.approx(p, abs=1e-12)
+    assert stats.midpoint_test(*groups, method=stats.PERMUTATION).p == pytest.approx(p, abs=0.01)
+
+
+def test_a_step_and_a_slope_read_apart_by_the_two_tests():
+    slope = ([5, 6, 7, 8, 9, 10], [2.7, 3.7, 4.7, 5.7, 6.7, 7.7], [0.1, 1.1, 2.1, 3.1, 4.1, 5.1])
+    step = ([5, 6, 7, 8, 9, 10], [5.5, 6.5, 7.5, 8.5, 9.5, 10.5], [0.1, 1.1, 2.1, 3.1, 4.1, 5.1])
+    assert stats.jonckheere(slope).p < 0.05 and stats.jonckheere(step).p < 0.05
+    assert stats.midpoint_test(*slope).p > 0.3
+    assert stats.midpoint_test(*step).p < 0.05
+    with pytest.raises(ValueError, match="sizes"):
+        stats.jonckheere([[1, 2], []])
+
+
+def test_common_language_difference_interval_covers_a_known_difference():
+    # two pairs of normal samples whose true CLs are 0.8 and 0.5 (a difference of 0.3)
+    r = rng(3)
+    shift = stats.normal_shift(0.8)
+    covered, trials = 0, 200
+    for _ in range(trials):
+        a1, b1 = r.normal(shift, 1, 10), r.normal(0, 1, 10)
+        a2, b2 = r.normal(0, 1, 10), r.normal(0, 1, 10)
+        e = stats.common_language_difference(a1, b1, a2, b2, r, resamples=1000)
+        assert e.low <= e.value <= e.high
+        covered += e.low <= 0.3 <= e.high
+    # a 95% percentile interval at 10 a side: at least 88% of 200 (the binomial 1% tail at 0.95)
+    assert covered / trials >= 0.88
+    by_hand = stats.common_language_difference([2, 3], [1, 2], [1, 1], [1, 1], r)
+    assert by_hand.value == pytest.approx((1 + 1 + 0.5 + 1) / 4 - 0.5)
