@@ -11,7 +11,8 @@ The modules stand in layers, bottom to top. A module imports only from its own l
 below, never from above, and no modules import each other round in a circle (checked by
 tests/py/test_layers.py, which holds this list as its table):
 
-0. the simulator and what everything shares: `_core` (the native core), `sim`, `registry`
+0. the simulator and what everything shares: `_core` (the native core), `checks` (the input checks
+   every simulator call shares), `sim`, `registry`
    (named plug-ins), `stats` (bootstrap intervals and tests), `_version`.
 1. the plug-ins a researcher adds to: `tasks` (the body: the quadruped, MuJoCo bodies), `selection`,
    `mutation`, `treatments`.

@@ -14,13 +14,13 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import os
 from dataclasses import dataclass
 from typing import NamedTuple, cast
 
 import numpy as np
 
-from . import _core
+from . import _core, checks
+from .checks import default_threads as default_threads  # the cores a call uses by default
 
 N_SENSORS = _core.N_SENSORS
 N_MOTORS = _core.N_MOTORS
@@ -38,7 +38,6 @@ HINGE_BODIES = _core.HINGE_BODIES
 
 _NATIVE_DEFAULTS = _core.SimConfig()
 _TOUCH_ENCODINGS = ("binary", "signed")
-_INT32_MAX = 2**31 - 1
 
 #: The developmental schedules and the parameters each takes, read from the core's one
 #: list (cpp/devcomp/config.hpp). "linear" is the published one; see docs/simulation.md.
@@ -59,25 +58,6 @@ class Environment(NamedTuple):
 ENVIRONMENTS = tuple(
     Environment(i, name, tuple(centre), tuple(size)) for i, (name, centre, size) in enumerate(_core.ENVIRONMENTS)
 )
-
-
-def _exact_number(where: str, value, kind: str):
-    """`value` if it is a real number that the core's `kind` ("int" or "float") holds exactly."""
-    if kind == "int":
-        if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
-            raise ValueError(f"{where} must be of type int, got {value!r}")
-        if not -_INT32_MAX - 1 <= value <= _INT32_MAX:
-            raise ValueError(f"{where} = {value} is out of the core's int range")
-        return value
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ValueError(f"{where} must be of type float, got {value!r}")
-    try:
-        converted = float(value)
-    except OverflowError:
-        converted = math.inf
-    if not (converted == value or math.isnan(converted)):
-        raise ValueError(f"{where} = {value!r} does not convert exactly to a float64")
-    return value
 
 
 @dataclass(frozen=True)
@@ -126,10 +106,10 @@ class SimConfig:
             if value is None and name in SCHEDULES[self.schedule]:
                 value = SCHEDULE_DEFAULTS[name]
             if value is not None:  # stored as a plain float, so that to_dict() writes JSON
-                value = float(_exact_number(f"SimConfig.{name}", value, "float"))
+                value = float(checks.exact_number(f"SimConfig.{name}", value, "float"))
             object.__setattr__(self, name, value)
         if self.light_clip is not None:
-            _exact_number("SimConfig.light_clip", self.light_clip, "float")
+            checks.exact_number("SimConfig.light_clip", self.light_clip, "float")
             if not self.light_clip > 0:
                 raise ValueError(f"SimConfig.light_clip must be positive or None, got {self.light_clip!r}")
         # Everything else is checked by the core, which names the field.
@@ -148,7 +128,7 @@ class SimConfig:
             else:
                 # "int" or "float": annotations are strings under `from __future__ import annotations`
                 kind = cast(str, field.type)
-                setattr(native, field.name, _exact_number(f"SimConfig.{field.name}", value, kind))
+                setattr(native, field.name, checks.exact_number(f"SimConfig.{field.name}", value, kind))
         native.validate()
         return native
 
@@ -220,7 +200,9 @@ class BatchResult(NamedTuple):
 _DEFAULT_CONFIG = SimConfig()
 
 
-def _native_config(config: SimConfig | None) -> _core.SimConfig:
+def native_config(config: SimConfig | None) -> _core.SimConfig:
+    """The core's config of `config` (None: the published robot); a ValueError for anything that
+    is not a SimConfig."""
     if config is None:
         config = _DEFAULT_CONFIG
     if not isinstance(config, SimConfig):
@@ -228,117 +210,21 @@ def _native_config(config: SimConfig | None) -> _core.SimConfig:
     return config._native()
 
 
-def _as_float64(name: str, value, shape: str) -> np.ndarray:
-    """C-contiguous float64, as the core takes it, if `value` converts to it exactly.
-
-    Integers up to 2**53 and float16/32/64 do, in any memory order; complex,
-    bool, strings and objects do not. The core checks the values.
-    """
-    refusal = f"{name} must be a real float array of shape {shape}, got"
-    if value is None:
-        raise ValueError(f"{refusal} None")
-    try:
-        array = np.asarray(value)
-    except ValueError as error:  # a ragged nested list
-        raise ValueError(f"{refusal} a {type(value).__name__} that is not an array: {error}") from None
-    if array.dtype.kind not in "iuf":
-        # The dtype for arrays and lists ("complex128", "bool", "str96", "object"), else the type ("dict").
-        array_like = isinstance(value, (np.ndarray, list, tuple)) or array.dtype != object
-        what = array.dtype.name if array_like else type(value).__name__
-        raise ValueError(f"{refusal} {what}")
-    converted = np.ascontiguousarray(array, dtype=np.float64)
-    if array.dtype.kind in "iu":  # beyond 2**53 not every integer is a float64
-        inexact = (array > 2**53) | (array < -(2**53))
-        for index in map(tuple, np.argwhere(inexact)):
-            inexact[index] = int(converted[index]) != int(array[index])
-    elif array.dtype.itemsize > 8:  # long double
-        inexact = (converted != array) & ~np.isnan(array)
-    else:
-        return converted
-    if inexact.any():
-        index = tuple(int(i) for i in np.argwhere(inexact)[0])
-        raise ValueError(f"{name}{list(index)} = {array[index]!s} does not convert exactly to a float64")
-    return converted
-
-
-def _shaped(name: str, value, shape: tuple[int, ...]) -> np.ndarray:
-    """`value` as C-contiguous float64 of `shape`, where -1 is a length of any size (N)."""
-    expected = "(" + ", ".join("N" if s < 0 else str(s) for s in shape) + ")"
-    array = _as_float64(name, value, expected)
-    if array.ndim != len(shape) or any(s >= 0 and a != s for a, s in zip(array.shape, shape)):
-        raise ValueError(f"{name} must have shape {expected}, got {array.shape}")
-    return array
-
-
 def _matrix(name: str, value) -> np.ndarray:
-    return _shaped(name, value, WEIGHT_SHAPE)
+    return checks.shaped(name, value, WEIGHT_SHAPE)
 
 
 def _stack(name: str, value, n: int | None = None) -> np.ndarray:
     """A stack of weight matrices, (N, 5, 8); `n` fixes N when given."""
-    return _shaped(name, value, (-1 if n is None else n,) + WEIGHT_SHAPE)
+    return checks.shaped(name, value, (-1 if n is None else n,) + WEIGHT_SHAPE)
 
 
 _ENVIRONMENT_NAMES = tuple(e.name for e in ENVIRONMENTS)
 
 
-def _not_an_environment(what: str, value, names: tuple[str, ...], of: str) -> ValueError:
-    # The core's wording (check_environment), for values it could not even receive.
-    allowed = ", ".join(f"{i} {name}" for i, name in enumerate(names))
-    return ValueError(f"{what} = {value} is not an environment{of} ({allowed})")
-
-
-def _env_index(value, what: str = "env", names: tuple[str, ...] = _ENVIRONMENT_NAMES, of: str = "") -> int:
-    """An environment index among `names` (the quadruped's four unless given); `of` names whose
-    environments they are in the error (" of ant-dir at E = 2")."""
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
-        raise ValueError(f"{what} must be an integer environment index 0..{len(names) - 1}, got {value!r}")
-    if not 0 <= value < len(names):
-        raise _not_an_environment(what, value, names, of)
-    return int(value)
-
-
-def _env_indices(envs, n: int, names: tuple[str, ...] = _ENVIRONMENT_NAMES, of: str = "") -> np.ndarray:
-    """(n,) int32 environment indices from an int or n integers, each checked before narrowing."""
-    if np.ndim(envs) == 0:
-        return np.full(n, _env_index(envs, "envs", names, of), dtype=np.int32)
-    raw = np.asarray(envs)
-    if raw.shape != (n,):
-        raise ValueError(f"envs must be an int or have shape ({n},), got {raw.shape}")
-    if raw.dtype == object:  # e.g. Python ints beyond int64: check each one
-        return np.array([_env_index(e, f"envs[{k}]", names, of) for k, e in enumerate(raw)], dtype=np.int32)
-    if raw.size and not np.issubdtype(raw.dtype, np.integer):
-        raise ValueError(f"envs must hold integer environment indices, got dtype {raw.dtype}")
-    bad = np.flatnonzero((raw < 0) | (raw >= len(names)))
-    if bad.size:
-        raise _not_an_environment(f"envs[{bad[0]}]", raw[bad[0]], names, of)
-    return np.ascontiguousarray(raw, dtype=np.int32)
-
-
-def _thread_count(threads) -> int:
-    if threads is None:
-        return default_threads()
-    if isinstance(threads, (bool, np.bool_)) or not isinstance(threads, (int, np.integer)):
-        raise ValueError(f"threads must be a positive integer or None, got {threads!r}")
-    if threads < 1:
-        raise ValueError(f"threads = {threads} must be at least 1")
-    if threads > _INT32_MAX:
-        raise ValueError(f"threads = {threads} is more than the core takes ({_INT32_MAX})")
-    return int(threads)
-
-
-def _flag(name: str, value) -> bool:
-    if not isinstance(value, (bool, np.bool_)):
-        raise ValueError(f"{name} must be True or False, got {value!r}")
-    return bool(value)
-
-
-def default_threads() -> int:
-    """Cores this process may run on (respects CPU affinity)."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # not Linux
-        return os.cpu_count() or 1
+def _env_index(value, what: str = "env") -> int:
+    """A quadruped environment index, one of its four lights."""
+    return checks.env_index(value, what, _ENVIRONMENT_NAMES)
 
 
 def evaluate(
@@ -356,7 +242,7 @@ def evaluate(
     target = base if target is None else _matrix("target", target)
     timing = None if timing is None else _matrix("timing", timing)
     fitness, fault, arrays = _core.evaluate(
-        base, target, _env_index(env), _native_config(config), _flag("record", record), timing
+        base, target, _env_index(env), native_config(config), checks.flag("record", record), timing
     )
     return Evaluation(fitness, fault, **(arrays or {}))
 
@@ -374,9 +260,9 @@ def evaluate_batch(
     n = bases.shape[0]
     targets = bases if targets is None else _stack("targets", targets, n)
     timings = None if timings is None else _stack("timings", timings, n)
-    envs = _env_indices(envs, n)
+    envs = checks.env_indices(envs, n, _ENVIRONMENT_NAMES)
     fitness, faults = _core.evaluate_batch(
-        bases, targets, envs, _native_config(config), _thread_count(threads), timings
+        bases, targets, envs, native_config(config), checks.thread_count(threads), timings
     )
     return BatchResult(fitness, faults)
 
@@ -392,4 +278,4 @@ def weight_schedule(base, target=None, config: SimConfig | None = None, timing=N
     base = _matrix("base", base)
     target = base if target is None else _matrix("target", target)
     timing = None if timing is None else _matrix("timing", timing)
-    return _core.weight_schedule(base, target, _native_config(config), timing)
+    return _core.weight_schedule(base, target, native_config(config), timing)

@@ -41,6 +41,7 @@ LAYERS = {
     # 0: the simulator and what everything shares
     "devcomp._core": 0,
     "devcomp._version": 0,
+    "devcomp.checks": 0,
     "devcomp.sim": 0,
     "devcomp.registry": 0,
     "devcomp.stats": 0,
@@ -75,6 +76,7 @@ LAYERS = {
     "devcomp.drift": 4,
     # 5: figures, the report, the web page and replays
     "devcomp.viz": 5,
+    "devcomp.viz.*": 5,
     "devcomp.web": 5,
     "devcomp.report": 5,
     "devcomp.report.*": 5,

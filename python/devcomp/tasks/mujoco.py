@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from .. import _core, sim
+from .. import _core, checks, sim
 from ..sim import BatchResult, SimConfig
 from .base import Replay, Task, TaskUnavailable
 
@@ -262,7 +262,7 @@ class MujocoTask(Task):
         return self.env_names[:envs], f" of {self.name} at E = {envs}"
 
     def _native_config(self, config: SimConfig | None) -> _core.SimConfig:
-        native = sim._native_config(config)  # names a config that is not a SimConfig
+        native = sim.native_config(config)  # names a config that is not a SimConfig
         self.check_config(SimConfig() if config is None else config)
         return native
 
@@ -270,13 +270,13 @@ class MujocoTask(Task):
         simulator = self._simulate()
         envs = self._check_envs(envs)
         inputs, outputs = self.shape(envs)
-        bases = sim._shaped("bases", bases, (-1, inputs, outputs))
+        bases = checks.shaped("bases", bases, (-1, inputs, outputs))
         n = bases.shape[0]
-        targets = bases if targets is None else sim._shaped("targets", targets, (n, inputs, outputs))
-        timings = None if timings is None else sim._shaped("timings", timings, (n, inputs, outputs))
-        indices = sim._env_indices(env, n, *self._of(envs))
+        targets = bases if targets is None else checks.shaped("targets", targets, (n, inputs, outputs))
+        timings = None if timings is None else checks.shaped("timings", timings, (n, inputs, outputs))
+        indices = checks.env_indices(env, n, *self._of(envs))
         native = self._native_config(config)
-        threads = sim._thread_count(threads)
+        threads = checks.thread_count(threads)
         with self._lock:
             body = simulator.native_body(self, envs)
             data = simulator.native_data(max(1, min(threads, n)))
@@ -289,10 +289,10 @@ class MujocoTask(Task):
         simulator = self._simulate()
         envs = self._check_envs(envs)
         inputs, outputs = self.shape(envs)
-        base = sim._shaped("base", base, (inputs, outputs))
-        target = base if target is None else sim._shaped("target", target, (inputs, outputs))
-        timing = None if timing is None else sim._shaped("timing", timing, (inputs, outputs))
-        index = sim._env_index(env, "env", *self._of(envs))
+        base = checks.shaped("base", base, (inputs, outputs))
+        target = base if target is None else checks.shaped("target", target, (inputs, outputs))
+        timing = None if timing is None else checks.shaped("timing", timing, (inputs, outputs))
+        index = checks.env_index(env, "env", *self._of(envs))
         native = self._native_config(config)
         with self._lock:
             body = simulator.native_body(self, envs)
@@ -307,9 +307,9 @@ class MujocoTask(Task):
         is `base`, row T-1 `target` (devcomp.sim.weight_schedule for this task's shape)."""
         envs = self._check_envs(envs)
         shape = self.shape(envs)
-        base = sim._shaped("base", base, shape)
-        target = base if target is None else sim._shaped("target", target, shape)
-        timing = None if timing is None else sim._shaped("timing", timing, shape)
+        base = checks.shaped("base", base, shape)
+        target = base if target is None else checks.shaped("target", target, shape)
+        timing = None if timing is None else checks.shaped("timing", timing, shape)
         return _core.weight_schedule(base, target, self._native_config(config), timing, shape)
 
     def describe(self) -> dict[str, Any]:
