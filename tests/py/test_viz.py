@@ -69,7 +69,7 @@ def test_each_hinge_anchor_sits_at_a_capsule_end(walk):
             if body == 0:
                 continue
             local = R0[body].T @ (np.asarray(anchor) - c0[body])
-            np.testing.assert_allclose(np.abs(local), [0, 0, viz.CAPSULE_LENGTH / 2], atol=1e-12)
+            np.testing.assert_allclose(np.abs(local), [0, 0, devcomp.sim.CAPSULE_LENGTH / 2], atol=1e-12)
 
 
 def test_hinged_bodies_keep_their_anchors_together_while_walking(walk):
@@ -78,7 +78,9 @@ def test_hinged_bodies_keep_their_anchors_together_while_walking(walk):
     assert gap.max() < 2e-3  # ODE's joint error (ERP 0.2), far below the 10 cm capsules
     # and the capsules' cap centres stay one length apart
     caps = viz.capsule_ends(walk)
-    np.testing.assert_allclose(np.linalg.norm(caps[:, :, 1] - caps[:, :, 0], axis=-1), viz.CAPSULE_LENGTH, atol=1e-12)
+    np.testing.assert_allclose(
+        np.linalg.norm(caps[:, :, 1] - caps[:, :, 0], axis=-1), devcomp.sim.CAPSULE_LENGTH, atol=1e-12
+    )
 
 
 def test_the_anchor_check_catches_a_wrong_rotation_convention(walk):
@@ -89,7 +91,7 @@ def test_the_anchor_check_catches_a_wrong_rotation_convention(walk):
 
 
 def hand_written_rotation_matrices(quaternions):
-    """The unit quaternion (w, x, y, z) to its rotation matrix, written out as viz did before scipy."""
+    """The unit quaternion (w, x, y, z) to its rotation matrix, written out by hand."""
     w, x, y, z = np.moveaxis(np.asarray(quaternions, dtype=float), -1, 0)
     rows = [
         [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
@@ -171,8 +173,8 @@ def test_trajectory_plot_accepts_a_genome_or_labelled_evaluations():
 
 
 def test_touch_runs_become_gait_bars():
-    assert viz._touch_runs(np.array([1, 1, 0, 1, 0, 0, 1.0])) == [(0, 2), (3, 1), (6, 1)]
-    assert viz._touch_runs(np.array([-1, -1.0])) == []  # signed touch: -1 is not touching
+    assert viz.walks._touch_runs(np.array([1, 1, 0, 1, 0, 0, 1.0])) == [(0, 2), (3, 1), (6, 1)]
+    assert viz.walks._touch_runs(np.array([-1, -1.0])) == []  # signed touch: -1 is not touching
 
 
 def test_timeseries_plot_has_light_gait_joints_and_motors(tmp_path):
@@ -213,7 +215,7 @@ def test_animation_output_formats(tmp_path, monkeypatch):
     e = evaluate(genome(0), env=0, config=SimConfig(steps=3), record=True)
     with pytest.raises(ValueError, match=r"\.gif or \.mp4"):
         viz.animate(e, tmp_path / "walk.avi")
-    monkeypatch.setattr(viz, "can_write_mp4", lambda: False)
+    monkeypatch.setattr(viz.scene, "can_write_mp4", lambda: False)  # animate asks its own module
     with pytest.raises(RuntimeError, match="no ffmpeg"):
         viz.animate(e, tmp_path / "walk.mp4")
     with pytest.raises(ValueError, match="every"):
