@@ -1,5 +1,5 @@
-"""Registries of named plug-ins (treatments, selection methods, mutation operators), and the loading of
-the modules outside devcomp that define them.
+"""Registries of named plug-ins (tasks, treatments, selection methods, mutation operators), and the
+loading of the modules outside devcomp that define them.
 
 A run or study records the modules that define its plug-ins (`plugin_modules`); whoever reads it later
 (a study worker, replay, resume, analyze) imports them first (`import_modules`).
@@ -20,7 +20,7 @@ class _Named(Protocol):
 
 T = TypeVar("T", bound=_Named)
 
-#: every registry made, by the kind it holds ("treatment", "selection", "mutation")
+#: every registry made, by the kind it holds ("task", "treatment", "selection", "mutation")
 _REGISTRIES: dict[str, Registry[Any]] = {}
 
 
@@ -48,9 +48,28 @@ class Registry(Generic[T]):
         _REGISTRIES[what] = self  # a module reloaded replaces its registry
 
     def register(self, item: T) -> T:
-        """Add `item` under `item.name`. The same name again is refused unless it is the same
-        definition (same module and qualified name of its defining object): a module run again (by
-        `importlib.reload`, a notebook's re-run cell) replaces its items silently."""
+        """Add `item` under `item.name`.
+
+        The same name again is refused unless it is the same definition (same module and qualified
+        name of its defining object): a module run again (by `importlib.reload`, a notebook's re-run
+        cell) replaces its items silently. A built-in is never replaced.
+
+        Parameters
+        ----------
+        item : T
+            The object to register, an instance of the registry's `kind`, named by its `name`.
+
+        Returns
+        -------
+        T
+            `item` itself, so that a module can write ``X = registry.register(X(...))``.
+
+        Raises
+        ------
+        ValueError
+            If `item` is not of the registry's kind, or another definition (or a built-in) is
+            already registered under its name; the message names the module that holds it.
+        """
         if not isinstance(item, self.kind):
             raise ValueError(f"a {self.what} registry takes a {self.kind.__name__}, got {type(item).__name__}")
         old = self._items.get(item.name)
@@ -65,6 +84,23 @@ class Registry(Generic[T]):
         self._items.pop(name, None)
 
     def get(self, name: str) -> T:
+        """The item registered under `name`.
+
+        Parameters
+        ----------
+        name : str
+            The item's name, as registered.
+
+        Returns
+        -------
+        T
+            The registered item.
+
+        Raises
+        ------
+        ValueError
+            If no item has that name; the message lists the names there are.
+        """
         try:
             return self._items[name]
         except (KeyError, TypeError):

@@ -96,7 +96,30 @@ def _readonly(array: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class Treatment:
-    """One treatment at one number of environments E of one task."""
+    """One treatment at one number of environments E of one task.
+
+    Made by `make_treatment`, which derives every field from the registered `TreatmentSpec` and
+    checks the layout; the other properties (`uses`, `env_weights`, `generations`, ...) are
+    derived from these fields.
+
+    Parameters
+    ----------
+    name : str
+        The registered treatment's name.
+    envs : int
+        E, the number of environments (the task's first E).
+    sheet_names : tuple of str
+        The genome's S sheets, by name (DC at E = 2: "W0", "W_front", "W_back").
+    simulations : numpy.ndarray
+        One row of `SIMULATION_DTYPE` per simulation of one individual: (base sheet, target
+        sheet, environment, developmental).
+    spec : TreatmentSpec
+        The registered definition: label, colour, heredity, default methods, fixed simulator fields.
+    timing_sheet : numpy.ndarray
+        (n_simulations,) int64: the sheet of per-synapse onsets each simulation reads, -1 for none.
+    task : Task
+        The body whose simulations these are (the published quadruped unless given).
+    """
 
     name: str
     envs: int
@@ -282,7 +305,28 @@ def check_envs(envs, task: str = tasks_mod.DEFAULT) -> int:
 
 
 def make_treatment(name: str, envs: int, task: str = tasks_mod.DEFAULT) -> Treatment:
-    """The registered treatment `name` over environments 0..envs-1 of `task` (the quadruped unless given)."""
+    """The registered treatment `name` over environments 0..envs-1 of `task`.
+
+    Parameters
+    ----------
+    name : str
+        A registered treatment (`names()`).
+    envs : int
+        E, from 1 to the task's number of environments.
+    task : str
+        A registered task (devcomp.tasks): the quadruped unless given.
+
+    Returns
+    -------
+    Treatment
+        The treatment, made once per (name, envs, task) and shared.
+
+    Raises
+    ------
+    ValueError
+        If `name` or `task` is not registered, `envs` is out of range, or the treatment's layout
+        is malformed at this E; the message names the value and what is allowed.
+    """
     return _build(spec(name).name, check_envs(envs, task), tasks_mod.get(task).name)
 
 

@@ -51,7 +51,7 @@ def initial_genomes(
 
 
 def distinct_genomes(population: np.ndarray) -> int:
-    """How many different genomes a population (P, S, 5, 8) holds: 1 when it has collapsed to copies."""
+    """How many different genomes a population (P, S, inputs, outputs) holds: 1 when it has collapsed to copies."""
     return len(np.unique(population.reshape(len(population), -1), axis=0))
 
 
@@ -348,7 +348,7 @@ class Evolution:
         return np.zeros(0, dtype=self.dtype) if self.state is None else self.state.table
 
     def champion_genomes(self) -> np.ndarray:
-        """(generations, S, 5, 8): the champion genome of every completed generation."""
+        """(generations, S, inputs, outputs): the champion genome of every completed generation."""
         return self.current.champions
 
     def champion(self) -> Champion:

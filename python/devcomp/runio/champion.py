@@ -20,7 +20,7 @@ class Champion:
     treatment: str
     envs: int
     sheet_names: tuple
-    genome: np.ndarray  # (S, 5, 8)
+    genome: np.ndarray  # (S, inputs, outputs): S sheets of the task's shape
     simulations: np.ndarray  # SIMULATION_DTYPE: what fitness[j] is
     fitness: np.ndarray  # (n,) per simulation
     faults: np.ndarray  # (n,) bool
@@ -98,5 +98,5 @@ def champions_bytes(genomes: np.ndarray) -> bytes:
 
 
 def read_champions(run_dir) -> np.ndarray:
-    """(generations, S, 5, 8): every generation's champion genome (champions.npz)."""
+    """(generations, S, inputs, outputs): every generation's champion genome (champions.npz)."""
     return read_npz(Path(run_dir) / CHAMPIONS, ["genomes"])["genomes"]

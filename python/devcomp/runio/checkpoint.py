@@ -43,7 +43,7 @@ class RunState:
     cannot leave a half-updated run."""
 
     generation: int  # the last completed generation
-    genomes: np.ndarray  # (P, S, 5, 8), in the order selection left them
+    genomes: np.ndarray  # (P, S, inputs, outputs), in the order selection left them
     fitness: np.ndarray  # (P, n) per-simulation results
     faults: np.ndarray  # (P, n)
     scores: np.ndarray  # (P,)
@@ -52,7 +52,7 @@ class RunState:
     simulations: int
     rng_state: Mapping[str, Any]  # the PCG64 bit generator's state
     table: np.ndarray  # (generation + 1,) rows of the per-generation table
-    champions: np.ndarray  # (generation + 1, S, 5, 8): each generation's champion genome
+    champions: np.ndarray  # (generation + 1, S, inputs, outputs): each generation's champion genome
     traits: dict[str, np.ndarray] = field(default_factory=dict)  # per individual, named by the methods
 
 
@@ -154,5 +154,5 @@ def read_checkpoint(
 
 
 def read_population(run_dir) -> np.ndarray:
-    """(P, S, 5, 8): the genomes of the last checkpointed generation (for a finished run, the last)."""
+    """(P, S, inputs, outputs): the genomes of the last checkpointed generation (for a finished run, the last)."""
     return read_npz(Path(run_dir) / CHECKPOINT, ("genomes",))["genomes"]

@@ -22,6 +22,7 @@ from .errors import RunDirError
 from .files import CONFIG, json_bytes, read_json
 
 RUN_FORMAT = "devcomp-run-1"
+#: A run checkpoints every this many generations unless told otherwise (config.json writes it as absence).
 DEFAULT_CHECKPOINT_EVERY = 10
 
 
@@ -36,9 +37,9 @@ def run_identity(
     mutation: str,
     task: str = tasks.DEFAULT,
 ) -> dict:
-    """What determines a run's trajectory; a checkpoint must match it exactly. The published
-    selection and mutation, and the quadruped task, are left out, so runs made before they were
-    choices keep their identity."""
+    """What determines a run's trajectory; a checkpoint must match it exactly. Format
+    devcomp-run-1 is frozen: the published selection and mutation and the quadruped task are
+    defaults, written as absence."""
     identity = {
         "format": RUN_FORMAT,
         **({} if task == tasks.DEFAULT else {"task": task}),
