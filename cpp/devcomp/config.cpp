@@ -1,8 +1,7 @@
 #include "devcomp/config.hpp"
 
-#include "devcomp/development.hpp"
-
 #include <charconv>
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
@@ -48,6 +47,10 @@ Schedule parse_schedule(const std::string& name) {
 ScheduleParameters schedule_parameters(Schedule schedule) {
   const ScheduleEntry* entry = find_schedule(schedule);
   return entry ? entry->takes : ScheduleParameters{false, false, false};
+}
+
+double logistic(double x, double onset, double steepness) {
+  return 1.0 / (1.0 + std::exp(-steepness * (x - onset)));
 }
 
 namespace {

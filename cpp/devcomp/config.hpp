@@ -70,6 +70,10 @@ Schedule parse_schedule(const std::string& name);
 // The parameters a schedule takes (none for a value outside the enum).
 ScheduleParameters schedule_parameters(Schedule schedule);
 
+// The sigmoid schedule's logistic in x = t/(T-1): 1 / (1 + exp(-steepness (x - onset))).
+// SimConfig::validate refuses a steepness that leaves it flat over the run.
+double logistic(double x, double onset, double steepness);
+
 struct SimConfig {
   double dt = static_cast<double>(0.05f);  // the published simulator kept dt as a C float
   double gravity = -0.5;                   // z component

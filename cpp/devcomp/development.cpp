@@ -5,10 +5,6 @@
 
 namespace devcomp {
 
-double logistic(double x, double onset, double steepness) {
-  return 1.0 / (1.0 + std::exp(-steepness * (x - onset)));
-}
-
 std::vector<double> ramp(const SimConfig& config) {
   const int steps = config.steps;
   const double last = steps - 1;

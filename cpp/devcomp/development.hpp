@@ -28,9 +28,6 @@ inline LinearCoefficients linear_coefficients(int t, int steps) {
 }
 inline double developed_weight(double w0, double we, LinearCoefficients c) { return c.a * w0 + c.b * we; }
 
-// The sigmoid schedule's logistic in x = t/(T-1): 1 / (1 + exp(-steepness (x - onset))).
-double logistic(double x, double onset, double steepness);
-
 // The fraction s(t), t = 0..T-1, of the uniform sigmoid and power schedules:
 // s(0) = 0 and s(T-1) = 1 exactly, in [0, 1] and non-decreasing in between.
 // config must be valid and its schedule sigmoid or power.
