@@ -94,14 +94,31 @@ TEST(ScheduleConfig, BadParametersNameTheFieldAndValue) {
 }
 
 TEST(Schedules, LinearIsThePublishedArithmetic) {
+  // The published program, written out here: a = 1 - t/(T-1), b = 1 - (T-1-t)/(T-1), w = a w0 + b we.
   const std::vector<double> w0 = random_weights(1), we = random_weights(2);
   const SimConfig config;
+  ASSERT_EQ(config.steps, 1000);
   const std::vector<double> w = schedule_of(w0, we, config);
-  for (int t = 0; t < config.steps; ++t)
+  for (int t = 0; t < 1000; ++t)
     for (int k = 0; k < kWeights; ++k) {
-      const double expected = developed_weight(w0[k], we[k], linear_coefficients(t, config.steps));
+      const double a = 1.0 - t / 999.0, b = 1.0 - (999.0 - t) / 999.0;
+      const double expected = a * w0[k] + b * we[k];
       ASSERT_TRUE(same_bits(&w[t * kWeights + k], &expected, 1)) << "t " << t << " synapse " << k;
     }
+  EXPECT_TRUE(same_bits(&w[0], w0.data()));
+  EXPECT_TRUE(same_bits(&w[999 * kWeights], we.data()));
+  // Values worked out by hand, exact in binary: T = 5, t = 1 is (0.75, 0.25); T = 3, t = 1 is (0.5, 0.5).
+  const std::vector<double> ones(kWeights, 1.0), minus(kWeights, -1.0), quarter(kWeights, 0.25);
+  SimConfig five = config, three = config;
+  five.steps = 5;
+  three.steps = 3;
+  const std::vector<double> w5 = schedule_of(ones, minus, five), w3 = schedule_of(ones, quarter, three);
+  for (int k = 0; k < kWeights; ++k) {
+    EXPECT_EQ(w5[1 * kWeights + k], 0.5);
+    EXPECT_EQ(w5[2 * kWeights + k], 0.0);
+    EXPECT_EQ(w5[3 * kWeights + k], -0.5);
+    EXPECT_EQ(w3[1 * kWeights + k], 0.625);
+  }
 }
 
 TEST(Schedules, SigmoidAndPowerEndExactlyAtW0AndWeAndAreMonotone) {

@@ -167,6 +167,20 @@ class PastOne(Spoilt):
 
 
 @dataclass(frozen=True)
+class BelowMinusOne(Spoilt):
+    def spoil(self, m, parents):
+        m.children[1, 2, 0, 0] = -1.5
+        return m
+
+
+@dataclass(frozen=True)
+class MinusInfinity(Spoilt):
+    def spoil(self, m, parents):
+        m.children[2, 1, 3, 5] = -np.inf
+        return m
+
+
+@dataclass(frozen=True)
 class NotANumberWeight(Spoilt):
     def spoil(self, m, parents):
         m.children[-1, -1, -1, -1] = np.nan
@@ -224,6 +238,13 @@ class ShortTraits(mutation.SelfAdaptive):
 
 
 @dataclass(frozen=True)
+class TraitOfAnotherDtype(mutation.SelfAdaptive):
+    def mutate(self, parents, traits, rng, count, parent=None):
+        m = super().mutate(parents, traits, rng, count, parent)
+        return m._replace(traits={"sigma": m.traits["sigma"].astype(np.float32)})
+
+
+@dataclass(frozen=True)
 class UnknownTrait(mutation.SelfAdaptive):
     def mutate(self, parents, traits, rng, count, parent=None):
         m = super().mutate(parents, traits, rng, count, parent)
@@ -249,6 +270,16 @@ MUTATIONS = {
         r"mutation 'bad-range' returned a weight of 1.5 \(child 0, sheet 0\); every weight must be finite and "
         r"within \[-1, 1\]$",
     ),
+    "bad-below": (
+        BelowMinusOne,
+        r"mutation 'bad-below' returned a weight of -1.5 \(child 1, sheet 2\); every weight must be finite and "
+        r"within \[-1, 1\]$",
+    ),
+    "bad-minus-inf": (
+        MinusInfinity,
+        r"mutation 'bad-minus-inf' returned a weight of -inf \(child 2, sheet 1\); every weight must be finite "
+        r"and within \[-1, 1\]$",
+    ),
     "bad-nan-weight": (NotANumberWeight, r"mutation 'bad-nan-weight' returned a weight of nan \(child 3, sheet 2\)"),
     "bad-under-report": (
         UnderReports,
@@ -271,6 +302,11 @@ MUTATIONS = {
     "bad-short-traits": (
         ShortTraits,
         r"mutation 'bad-short-traits' returned trait 'sigma' as \[.*\] \(float64\); it must hold one float64 per "
+        r"child \(4\)$",
+    ),
+    "bad-trait-dtype": (
+        TraitOfAnotherDtype,
+        r"mutation 'bad-trait-dtype' returned trait 'sigma' as \[.*\] \(float32\); it must hold one float64 per "
         r"child \(4\)$",
     ),
     "bad-unknown-trait": (

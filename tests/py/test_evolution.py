@@ -129,6 +129,16 @@ def test_selection_keeps_the_best_and_ties_keep_the_parent():
     # best three of [p0 .5, p1 .3, p2 .1, c0 .5, c1 .4, c2 .1]: p0 before c0 on the tie
     np.testing.assert_array_equal(truncation(parents, children, 3), [0, 3, 4])
     np.testing.assert_array_equal(truncation(np.array([0.2, 0.2]), np.array([0.2, 0.2]), 2), [0, 1])
+    # at the quick preset's P = 30 (past the 16 elements numpy's unstable sorts still order
+    # stably), with three score levels: best first, on a tie the lower index (an old parent
+    # before any child), so the cut inside the middle level keeps its parents
+    r = np.random.default_rng(126)
+    parents, children = r.choice([0.1, 0.2, 0.3], 30), r.choice([0.1, 0.2, 0.3], 30)
+    both = np.concatenate([parents, children])
+    by_hand = sorted(range(60), key=lambda i: (-both[i], i))[:30]
+    cut, left = both[by_hand[-1]], np.setdiff1d(np.arange(60), by_hand)
+    assert both[left].max() == cut and (left[both[left] == cut] >= 30).any()  # children tied at the cut, left
+    np.testing.assert_array_equal(truncation(parents, children, 30), by_hand)
 
 
 @settings(max_examples=200, deadline=None)

@@ -32,9 +32,31 @@ def test_adaptive_mutation_moves_zero_weights_and_self_adapts_its_step():
     assert m.changed.any(axis=1).mean() > 0.99  # the published operator could never move these
     assert np.all(np.abs(m.children) <= 1) and m.changed.sum(axis=1).max() == 1
     sigma = m.traits["sigma"]
-    assert np.all((sigma >= 0.01) & (sigma <= 1.0)) and 0.3 < np.median(sigma) < 0.7 and sigma.std() > 0
+    assert 0.3 < np.median(sigma) < 0.7 and sigma.std() > 0
     published = mutation.get("published").mutate(parents, {}, np.random.default_rng(0), 3000)
     assert not published.changed.any()
+
+
+def test_adaptive_mutation_is_the_documented_step_with_sigma_kept_in_its_bounds():
+    """sigma' = sigma exp(tau N(0, 1)), tau = 1/sqrt(weights), clipped to [0.01, 1]; then
+    w' = clip(w + sigma' N(0, 1), -1, 1), drawn after the parent, sheet, row and column (the seed
+    contract), computed here by hand from the same generator. Parents at the bounds' edges make
+    about half the new sigmas fall outside [0.01, 1] before clipping."""
+    op, n = mutation.get("adaptive"), 400
+    parents = evolution.initial_genomes(np.random.default_rng(2), n, 2)
+    traits = {"sigma": np.where(np.arange(n) % 2 == 0, 0.01, 1.0)}
+    m = op.mutate(parents, traits, np.random.default_rng(5), n)
+    r = np.random.default_rng(5)
+    parent, sheet = r.integers(n, size=n), r.integers(2, size=n)
+    row, col = r.integers(5, size=n), r.integers(8, size=n)
+    tau = 1.0 / np.sqrt(2 * 5 * 8)
+    sigma = np.clip(traits["sigma"][parent] * np.exp(tau * r.standard_normal(n)), 0.01, 1.0)
+    new = np.clip(parents[parent, sheet, row, col] + sigma * r.standard_normal(n), -1.0, 1.0)
+    np.testing.assert_array_equal(m.parent, parent)
+    np.testing.assert_array_equal(m.traits["sigma"], sigma)
+    np.testing.assert_array_equal(m.children[np.arange(n), sheet, row, col], new)
+    # the clipping was exercised on both bounds
+    assert (sigma == 0.01).sum() > n / 8 and (sigma == 1.0).sum() > n / 8
 
 
 def test_a_given_parent_makes_each_child_its_own_parents_copy_with_one_change():

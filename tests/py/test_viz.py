@@ -83,11 +83,17 @@ def test_hinged_bodies_keep_their_anchors_together_while_walking(walk):
     )
 
 
-def test_the_anchor_check_catches_a_wrong_rotation_convention(walk):
-    # transposed rotations (a conjugated quaternion) must tear the robot apart: the check has teeth
-    wrong = lambda q: np.swapaxes(viz.rotation_matrices(q), -1, -2)
-    ends = anchors_in_body_frames(walk, rotation=wrong)
-    assert np.linalg.norm(ends[:, :, 0] - ends[:, :, 1], axis=-1).max() > 0.01
+def test_rotation_matrices_turn_body_axes_as_odes_quaternions_say():
+    # (w, x, y, z), scalar first: a quarter turn about z takes x to y and y to -x (not the
+    # transpose, which a conjugated quaternion or a (x, y, z, w) reading would give)
+    h = np.sqrt(0.5)
+    about_z, about_x = viz.rotation_matrices([[h, 0, 0, h], [h, h, 0, 0]])
+    np.testing.assert_allclose(about_z @ [1, 0, 0], [0, 1, 0], atol=1e-15)
+    np.testing.assert_allclose(about_z @ [0, 1, 0], [-1, 0, 0], atol=1e-15)
+    np.testing.assert_allclose(about_x @ [0, 1, 0], [0, 0, 1], atol=1e-15)
+    # half a turn about the diagonal (1, 1, 0)/sqrt(2) swaps x and y and flips z
+    np.testing.assert_allclose(viz.rotation_matrices([0, h, h, 0]), [[0, 1, 0], [1, 0, 0], [0, 0, -1]], atol=1e-15)
+    np.testing.assert_array_equal(viz.rotation_matrices([1.0, 0, 0, 0]), np.eye(3))
 
 
 def hand_written_rotation_matrices(quaternions):
