@@ -100,6 +100,8 @@ def test_paper_table_py_prints_the_committed_e2_row_and_tests():
         "DC vs reverse DC",
     ]
     assert "(its own test)" in tests[-1] and "none in the paper" in tests[-1]
+    # each power with its Monte-Carlo standard error
+    assert all(re.search(r"\| 0\.\d\d \(SE 0\.\d{4}\) \|$", t) for t in tests[:3]), tests
     # the numbers the paper's two statements are read by: DC's generalists, median, CL over reverse DC
     with open(study / "report" / "specialisation.csv") as f:
         spec = next(r for r in csv.DictReader(f) if r["treatment"] == "dc")
