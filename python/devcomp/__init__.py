@@ -26,15 +26,15 @@ tests/py/test_layers.py, which holds this list as its table):
    runs share), `drift` (mutation alone, the null model).
 5. what is drawn and written for people: `viz` (figures), `web` (the 3-D page), `report`
    (report.md, compare), `replay.champion` (a champion re-simulated and checked),
-   `replay.render` (a MuJoCo body's replay drawn headless).
-6. the command lines: `arguments` (the flags they share), `experiment`, `study.cli` and
-   `study.__main__`, `replay.cli` and `replay.__main__`.
+   `replay.pictures` (a replay drawn), `replay.render` (a MuJoCo body's replay drawn headless).
+6. the command lines: `cli` (`cli.arguments`, the flags they share; `cli.experiment`,
+   `cli.study`, `cli.status`, `cli.replay`; `devcomp`, the console command) and the modules
+   that run them as `python -m`: `experiment`, `study.__main__`, `replay.__main__`.
 
 A package's `__init__` is a face over its modules: `devcomp` (this one) stands at layer 3,
 so that `import devcomp` loads the engine and nothing above it; `devcomp.study` at 4 and
-`devcomp.replay` at 5 import their library and load their command line (`main`, ...) only
-when it is asked for, since importing a submodule (`devcomp.study.model`) runs its package's
-`__init__` first.
+`devcomp.replay` at 5 are the faces of their libraries, each package one layer but for its
+`__main__`, which stands with the command it runs.
 """
 
 from . import evolution, mutation, selection, treatments

@@ -9,6 +9,7 @@ import pytest
 
 import devcomp
 from devcomp import analysis, report, study
+from devcomp.cli import study as study_cli
 from synthetic_study import rows, synthetic
 
 
@@ -90,7 +91,7 @@ def test_analysis_at_fewer_seeds_is_the_analysis_of_those_seeds_alone(tiny_study
     # a study stopped part-way through a seed is reported at the seeds every cell holds
     _, real_study = tiny_study_every_treatment
     command = ["analyze", str(real_study), "--seeds", "2", "--resamples", "300", "--out", str(tmp_path / "a")]
-    assert study.main(command) == 0
+    assert study_cli.main(command) == 0
     alone = tmp_path / "alone"
     shutil.copytree(real_study, alone)
     for run in (alone / "runs").glob("*-seed2"):

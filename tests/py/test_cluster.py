@@ -16,6 +16,7 @@ from pathlib import Path
 import pytest
 
 from devcomp import cluster, runio, study
+from devcomp.cli import study as study_cli
 
 pytest.importorskip("distributed", reason="Dask is the cluster extra: pip install 'devcomp[cluster]'")
 
@@ -427,7 +428,7 @@ def test_a_scheduler_that_is_not_there_is_one_line_within_the_connect_timeout(tm
     try:
         started = time.monotonic()
         argv = ["run", "--preset", "tiny", "--steps", "20", "--quiet", "--out", str(tmp_path / "s")]
-        assert study.main([*argv, "--dask", server.address, "--connect-timeout", "1"]) == 2
+        assert study_cli.main([*argv, "--dask", server.address, "--connect-timeout", "1"]) == 2
         took = time.monotonic() - started
     finally:
         server.close()
@@ -460,7 +461,7 @@ def test_slurm_without_sbatch_is_one_line_at_once(tmp_path, capsys, monkeypatch)
     monkeypatch.setenv("PATH", str(tmp_path))  # a PATH with no sbatch on it
     started = time.monotonic()
     argv = ["run", "--preset", "tiny", "--steps", "20", "--quiet", "--out", str(tmp_path / "s"), "--slurm", "2"]
-    assert study.main(argv) == 2
+    assert study_cli.main(argv) == 2
     assert time.monotonic() - started < 5
     err = capsys.readouterr().err
     lines = err.strip().splitlines()
@@ -489,7 +490,7 @@ def test_a_slurm_that_refuses_or_does_not_answer_is_one_line(tmp_path, capsys, m
     monkeypatch.setenv("PATH", f"{fake.parent}{os.pathsep}{os.environ['PATH']}")
     started = time.monotonic()
     argv = ["run", "--preset", "tiny", "--steps", "20", "--quiet", "--out", str(tmp_path / "s"), "--slurm", "1"]
-    assert study.main([*argv, "--connect-timeout", "1"]) == 2
+    assert study_cli.main([*argv, "--connect-timeout", "1"]) == 2
     assert time.monotonic() - started < 10
     err = capsys.readouterr().err
     lines = err.strip().splitlines()
@@ -500,7 +501,7 @@ def test_a_slurm_that_refuses_or_does_not_answer_is_one_line(tmp_path, capsys, m
 def test_connect_timeout_without_a_scheduler_to_connect_to_is_refused(tmp_path, capsys):
     for target in ([], ["--dask", "local"]):
         with pytest.raises(SystemExit) as exit:
-            study.main(["run", "--preset", "tiny", "--out", str(tmp_path / "s"), "--connect-timeout", "5", *target])
+            study_cli.main(["run", "--preset", "tiny", "--out", str(tmp_path / "s"), "--connect-timeout", "5", *target])
         assert exit.value.code == 2
         assert "--connect-timeout bounds connecting to --dask ADDRESS or FILE, or --slurm" in capsys.readouterr().err
     assert not (tmp_path / "s").exists()

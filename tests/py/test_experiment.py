@@ -17,7 +17,7 @@ import pytest
 
 import devcomp
 from devcomp import evolution, runio
-from devcomp.experiment import main
+from devcomp.cli.experiment import main
 
 SHORT = devcomp.SimConfig(steps=40)
 

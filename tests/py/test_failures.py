@@ -12,7 +12,8 @@ import time
 import pytest
 
 import devcomp
-from devcomp import evolution, experiment, runio, study
+from devcomp import evolution, runio, study
+from devcomp.cli import experiment, replay as replay_cli, study as study_cli
 
 STEPS = 50
 
@@ -275,7 +276,7 @@ def test_an_impossible_population_is_refused_before_anything_is_written(tmp_path
 
 def test_a_refused_study_run_leaves_no_trace(tmp_path, capsys):
     tiny = ["--preset", "tiny", "--steps", "20", "--quiet", "--out", str(tmp_path / "s")]
-    assert study.main(["run", "--population", "100000000000", *tiny]) == 2
+    assert study_cli.main(["run", "--population", "100000000000", *tiny]) == 2
     assert "needs about" in one_error_line(capsys.readouterr().err)
     assert not (tmp_path / "s").exists()
     # a second `study run` while one holds the directory does not touch study.json
@@ -284,7 +285,7 @@ def test_a_refused_study_run_leaves_no_trace(tmp_path, capsys):
     before = (tmp_path / "s" / "study.json").read_bytes()
     lock = study.lock.StudyLock(tmp_path / "s")
     try:
-        assert study.main(["run", "--seeds", "5", *tiny]) == 2
+        assert study_cli.main(["run", "--seeds", "5", *tiny]) == 2
         assert "another `study run` is working on it" in one_error_line(capsys.readouterr().err)
     finally:
         lock.release()
@@ -321,7 +322,7 @@ def test_the_experiment_checks_its_inputs_first(capsys, argv, named):
 )
 def test_the_study_checks_its_inputs_first(capsys, argv, named):
     with pytest.raises(SystemExit) as exit_:
-        study.main(argv)
+        study_cli.main(argv)
     assert exit_.value.code == 2 and named in capsys.readouterr().err.strip().splitlines()[-1]
 
 
@@ -439,7 +440,7 @@ def test_analyze_without_a_finished_run_fails_in_one_line(tmp_path, capsys):
     s = study.Study(("dc",), (2,), (0, 1), population=4, generations=6, sim=devcomp.SimConfig(steps=20))
     study.prepare(s, tmp_path)
     evolution.run("dc", 2, 0, 4, 6, config=s.sim, out=study.run_dir(tmp_path, study.Cell("dc", 2, 0)), stop_after=1)
-    assert study.main(["analyze", str(tmp_path)]) == 1
+    assert study_cli.main(["analyze", str(tmp_path)]) == 1
     err = one_error_line(capsys.readouterr().err)
     assert f"{tmp_path}: no finished run to analyze (1 partial, 1 new)" in err
     assert not (tmp_path / "report").exists()
@@ -449,7 +450,7 @@ def test_analyze_names_unreadable_runs_on_the_console(tmp_path, capsys):
     s = study.Study(("dc",), (2,), (0, 1), population=4, generations=6, sim=devcomp.SimConfig(steps=20))
     study.run_study(s, tmp_path, workers=1)
     (study.run_dir(tmp_path, study.Cell("dc", 2, 1)) / runio.CHAMPION).write_bytes(b"garbage")
-    assert study.main(["analyze", str(tmp_path), "--resamples", "100"]) == 0
+    assert study_cli.main(["analyze", str(tmp_path), "--resamples", "100"]) == 0
     err = capsys.readouterr().err
     assert "warning: cannot read a run, left out: " in err and "dc-E2-seed1/champion.npz: corrupt" in err
 
@@ -458,7 +459,7 @@ def test_analyze_into_an_unwritable_place_is_one_line(tmp_path, capsys):
     s = study.Study(("dc",), (2,), (0,), population=4, generations=6, sim=devcomp.SimConfig(steps=20))
     study.run_study(s, tmp_path, workers=1)
     (tmp_path / "file").write_text("mine")
-    assert study.main(["analyze", str(tmp_path), "--resamples", "100", "--out", str(tmp_path / "file")]) == 2
+    assert study_cli.main(["analyze", str(tmp_path), "--resamples", "100", "--out", str(tmp_path / "file")]) == 2
     assert "file" in one_error_line(capsys.readouterr().err)
 
 
@@ -469,7 +470,7 @@ def test_a_replay_onto_a_full_disk_is_one_line(tmpfs, tmp_path, capsys, tree):
     evolution.run("dc", 2, 0, 4, 4, config=devcomp.SimConfig(steps=60), out=run)
     before = tree(run)
     out = tmpfs("100k") / "pictures"
-    assert replay.main([str(run), "--out", str(out)]) == 2
+    assert replay_cli.main([str(run), "--out", str(out)]) == 2
     err = one_error_line(capsys.readouterr().err)
     assert f"error: cannot write {out}/" in err and "No space left on device; the run directory is only read" in err
     assert tree(run) == before
@@ -531,7 +532,7 @@ def test_in_the_local_pool_a_run_that_cannot_write_fails_alone_with_its_own_erro
     assert f"cannot write {read_only}/" in failures["control-E1-seed0"], failures
     assert "Read-only file system" in failures["control-E1-seed0"], failures
     assert f"{deleted}/" in failures["control-E1-seed1"] and "No such file or directory" in failures["control-E1-seed1"]
-    assert f"continue with\n  {study.PROG} run --out {out}" in stderr
+    assert f"continue with\n  {study_cli.PROG} run --out {out}" in stderr
     assert study.run_status(study.load_study(out), out, study.Cell("dc", 1, 1)).state == "finished"
     # fixed: space freed, the directory writable again, the deleted one simply gone
     mounts("-o", "remount,size=4m", where=full)

@@ -16,10 +16,14 @@ Package `__init__` modules are faces, and count like this:
   resolved to where it comes from: `from devcomp.study import run_study` depends on
   `devcomp.study` and `devcomp.study.run`; `from . import __version__` in `devcomp.evolution`
   on `devcomp._version`. A name the face defines itself is a dependency on the face.
-- A face may load part of its package lazily, in its module-level `__getattr__` (PEP 562), as
-  `devcomp.study` does with its command line: those imports run only when a caller asks for one of
-  those names, so they are not the face's dependencies, and a caller's `from FACE import NAME` of
-  such a name is resolved to them. Only submodules of the face's own package may be loaded so.
+- A face may load part of its package lazily, in its module-level `__getattr__` (PEP 562): those
+  imports run only when a caller asks for one of those names, so they are not the face's
+  dependencies, and a caller's `from FACE import NAME` of such a name is resolved to them. Only
+  submodules of the face's own package may be loaded so.
+
+A `__main__` module stands at the top layer with the command it runs, whatever layer its package
+stands at (`devcomp.study.__main__` runs `devcomp.cli.study`); so does `devcomp.experiment`, which
+only runs `devcomp.cli.experiment` as `python -m devcomp.experiment`.
 """
 
 from __future__ import annotations
@@ -82,9 +86,11 @@ LAYERS = {
     "devcomp.report.*": 5,
     "devcomp.replay": 5,
     "devcomp.replay.champion": 5,
+    "devcomp.replay.pictures": 5,
     "devcomp.replay.render": 5,
-    # 6: the command lines
-    "devcomp.arguments": 6,
+    # 6: the command lines, and the `python -m` modules that run them
+    "devcomp.cli": 6,
+    "devcomp.cli.*": 6,
     "devcomp.experiment": 6,
     "devcomp.study.cli": 6,
     "devcomp.study.__main__": 6,

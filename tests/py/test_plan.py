@@ -80,7 +80,8 @@ def test_study_status_says_what_the_plan_allows(tiny_study, tmp_path, monkeypatc
     import shutil
 
     from devcomp import runio
-    from devcomp.study import cli, model
+    from devcomp.cli import study as cli
+    from devcomp.study import model
 
     study, source = tiny_study
     d = tmp_path / "study"

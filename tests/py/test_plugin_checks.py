@@ -18,9 +18,9 @@ import pytest
 
 import devcomp
 import misbehaving_plugins as bad
-from devcomp import evolution, experiment, mutation, registry, runio
-from devcomp.replay import cli as replay_cli
-from devcomp.study import Study, cli as study_cli
+from devcomp import evolution, mutation, registry, runio
+from devcomp.cli import experiment, replay as replay_cli, study as study_cli
+from devcomp.study import Study
 
 MODULES = {"plug_raises": 'raise RuntimeError("boom")\n', "plug_syntax": "def f(:\n"}
 SAID = {

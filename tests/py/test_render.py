@@ -14,6 +14,7 @@ import pytest
 from PIL import Image
 
 from devcomp import SimConfig, evolution, replay, tasks
+from devcomp.cli import replay as replay_cli
 from devcomp.replay import render
 
 gymnasium = pytest.importorskip("gymnasium", reason="Gymnasium is not installed (pip install 'devcomp[tasks]')")
@@ -80,7 +81,7 @@ def test_replay_of_a_cheetah_run_renders_its_champion(tmp_path, capsys):
         task="cheetah-dir",
     )
     out = tmp_path / "replay"
-    assert replay.main([str(run_dir), "--out", str(out), "--every", "10"]) == 0
+    assert replay_cli.main([str(run_dir), "--out", str(out), "--every", "10"]) == 0
     assert "= recorded" in capsys.readouterr().out
     with Image.open(out / "walk-forward.gif") as image:
         assert image.n_frames == 3  # steps 0, 10 and 20
@@ -117,15 +118,14 @@ def test_a_cheetah_study_analyzes_with_its_own_baseline_on_axes_that_show_it(tmp
 
 @pytest.mark.skipif("ant-dir" not in tasks.names(), reason="the MuJoCo tasks are not in this build")
 def test_ant_dir_at_four_environments_runs_analyzes_and_replays_from_the_command_lines(tmp_path, capsys):
-    from devcomp import experiment
-    from devcomp.study import cli as study_cli
+    from devcomp.cli import experiment, study as study_cli
 
     run_dir = tmp_path / "run"
     argv = ["--task", "ant-dir", "--treatment", "dc", "--envs", "4", "--population", "4", "--generations", "2"]
     assert experiment.main(argv + ["--steps", "30", "--out", str(run_dir), "--quiet"]) == 0
     assert "task ant-dir: dc, E=4 (+x, -x, +y, -y)" in capsys.readouterr().out
     out = tmp_path / "replay"
-    assert replay.main([str(run_dir), "--out", str(out), "--every", "5", "--env", "3", "--animate", "3"]) == 0
+    assert replay_cli.main([str(run_dir), "--out", str(out), "--every", "5", "--env", "3", "--animate", "3"]) == 0
     assert capsys.readouterr().out.count("= recorded") == 2  # -y, static and developing
     with Image.open(out / "walk--y.gif") as image:
         frames = image.n_frames

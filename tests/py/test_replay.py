@@ -8,6 +8,7 @@ import pytest
 from PIL import Image
 
 from devcomp import SimConfig, evolution, replay, runio
+from devcomp.cli import replay as replay_cli
 
 SHORT = SimConfig(steps=60)
 
@@ -71,7 +72,7 @@ def test_a_tampered_genome_is_caught(dc_copy, capsys):
     assert "static" not in message and "back" not in message
     assert str(dc_copy / runio.CHAMPION) in message
     # the command fails, says so, and draws nothing
-    assert replay.main([str(dc_copy), "--out", str(dc_copy / "pictures")]) == 1
+    assert replay_cli.main([str(dc_copy), "--out", str(dc_copy / "pictures")]) == 1
     assert "does not reproduce" in capsys.readouterr().err
     assert not (dc_copy / "pictures").exists()
 
@@ -93,17 +94,17 @@ def test_a_changed_simulator_configuration_is_caught(dc_copy):
 
 def test_the_command_writes_plots_series_and_an_animation(runs, tmp_path, capsys):
     out = tmp_path / "pictures"
-    assert replay.main([str(runs["dc"]), "--out", str(out), "--every", "20", "--animate", "1"]) == 0
+    assert replay_cli.main([str(runs["dc"]), "--out", str(out), "--every", "20", "--animate", "1"]) == 0
     names = {p.name for p in out.iterdir()}
     series = {f"timeseries-{e}-{k}.png" for e in ("front", "back") for k in ("static", "developing")}
-    assert {"trajectories.png", "walk-back.gif", replay.SUMMARY} | series <= names
+    assert {"trajectories.png", "walk-back.gif", replay_cli.SUMMARY} | series <= names
     for name in series | {"trajectories.png"}:
         with Image.open(out / name) as image:
             rgb = np.asarray(image.convert("RGB"))
         assert (rgb.min(axis=-1) < 200).mean() > 0.01, name  # drawn on, not a white page
     with Image.open(out / "walk-back.gif") as gif:
         assert gif.n_frames == 3  # steps 0, 20, 40 of 60
-    summary = json.loads((out / replay.SUMMARY).read_text())
+    summary = json.loads((out / replay_cli.SUMMARY).read_text())
     assert [s["fitness"] == s["recorded"] for s in summary["simulations"]] == [True] * 4
     assert "walk-back.gif" in summary["files"]
     assert "front  static W0" in capsys.readouterr().out
@@ -111,9 +112,9 @@ def test_the_command_writes_plots_series_and_an_animation(runs, tmp_path, capsys
 
 def test_env_selection_and_default_out(runs, tmp_path):
     run_dir = shutil.copytree(runs["control"], tmp_path / "control")
-    assert replay.main([str(run_dir), "--env", "1", "--no-animation"]) == 0
+    assert replay_cli.main([str(run_dir), "--env", "1", "--no-animation"]) == 0
     names = {p.name for p in (run_dir / "replay").iterdir()}
-    assert names == {"trajectories.png", "timeseries-back-static.png", replay.SUMMARY}
+    assert names == {"trajectories.png", "timeseries-back-static.png", replay_cli.SUMMARY}
 
 
 def test_a_generation_champion_comes_from_the_run_directory_and_is_checked(runs, monkeypatch):
@@ -157,12 +158,12 @@ def test_a_champions_file_that_does_not_match_the_table_is_an_error(dc_copy):
     [(["--env", "2"], "environment 2 is not in this run"), (["--generation", "99"], "generation 99 is not recorded")],
 )
 def test_bad_arguments_are_errors_that_say_why(runs, argv, message, capsys):
-    assert replay.main([str(runs["dc"]), *argv]) == 2
+    assert replay_cli.main([str(runs["dc"]), *argv]) == 2
     assert message in capsys.readouterr().err
 
 
 def test_a_missing_run_is_an_error(tmp_path, capsys):
-    assert replay.main([str(tmp_path / "nothing")]) == 2
+    assert replay_cli.main([str(tmp_path / "nothing")]) == 2
     assert "no such file" in capsys.readouterr().err
 
 
@@ -180,14 +181,13 @@ def no_simulation(monkeypatch):
         (["--fps", "1e9"], "argument --fps: expected an integer, got '1e9'"),
         (["--every", "0"], "argument --every: must be an integer at least 1, got 0"),
         (["--env", "0", "--env", "0"], "argument --env: 0 given more than once"),
-        (["--env", "7"], "argument --env: must be an integer from 0 to 3, got 7"),
         (["--generation", "-1"], "argument --generation: must be an integer at least 0, got -1"),
         (["--out", ""], "argument --out: must not be empty"),
     ],
 )
 def test_bad_arguments_are_refused_before_simulating(runs, no_simulation, capsys, argv, message):
     with pytest.raises(SystemExit) as exit_:
-        replay.main([str(runs["dc"]), *argv])
+        replay_cli.main([str(runs["dc"]), *argv])
     assert exit_.value.code == 2
     err = capsys.readouterr().err
     assert "Traceback" not in err and message in err.strip().splitlines()[-1]
@@ -202,11 +202,14 @@ def test_bad_places_and_environments_are_refused_before_simulating(runs, no_simu
             f"cannot create {tmp_path / 'file' / 'pictures'}: Not a directory",
         ),
         (["--out", "/proc/devcomp-pictures"], "cannot create /proc/devcomp-pictures: No such file or directory"),
+        # the run's task bounds --env and --animate, not the quadruped's four environments
+        (["--env", "7"], "environment 7 is not in this run, which uses 0 to 1 (front, back)"),
+        (["--animate", "4"], "--animate 4: environment 4 is not replayed"),
         (["--env", "0", "--animate", "1", "--out", str(tmp_path / "p")], "--animate 1: environment 1 is not replayed"),
         (["--generation", "99", "--out", str(tmp_path / "p")], "generation 99 is not recorded"),
     ]
     for argv, message in cases:
-        assert replay.main([str(runs["dc"]), *argv]) == 2, argv
+        assert replay_cli.main([str(runs["dc"]), *argv]) == 2, argv
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and message in err[0], (argv, err)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["file"]  # no trace

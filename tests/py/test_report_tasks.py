@@ -11,6 +11,7 @@ import pytest
 
 from devcomp import SimConfig, analysis, replay, report, tasks
 from devcomp.analysis import PAPER_CLAIM
+from devcomp.cli import replay as replay_cli
 from devcomp.report.figures import Figures, fitness_log, pyplot, set_limits
 from devcomp.study import Study, run_study
 from toy_task import TOY
@@ -122,11 +123,11 @@ def test_replay_of_a_toy_run_checks_its_fitness_and_writes_its_plots(toy_study, 
     assert all(r.fitness == r.recorded for r in replayed)
     assert all(r.evaluation is None and r.record.arrays["position"].shape == (SIM.steps,) for r in replayed)
     out = tmp_path / "replay"
-    assert replay.main([str(run_dir), "--out", str(out)]) == 0
+    assert replay_cli.main([str(run_dir), "--out", str(out)]) == 0
     written = sorted(p.name for p in out.iterdir())
     assert "trajectories.png" in written and "timeseries-left-developing.png" in written
     assert not any(name.endswith(".gif") for name in written)  # a toy has no body to render
-    summary = json.loads((out / replay.SUMMARY).read_text())
+    summary = json.loads((out / replay_cli.SUMMARY).read_text())
     assert summary["task"] == "toy-line" and all(s["fitness"] == s["recorded"] for s in summary["simulations"])
     assert "no MuJoCo body to render" in capsys.readouterr().out
     # a tampered champion is caught as on the quadruped
@@ -134,6 +135,6 @@ def test_replay_of_a_toy_run_checks_its_fitness_and_writes_its_plots(toy_study, 
     with pytest.raises(replay.ReplayMismatch, match="right, static W0"):
         replay.replay_champion(bad)
     # the 3-D page is the quadruped's: refused before anything is simulated or written
-    assert replay.main([str(run_dir), "--html", "--out", str(tmp_path / "html")]) == 2
+    assert replay_cli.main([str(run_dir), "--html", "--out", str(tmp_path / "html")]) == 2
     assert "the 3-D page draws the published quadruped only" in capsys.readouterr().err
     assert not (tmp_path / "html").exists()

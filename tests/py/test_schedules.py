@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from devcomp import SimConfig, _core, arguments, evaluate, evaluate_batch
+from devcomp import SimConfig, _core, evaluate, evaluate_batch
+from devcomp.cli import arguments
 from devcomp.sim import SCHEDULE_DEFAULTS, SCHEDULES, weight_schedule
 
 # The published robot's dict, as run directories and study files hold it.

@@ -122,7 +122,7 @@ def test_resume_refuses_another_selection_or_mutation_naming_both(tmp_path, shor
     (out / runio.CONFIG).write_text(json.dumps(config))
     with pytest.raises(runio.RunDirError, match="selection: 'lexicase' in the checkpoint, 'afpo' in this run"):
         evolution.resume(out)
-    from devcomp.experiment import main
+    from devcomp.cli.experiment import main
 
     config["selection"] = "lexicase"
     (out / runio.CONFIG).write_text(json.dumps(config))

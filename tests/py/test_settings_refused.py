@@ -8,8 +8,9 @@ import shutil
 import pytest
 
 import devcomp
-from devcomp import cluster, evolution, experiment, runio, study
-from devcomp.study import Study, cli as study_cli, load_study, run_study
+from devcomp import cluster, evolution, runio, study
+from devcomp.cli import experiment, study as study_cli
+from devcomp.study import Study, load_study, run_study
 
 TINY = ["--population", "4", "--generations", "4", "--steps", "10", "--quiet"]
 SIM = devcomp.SimConfig(steps=10)
@@ -28,7 +29,7 @@ def one_error_line(capsys, main, argv) -> str:
 
 @pytest.fixture
 def in_process(monkeypatch):
-    # study.main installs SIGINT/SIGTERM handlers for its own process; not in pytest's
+    # study_cli.main installs SIGINT/SIGTERM handlers for its own process; not in pytest's
     monkeypatch.setattr(study_cli, "interrupt_on_signals", lambda: None)
 
 
@@ -80,14 +81,14 @@ def test_experiment_resume_refuses_a_schedule_flag_that_is_not_the_runs(tmp_path
 def test_study_run_refuses_flags_that_cannot_apply(tmp_path, capsys, in_process, flags, named):
     out = tmp_path / "s"
     argv = ["run", *flags, "--envs", "1", "--seeds", "1", *TINY, "--out", str(out)]
-    assert named in one_error_line(capsys, study.main, argv)
+    assert named in one_error_line(capsys, study_cli.main, argv)
     assert not out.exists()
 
 
 def test_study_compare_refuses_a_study_given_twice(tiny_study, tmp_path, capsys):
     _, reference = tiny_study
     argv = ["compare", str(reference), str(reference / "runs" / ".."), "--out", str(tmp_path / "c")]
-    assert "is given twice" in one_error_line(capsys, study.main, argv)
+    assert "is given twice" in one_error_line(capsys, study_cli.main, argv)
     assert not (tmp_path / "c").exists()
 
 
@@ -143,11 +144,11 @@ def test_paper_table_grids_grow_and_a_shrink_is_refused_naming_the_cells(tmp_pat
     three = ["--treatments", "dc", "control", "random"]
     phases = [three + ["--seeds", "2"], ["--seeds", "2"], ["--seeds", "3"]]
     for phase, cells in zip(phases, (3 * 2, 4 * 2, 4 * 3)):
-        assert study.main(base + phase) == 0
+        assert study_cli.main(base + phase) == 0
         assert len(load_study(out).cells()) == cells
     assert len(load_study(out).cells()) == 4 * 3
     before = (out / "study.json").read_bytes()
-    line = one_error_line(capsys, study.main, base + phases[0])
+    line = one_error_line(capsys, study_cli.main, base + phases[0])
     assert "would leave out 6 of the study's runs" in line
     for name in ("reverse-dc-E1-seed0", "dc-E1-seed2", "control-E1-seed2"):
         assert name in line

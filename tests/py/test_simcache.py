@@ -8,6 +8,7 @@ import pytest
 
 import devcomp
 from devcomp import report, tasks
+from devcomp.cli import study as study_cli
 from devcomp.study import Study, run_study, simcache
 from devcomp.study.simcache import CacheMismatch, SimCache
 from devcomp.treatments import make_treatment
@@ -136,7 +137,7 @@ def test_random_search_at_two_E_shares_simulations_and_its_files_do_not_change(t
     progress = devcomp.study.status.read_progress(tmp_path / "shared")
     assert progress.simulations == first["simulations"] + second["simulations"] - second["cached"]
     assert progress.cached == second["cached"]
-    assert devcomp.study.main(["status", str(tmp_path / "shared")]) == 0
+    assert study_cli.main(["status", str(tmp_path / "shared")]) == 0
     assert f"; {second['cached']:,} more answered by the simulation cache" in capsys.readouterr().out
 
 

@@ -12,6 +12,7 @@ import time
 import pytest
 
 from devcomp import evolution, runio, study
+from devcomp.cli import study as study_cli
 from devcomp.sim import default_threads
 from devcomp.study import Cell, Study, run_status, run_study, worker
 
@@ -220,7 +221,7 @@ def test_a_damaged_run_is_reported_by_name_and_the_others_go_on(tiny_study, tmp_
     assert "checkpoint.npz: corrupt or truncated" in summary.failed["control-E2-seed1"]
     assert [r["run"] for r in summary.done if r["action"] == "started"] == ["dc-E2-seed2"]
     capsys.readouterr()
-    assert study.main(["run", "--out", str(work), "--quiet"]) == 1
+    assert study_cli.main(["run", "--out", str(work), "--quiet"]) == 1
     err = capsys.readouterr().err
     assert "control-E2-seed1: RunDirError: " in err and f"run --out {work}" in err
 
@@ -236,7 +237,7 @@ def test_a_study_rebuilds_a_damaged_result_file_from_the_checkpoint(tiny_study, 
     )
     with pytest.raises(runio.DamagedFileError, match=damaged):
         run_status(tiny, work, Cell("dc", 2, 1))
-    assert study.main(["run", "--out", str(work), "--quiet"]) == 0
+    assert study_cli.main(["run", "--out", str(work), "--quiet"]) == 0
     out = capsys.readouterr().out
     assert "0 started, 0 resumed, 1 repaired, 5 already finished, 0 failed" in out
     assert "dc-E2-seed1: rebuilt from its checkpoint" in out and f"{damaged}: corrupt" in out
@@ -276,7 +277,7 @@ def test_one_study_process_at_a_time(tiny_grid, tmp_path):
 )
 def test_bad_arguments_give_one_error_line(capsys, args, named):
     with pytest.raises(SystemExit) as exit_:
-        study.main(args)
+        study_cli.main(args)
     assert exit_.value.code == 2
     err = capsys.readouterr().err
     assert "Traceback" not in err and named in err.strip().splitlines()[-1]
@@ -407,7 +408,7 @@ def test_status_reads_where_every_run_stands_and_what_it_cost(tiny_study, tmp_pa
         costs[Cell("dc", 2, 1)] / 3 + costs[Cell("control", 2, 0)] + costs[Cell("control", 2, 2)]
     )
 
-    assert study.main(["status", str(work)]) == 0
+    assert study_cli.main(["status", str(work)]) == 0
     out = capsys.readouterr().out
     assert f"{work}: E 2, P=4, G=6, steps=" in out and "working on it" not in out
     population = runio.read_population(work / "runs" / "dc-E2-seed1")
@@ -427,7 +428,7 @@ def test_status_reads_where_every_run_stands_and_what_it_cost(tiny_study, tmp_pa
     assert {p: p.stat().st_mtime_ns for p in work.rglob("*")} == before  # read, not written
     lock = study.lock.StudyLock(work)
     try:
-        study.main(["status", str(work)])
+        study_cli.main(["status", str(work)])
         assert "; a `study run` is working on it" in capsys.readouterr().out
     finally:
         lock.release()

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 import toy_task
-from devcomp import SimConfig, evolution, experiment, runio, tasks, treatments
+from devcomp import SimConfig, evolution, runio, tasks, treatments
+from devcomp.cli import experiment
 from devcomp.study import model
 
 TOY = toy_task.TOY.name
@@ -85,7 +86,7 @@ def test_experiment_takes_a_task_and_refuses_environments_it_lacks(tmp_path, mon
     assert json.loads((tmp_path / "runs" / TOY / "control-E2-seed0" / runio.CONFIG).read_text())["task"] == TOY
     with pytest.raises(SystemExit):
         experiment.main(argv + ["--envs", "3"])
-    assert "argument --envs: envs must be an integer from 1 to 2 on task toy-line, got 3" in capsys.readouterr().err
+    assert "argument --envs: must be an integer from 1 to 2 on task toy-line, got 3" in capsys.readouterr().err
     # a resumed run keeps its task
     with pytest.raises(SystemExit):
         experiment.main(["--resume", str(tmp_path / "runs" / TOY / "control-E2-seed0"), "--task", "quadruped"])

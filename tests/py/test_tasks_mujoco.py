@@ -319,7 +319,7 @@ def test_without_gymnasium_the_commands_refuse_a_mujoco_task_in_one_line_and_wri
         "experiment": ["--task", "cheetah-dir", "--treatment", "dc", "--out", "run"],
         "study": ["run", "--task", "cheetah-dir", "--preset", "tiny", "--out", "study"],
     }[command]
-    module = {"experiment": "devcomp.experiment", "study": "devcomp.study.cli"}[command]
+    module = {"experiment": "devcomp.cli.experiment", "study": "devcomp.cli.study"}[command]
     script = f"import sys; sys.modules['gymnasium'] = None; from {module} import main; sys.exit(main({argv!r}))"
     done = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, capture_output=True, text=True)
     assert done.returncode == 2, done.stderr

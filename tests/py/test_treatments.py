@@ -46,7 +46,7 @@ def test_every_treatment_spends_the_control_budget(treatment, envs):
 )
 def test_the_cost_model_is_derived_from_which_sheets_each_simulation_reads(name, envs, share):
     assert Variant(name).spec.name == name
-    assert expected_share(Variant(name), envs) == pytest.approx(share)
+    assert expected_share(Variant(name), envs, "quadruped") == pytest.approx(share)
 
 
 def test_compression_of_a_stack_is_each_genomes_compression():

@@ -12,6 +12,7 @@ import pytest
 from PIL import Image
 
 from devcomp import SimConfig, evaluate, evolution, replay, web
+from devcomp.cli import replay as replay_cli
 from devcomp.sim import CAPSULE_LENGTH, CAPSULE_RADIUS
 
 SHORT = SimConfig(steps=50)
@@ -29,7 +30,7 @@ def run_dir(tmp_path_factory):
 @pytest.fixture(scope="module")
 def page(run_dir):
     """replay --html of the tiny run: the page of its static simulation in the front environment."""
-    assert replay.main([str(run_dir), "--html", "--no-animation", "--every", str(EVERY), "--env", "0"]) == 0
+    assert replay_cli.main([str(run_dir), "--html", "--no-animation", "--every", str(EVERY), "--env", "0"]) == 0
     path = run_dir / "replay" / "walk-front.html"
     assert path.is_file()
     return path
@@ -77,7 +78,10 @@ def test_the_page_is_self_contained(page):
 
 
 def test_a_bad_environment_is_one_error_line(run_dir, capsys):
-    assert replay.main([str(run_dir), "--html", "--no-animation", "--animate", "3", "--out", str(run_dir / "bad")]) == 2
+    assert (
+        replay_cli.main([str(run_dir), "--html", "--no-animation", "--animate", "3", "--out", str(run_dir / "bad")])
+        == 2
+    )
     assert "environment 3" in capsys.readouterr().err
 
 

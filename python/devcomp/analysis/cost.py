@@ -51,7 +51,7 @@ def cost_table(results: Results) -> tuple[Table, dict]:
     grid = model.Study(paper.treatments, envs, (0,), paper.population, paper.generations, task=results.study.task)
     for e in envs:
         for t in paper.treatments:
-            share, ms = _share_and_ms(measured, Variant(t), e, overall_ms)
+            share, ms = _share_and_ms(measured, Variant(t), e, overall_ms, results.study.task)
             if model.covered(grid, Cell(t, e, 0)):  # the simulation cache answers the run
                 share /= simcache.VERIFY_EVERY
                 covered = True
@@ -74,15 +74,15 @@ def paper_envs(results: Results) -> tuple[int, ...]:
     return tuple(e for e in model.PRESETS["paper"].envs if e <= results.task.max_envs)
 
 
-def _share_and_ms(measured, t, e, overall_ms):
-    """Share of simulations run and ms per simulation for (t, e): measured if we have it, otherwise the
-    expected share scaled by what we measured for that treatment at another E, and the overall rate."""
+def _share_and_ms(measured, t, e, overall_ms, task):
+    """Share of simulations run and ms per simulation for (t, e) on `task`: measured if we have it, otherwise
+    the expected share scaled by what we measured for that treatment at another E, and the overall rate."""
     if (t, e) in measured and not math.isnan(measured[(t, e)][0]):
         share, ms = measured[(t, e)]
         return share, ms if not math.isnan(ms) else overall_ms
     same = [(k[1], v) for k, v in measured.items() if k[0] == t and not math.isnan(v[0])]
     if same:
         e0, (share0, ms0) = same[0]
-        ratio = share0 / model.expected_share(t, e0)
-        return model.expected_share(t, e) * ratio, ms0 if not math.isnan(ms0) else overall_ms
-    return model.expected_share(t, e), overall_ms
+        ratio = share0 / model.expected_share(t, e0, task)
+        return model.expected_share(t, e, task) * ratio, ms0 if not math.isnan(ms0) else overall_ms
+    return model.expected_share(t, e, task), overall_ms

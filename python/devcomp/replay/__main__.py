@@ -1,8 +1,7 @@
+"""`python -m devcomp.replay`: the command `devcomp.cli.replay` (also `devcomp replay`)."""
+
 import sys
 
-from ..interrupt import interrupt_on_signals
-from .cli import main
+from ..cli.replay import entry
 
-# here, not in main(), so that callers of main() keep their own handlers
-interrupt_on_signals()
-sys.exit(main())
+sys.exit(entry())

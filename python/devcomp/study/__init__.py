@@ -11,15 +11,13 @@ checkpoints. Modules, each one concern: `model` (the grid, presets, cost model,
 each run's status), `status` (the whole study's progress and cost), `run` (running
 a study: prepare, adopt, run_study), `worker` (one run in a worker process),
 `runners` (a local pool, Dask), `lock`, `monitor` (the progress display), `plan` (a
-whole-budget study's sequential plan) and `cli` (the command); the analysis is
-`devcomp.analysis` (tables) and `devcomp.report` (figures, report.md). See docs/study.md.
+whole-budget study's sequential plan) and `simcache` (simulations its runs share); the analysis
+is `devcomp.analysis` (tables) and `devcomp.report` (figures, report.md), the command
+`devcomp.cli.study`. See docs/study.md.
 
-This face imports the study's library (layer 4, devcomp/__init__.py) and leaves the command
-line (layer 6) to be loaded when `main`, `build_parser` or `PROG` is asked for: the analysis
-imports `devcomp.study.model`, which runs this file first.
+This face and its modules are one layer (4, devcomp/__init__.py): the study's library.
 """
 
-from ..interrupt import interrupt_on_signals
 from .lock import is_running
 from .model import (
     LOCK,
@@ -49,22 +47,10 @@ from .run import Summary, adopt, prepare, run_study
 from .status import RECENT_SIMULATIONS, Progress, read_progress
 from .worker import run_one
 
-_COMMAND_LINE = ("PROG", "build_parser", "main")
-
-
-def __getattr__(name: str):
-    if name in _COMMAND_LINE:
-        from . import cli
-
-        return getattr(cli, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
 __all__ = [
     "LOCK",
     "LOG",
     "PRESETS",
-    "PROG",
     "RECENT_SIMULATIONS",
     "REPORT",
     "RUNS",
@@ -79,15 +65,12 @@ __all__ = [
     "Variant",
     "adopt",
     "append_log",
-    "build_parser",
     "cell_cost",
     "expected_share",
-    "interrupt_on_signals",
     "is_running",
     "load_study",
     "ms_per_simulation",
     "read_progress",
-    "main",
     "prepare",
     "checkpoint_history",
     "read_log",

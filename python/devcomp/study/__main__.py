@@ -1,5 +1,7 @@
+"""`python -m devcomp.study`: the command `devcomp.cli.study` (also `devcomp study`)."""
+
 import sys
 
-from .cli import main
+from ..cli.study import entry
 
-sys.exit(main())
+sys.exit(entry())

@@ -419,7 +419,7 @@ def cell_cost(study: Study, cell: Cell) -> float:
     t = study.treatment(cell.treatment, cell.envs)
     generations = t.generations(study.generations)
     per_generation = study.population * len(t.simulations)
-    share = expected_share(cell.variant, cell.envs)
+    share = expected_share(cell.variant, cell.envs, study.task)
     nominal = per_generation * (1 + (generations - 1) * share)
     # a run the simulation cache answers simulates only the hits it checks
     return nominal / simcache.VERIFY_EVERY if covered(study, cell) else nominal
@@ -460,9 +460,10 @@ def run_order(study: Study, statuses: dict[Cell, RunStatus]) -> list[Cell]:
     return sorted(todo, key=lambda c: (statuses[c].state != "partial", c.seed, -cell_cost(study, c)))
 
 
-def expected_share(variant: Variant, envs: int) -> float:
-    """Share of the nominal simulations a run of `variant` simulates after generation 0, for planning."""
-    t = treatments.make_treatment(variant.treatment, envs)
+def expected_share(variant: Variant, envs: int, task: str) -> float:
+    """Share of the nominal simulations a run of `variant` at E = `envs` on `task` (its study's)
+    simulates after generation 0, for planning."""
+    t = treatments.make_treatment(variant.treatment, envs, task)
     return t.expected_share(mutation_mod.get(variant.mutation_name).sheet_probabilities(t.sheets))
 
 

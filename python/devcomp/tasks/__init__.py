@@ -1,7 +1,7 @@
 """Tasks: the body a run evolves a controller for, as a registry like treatments, selection and
-mutation (docs/extending.md). `quadruped` (the published robot) is the default; `cheetah-dir` and
-`ant-dir` are MuJoCo bodies through Gymnasium (the `tasks` extra), registered always and refused
-with the install to run when Gymnasium is missing.
+mutation (docs/extending.md). `quadruped` (the published robot) is the default; `cheetah-dir`,
+`ant-dir` and `ant-dir-full` are MuJoCo bodies through Gymnasium (the `tasks` extra), registered
+always and refused with the install to run when Gymnasium is missing.
 
     from devcomp.tasks import Task, register
     register(MyTask())

@@ -1,4 +1,5 @@
-"""`python -m devcomp.study`: the command line over the study model, its runners and its analysis.
+"""`python -m devcomp.study` (or `devcomp study`): the command line over the study model, its runners and
+its analysis.
 
     python -m devcomp.study run --preset pop200-g150 --out studies/pop200-g150
     python -m devcomp.study run --treatments dc control --selection truncation lexicase --envs 2 \\
@@ -14,25 +15,32 @@ import os
 import sys
 from pathlib import Path
 
-from .. import cluster, evolution, mutation as mutation_mod, runio, selection as selection_mod, tasks, treatments
-from ..arguments import (
-    INT_MAX,
-    PLUGIN_HELP,
+from .. import cluster, runio, tasks, treatments
+from ..interrupt import interrupt_on_signals
+from ..runio import RunDirError
+from ..sim import SimConfig
+from ..study.model import PRESETS, REPORT, STUDY_FILE, Study, StudyPreset, check_cells, load_study
+from ..study.run import run_study
+from .arguments import (
+    add_checkpoint_every,
+    add_envs,
+    add_generations,
+    add_mutation,
+    add_plugin,
+    add_population,
+    add_quiet,
     add_schedule_arguments,
+    add_selection,
+    add_steps,
+    add_task,
+    add_threads,
     directory,
     import_plugins,
     integer_argument as _integer,
     schedule_config,
     schedule_flags,
 )
-from ..interrupt import interrupt_on_signals
-from ..runio import RunDirError
-from ..sim import ENVIRONMENTS, SimConfig, default_threads
-from . import plan as plan_mod
-from .lock import is_running
-from .model import PRESETS, REPORT, STUDY_FILE, Study, StudyPreset, check_cells, load_study, run_dir
-from .run import run_study
-from .status import read_progress
+from .status import print_status
 
 PROG = "python -m devcomp.study"
 
@@ -68,7 +76,7 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"the grid and budget ({presets}); the flags "
         "below override it (default: repro-e2; on a rerun: the study's own study.json)",
     )
-    r.add_argument("--plugin", action="append", metavar="MODULE", help=PLUGIN_HELP)
+    add_plugin(r)
     r.add_argument(
         "--treatments",
         nargs="+",
@@ -76,41 +84,14 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="T",
         help=f"treatments, from {', '.join(treatments.names())}",
     )
-    r.add_argument(
-        "--selection",
-        nargs="+",
-        choices=selection_mod.names(),
-        metavar="S",
-        help=f"selection methods, each combined with every treatment, from "
-        f"{', '.join(selection_mod.names())} (default: each treatment's own)",
-    )
-    r.add_argument(
-        "--mutation",
-        nargs="+",
-        choices=mutation_mod.names(),
-        metavar="M",
-        help=f"mutation operators, likewise, from {', '.join(mutation_mod.names())}",
-    )
-    r.add_argument(
-        "--task",
-        choices=tasks.names(),
-        help=f"the body (default: the preset's, {tasks.DEFAULT} for the paper's presets; docs/tasks.md)",
-    )
-    r.add_argument("--envs", nargs="+", type=_integer(1), metavar="E", help=f"values of E, 1-{len(ENVIRONMENTS)}")
+    add_selection(r, many=True)
+    add_mutation(r, many=True)
+    add_task(r, default=f"the preset's, {tasks.DEFAULT} for the paper's presets")
+    add_envs(r, default="the preset's", many=True)
     r.add_argument("--seeds", type=_integer(1, MAX_SEEDS), metavar="N", help="seeds 0..N-1 per treatment and E")
-    r.add_argument("--population", type=_integer(1), metavar="P")
-    r.add_argument(
-        "--generations",
-        type=_integer(1),
-        metavar="G",
-        help="control-equivalent budget; dc and reverse-dc run G/2 generations",
-    )
-    r.add_argument(
-        "--steps",
-        type=_integer(2, INT_MAX),
-        metavar="T",
-        help="simulation length (default 1000, the published robot; shorter is for smoke tests)",
-    )
+    add_population(r, default="the preset's")
+    add_generations(r, default="the preset's")
+    add_steps(r, default="the preset's, 1000 for the paper's presets")
     add_schedule_arguments(r)
     r.add_argument("--out", type=directory, required=True, metavar="STUDY_DIR")
     r.add_argument(
@@ -127,12 +108,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="N",
         help="runs at once (default: one per core; with --dask local, its worker processes)",
     )
-    r.add_argument(
-        "--threads",
-        type=_integer(1, INT_MAX),
-        metavar="N",
-        help="simulator threads per run (default: locally, the cores shared among the runs going; 1 on Dask)",
-    )
+    add_threads(r, default="locally, the cores shared among the runs going; 1 on Dask")
     r.add_argument(
         "--dask",
         metavar="ADDRESS",
@@ -165,35 +141,12 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--slurm-memory", metavar="SIZE", help="memory per job, e.g. 4GB (default 1GB per core)")
     s.add_argument("--slurm-walltime", metavar="HH:MM:SS", help="per job (default 00:30:00)")
     s.add_argument("--slurm-log-directory", type=directory, metavar="DIR", help="jobs' output (default STUDY_DIR/jobs)")
-    r.add_argument(
-        "--checkpoint-every",
-        type=_integer(1),
-        metavar="K",
-        help="checkpoint every K generations (default: 10; a resumed run keeps its own)",
-    )
-    r.add_argument(
-        "--quiet",
-        action="store_true",
-        help="plain log lines instead of a progress bar (also the default when stderr is not a terminal)",
-    )
+    add_checkpoint_every(r, default=str(runio.DEFAULT_CHECKPOINT_EVERY))
+    add_quiet(r)
     a = sub.add_parser("analyze", help="the paper's table, tests and figures into STUDY_DIR/report/")
     a.add_argument("study_dir", type=directory, metavar="STUDY_DIR")
     a.add_argument("--out", type=directory, metavar="DIR", help="default: STUDY_DIR/report")
-    a.add_argument(
-        "--resamples",
-        type=_integer(100),
-        default=10000,
-        metavar="N",
-        help="bootstrap resamples for the table (default: 10000)",
-    )
-    a.add_argument("--seed", type=_integer(0), default=0, help="bootstrap seed (default: 0)")
-    a.add_argument(
-        "--seeds",
-        type=_integer(1, MAX_SEEDS),
-        metavar="N",
-        help="analyse seeds 0..N-1 only, the seeds every cell holds when a study stopped part-way "
-        "through a seed (default: all)",
-    )
+    _add_analysis_arguments(a)
     st = sub.add_parser(
         "status",
         help="where each study stands: runs finished, partial and not started, cost so far and left",
@@ -208,10 +161,27 @@ def build_parser() -> argparse.ArgumentParser:
     )
     c.add_argument("study_dirs", type=directory, nargs="+", metavar="STUDY_DIR")
     c.add_argument("--out", type=directory, required=True, metavar="DIR")
-    c.add_argument("--resamples", type=_integer(100), default=10000, metavar="N")
-    c.add_argument("--seed", type=_integer(0), default=0, help="bootstrap seed (default: 0)")
-    c.add_argument("--seeds", type=_integer(1, MAX_SEEDS), metavar="N", help="compare seeds 0..N-1 only")
+    _add_analysis_arguments(c)
     return p
+
+
+def _add_analysis_arguments(p: argparse.ArgumentParser) -> None:
+    """The flags of analyze and compare: the bootstrap and the seeds read."""
+    p.add_argument(
+        "--resamples",
+        type=_integer(100),
+        default=10000,
+        metavar="N",
+        help="bootstrap resamples for the tables (default: 10000)",
+    )
+    p.add_argument("--seed", type=_integer(0), default=0, help="bootstrap seed (default: 0)")
+    p.add_argument(
+        "--seeds",
+        type=_integer(1, MAX_SEEDS),
+        metavar="N",
+        help="read seeds 0..N-1 only, the seeds every cell holds when a study stopped part-way "
+        "through a seed (default: all)",
+    )
 
 
 def _study_from_args(parser: argparse.ArgumentParser, args: argparse.Namespace) -> Study:
@@ -236,6 +206,8 @@ def _study_from_args(parser: argparse.ArgumentParser, args: argparse.Namespace) 
         sim = SimConfig(**{**sim.to_dict(), "steps": args.steps})
     sim = schedule_config(sim, args)
     try:
+        if given_preset or not existing:  # a new study states its task's settings (motor, observations)
+            sim = tasks.get(args.task or preset.task).new_run_config(sim)
         study = Study(
             treatments=tuple(args.treatments or preset.treatments),
             envs=tuple(args.envs or preset.envs),
@@ -330,7 +302,7 @@ def main(argv=None) -> int:
         if args.command in ("analyze", "compare"):
             return _analyze(args)
         if args.command == "status":
-            return _status(args.study_dirs)
+            return print_status(args.study_dirs)
         study = _study_from_args(parser, args)
         interrupt_on_signals()
         mode = "log" if args.quiet or not sys.stderr.isatty() else "bar"
@@ -377,76 +349,6 @@ def main(argv=None) -> int:
     return 0
 
 
-def _partial(study_dir, cell, status) -> str:
-    """A partial run: how far it is, where its latest champion stands (is it forgetting?) and how
-    many genomes its population still holds (1: collapsed to copies of one, so it has stalled)."""
-    where = f"E{cell.envs} seed {cell.seed}, generation {status.completed} of {status.target}"
-    if status.latest is None:
-        return where
-    worst, best = status.latest
-    where += f": worst {worst:.4f}, best {best:.4f}"
-    try:
-        population = runio.read_population(run_dir(study_dir, cell))
-    except RunDirError:
-        return where  # a checkpoint being replaced, or damaged: its resume deals with it
-    n = evolution.distinct_genomes(population)
-    return where + f", {n} distinct genome{'' if n == 1 else 's'} of {len(population)}"
-
-
-def _status(dirs) -> int:
-    for d in dirs:
-        p = read_progress(d)
-        study = p.study
-        print(
-            f"{d}: E {' '.join(map(str, study.envs))}, {study.describe()}"
-            + ("; a `study run` is working on it" if is_running(d) else "")
-        )
-        width = max(len(v.name) for v in study.variants())
-        for v in study.variants():
-            cells = [c for c in study.cells() if c.variant == v]
-            states = [p.statuses[c].state for c in cells if c in p.statuses]
-            partial = "; ".join(
-                _partial(d, c, p.statuses[c]) for c in cells if c in p.statuses and p.statuses[c].state == "partial"
-            )
-            print(
-                f"  {v.name:<{width}}  {len(cells)} runs: {states.count('finished')} finished, "
-                f"{states.count('partial')} partial{f' ({partial})' if partial else ''}, "
-                f"{states.count('new')} not started"
-                + (f", {len(cells) - len(states)} unreadable" if len(states) < len(cells) else "")
-            )
-        for why in p.unreadable.values():
-            print(f"  unreadable: {why}")
-        ms = p.core_ms_per_simulation
-        adopted = f", {p.adopted} adopted runs" if p.adopted else ""
-        print(
-            f"  cost so far: {p.core_seconds / 3600:.2f} core-hours, {p.simulations:,} simulations"
-            + (f" at {ms:.1f} ms each" if p.simulations else "")
-            + f" (log.jsonl: interrupted attempts{adopted} included)"
-            + (f"; {p.cached:,} more answered by the simulation cache" if p.cached else "")
-        )
-        if p.left:
-            hours = ""
-            if p.recent_simulations:
-                recent = p.recent_core_ms_per_simulation
-                core_hours, cores = p.left * recent / 3.6e6, default_threads()
-                # the local pool shares every core among the runs going, to the last one
-                wall = f"{core_hours / cores:.1f} h on this machine's {cores} cores"
-                rate = f"{recent:.1f} ms each, the rate of the latest {p.recent_simulations:,} simulations"
-                hours = f", about {core_hours:.2f} core-hours at {rate} ({wall})"
-            print(f"  left: about {p.left:,.0f} simulations (expected){hours}")
-        else:
-            print("  left: nothing; every run has finished")
-        plan = plan_mod.read_plan(d)
-        if plan is not None:
-            print(
-                f"  plan ({plan_mod.PLAN}): one-sided Mann-Whitney, {plan.a} > {plan.b} at E = {plan.envs}, "
-                f"alpha {plan.alpha}, looks at {', '.join(map(str, plan.looks))} runs a side"
-            )
-            for line in plan_mod.read_looks(plan, plan_mod.finished_worst(d, plan)):
-                print(f"    {line}")
-    return 0
-
-
 def _analyze(args) -> int:
     """analyze and compare: unreadable runs named on the console, no finished run an error."""
     # here, not at the top: the analysis loads scipy and the report matplotlib (seconds of start-up),
@@ -475,3 +377,9 @@ def _analyze(args) -> int:
         written = report.compare(studies, out=args.out, resamples=args.resamples, seed=args.seed)
     print(f"report in {written}/: report.md, tables (CSV and Markdown), figures (PNG and SVG)")
     return 0
+
+
+def entry(argv=None) -> int:
+    """The command as a process runs it (`python -m devcomp.study`, `devcomp study`); `study run`
+    installs its own signal handlers (main)."""
+    return main(argv)

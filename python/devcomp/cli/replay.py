@@ -1,4 +1,4 @@
-"""python -m devcomp.replay: re-simulate a run's champion, check it, and draw what it does.
+"""`python -m devcomp.replay` (or `devcomp replay`): re-simulate a run's champion, check it, and draw what it does.
 
     python -m devcomp.replay runs/dc-E3-seed0                  # every environment of the run
     python -m devcomp.replay runs/dc-E3-seed0 --env 0 --env 2 --out pictures/
@@ -8,9 +8,9 @@ Each of the champion's simulations in the chosen environments is run again with
 record=True; its fitness must equal the recorded one to the last bit, since the
 simulator is deterministic. A difference means the genome, the run's
 configuration or the simulator build changed, and is an error (the replay and
-its check are `devcomp.replay.champion`; this module is the command). Then it writes
-trajectories.png, one timeseries-ENV-KIND.png per simulation and an animation
-walk-ENV.gif (and .mp4 where ffmpeg is installed) of the static simulation in
+its check are `devcomp.replay.champion`, the pictures `devcomp.replay.pictures`; this module is
+the command). Then it writes trajectories.png, one timeseries-ENV-KIND.png per simulation and an
+animation walk-ENV.gif (and .mp4 where ffmpeg is installed) of the static simulation in
 one environment. On a task other than the quadruped the plots are drawn from the
 per-step arrays its replay records, and the animation is the MuJoCo body rendered
 headless (devcomp.replay.render; a task without a body has none); the 3-D page
@@ -30,135 +30,22 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-from .. import runio, tasks, viz
-from ..arguments import INT_MAX, directory, integer_argument
+from .. import runio, tasks
+from ..interrupt import interrupt_on_signals
+from ..replay.champion import Replayed, ReplayMismatch, RunChampion, check_envs, load_run, replay_champion, run_champion
+from ..replay.pictures import write_pictures
 from ..runio import RunDirError
-from ..sim import ENVIRONMENTS
-from .champion import Replayed, ReplayMismatch, RunChampion, check_envs, load_run, replay_champion, run_champion
+from .arguments import INT_MAX, directory, integer_argument
 
 PROG = "python -m devcomp.replay"
 SUMMARY = "replay.json"
 MAX_FPS = 100  # a GIF's frame delay is in hundredths of a second
 
 
-def _saver(out: Path, written: list[Path]):
-    """save(fig, name): the figure as out/name, listed in `written`; a failed write is a WriteError."""
-
-    def save(fig, name):
-        path = out / name
-        try:
-            fig.savefig(path, dpi=100)
-        except OSError as exc:
-            raise runio.WriteError(path, exc) from exc
-        written.append(path)
-
-    return save
-
-
-def write_pictures(
-    replayed: Sequence[Replayed], out, animate_env: int | None = None, every: int = 10, fps: int = 10, title: str = ""
-) -> list[Path]:
-    """trajectories.png, timeseries-ENV-KIND.png per simulation, walk-ENV.gif/.mp4 of one static one."""
-    if replayed and replayed[0].evaluation is None:
-        return write_task_pictures(replayed, out, animate_env, every, fps, title)
-    out = _out_dir(out)
-    written: list[Path] = []
-    title = f"{title}\n" if title else ""
-    save = _saver(out, written)
-
-    save(
-        viz.trajectory_plot(
-            [r.evaluation for r in replayed],
-            labels=[f"{r.env_name}, {r.label}" for r in replayed],
-            title=f"{title}torso paths, top down",
-        ),
-        "trajectories.png",
-    )
-    for r in replayed:
-        save(
-            viz.timeseries_plot(
-                r.evaluation, title=f"{title}{r.env_name}, {r.label}: fitness {r.fitness:.6f}", weights=r.weights
-            ),
-            f"timeseries-{r.env_name}-{r.kind}.png",
-        )
-    if animate_env is not None:
-        r = _animated(replayed, animate_env)
-        label = f"{r.env_name}, {r.label}: fitness {r.fitness:.6f}"
-        suffixes = [".gif"] + ([".mp4"] if viz.can_write_mp4() else [])
-        for suffix in suffixes:
-            path = out / f"walk-{r.env_name}{suffix}"
-            try:
-                written.append(viz.animate(r.evaluation, path, every=every, fps=fps, title=label))
-            except OSError as exc:
-                raise runio.WriteError(path, exc) from exc
-    return written
-
-
-def _out_dir(out) -> Path:
-    out = Path(out)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise runio.WriteError(exc.filename or out, exc, "create") from None
-    return out
-
-
-def _animated(replayed: Sequence[Replayed], env: int) -> Replayed:
-    """The static simulation in `env`, the one an animation shows."""
-    shown = [r for r in replayed if r.env == env and not r.developmental]
-    if not shown:
-        raise ValueError(f"environment {env} was not replayed; pick one of {sorted({r.env for r in replayed})}")
-    return shown[0]
-
-
-def write_task_pictures(
-    replayed: Sequence[Replayed], out, animate_env: int | None = None, every: int = 10, fps: int = 10, title: str = ""
-) -> list[Path]:
-    """The pictures of a task other than the quadruped, from its replays' per-step arrays:
-    trajectories.png (every simulation), timeseries-ENV-KIND.png (each), and for a MuJoCo body
-    walk-ENV.gif of the static simulation in `animate_env`, rendered headless (replay.render)."""
-    from . import render  # Gymnasium, only for a body to draw
-
-    out = _out_dir(out)
-    title = f"{title}\n" if title else ""
-    records = [r.record for r in replayed if r.record is not None]
-    if len(records) != len(replayed):
-        raise ValueError("write_task_pictures draws the replays of a task other than the quadruped")
-    written: list[Path] = []
-    save = _saver(out, written)
-
-    labels = [f"{r.env_name}, {r.label}" for r in replayed]
-    save(
-        viz.task_replay_plot(records, labels, [r.env for r in replayed], f"{title}what each simulation did"),
-        "trajectories.png",
-    )
-    for r, record in zip(replayed, records):
-        save(
-            viz.task_timeseries_plot(
-                record, f"{title}{r.env_name}, {r.label}: fitness {r.fitness:.6f}", weights=r.weights
-            ),
-            f"timeseries-{r.env_name}-{r.kind}.png",
-        )
-    environment = render.gymnasium_environment(replayed[0].task)
-    if animate_env is not None and environment is not None:
-        r = _animated(replayed, animate_env)
-        arrays = r.record.arrays if r.record is not None else {}
-        if "qpos" not in arrays or "qvel" not in arrays:
-            raise ValueError(f"task {r.task.name}'s replay records no qpos and qvel to render; --no-animation")
-        path = out / f"walk-{r.env_name}.gif"
-        pictures = render.frames(*environment, arrays["qpos"], arrays["qvel"], every=every)
-        label = f"{r.env_name}, {r.label}: fitness {r.fitness:.3f}"
-        try:
-            written.append(render.write_gif(pictures, path, fps, label, every))
-        except OSError as exc:
-            raise runio.WriteError(path, exc) from exc
-    return written
-
-
 def _summary(champion: RunChampion, replayed: Sequence[Replayed], files: Sequence[Path], out: Path) -> dict:
     task = champion.treatment.task
     return {
-        # only when not the quadruped, so that a quadruped's replay.json is as before tasks
+        # the task is named only when not the quadruped: a default is written as absence
         **({} if task.name == tasks.DEFAULT else {"task": task.name}),
         "treatment": champion.treatment.name,
         "envs": champion.treatment.envs,
@@ -186,7 +73,7 @@ def build_parser() -> argparse.ArgumentParser:
         "recorded fitness exactly, and write a top-down trajectory plot, a time series of "
         "sensors and motors per simulation, and an animation of the robot walking.",
     )
-    env = integer_argument(0, len(ENVIRONMENTS) - 1)
+    env = integer_argument(0, INT_MAX)  # the run's task bounds it (check_envs)
     p.add_argument("run_dir", type=directory, metavar="RUN_DIR", help="a directory written by devcomp.experiment")
     p.add_argument(
         "--env",
@@ -322,7 +209,7 @@ def _replay(args, out: Path, made: list[Path]) -> int:
     title = f"{champion.treatment.name} E={champion.treatment.envs}{on}, {who}"
     files = write_pictures(replayed, out, animate_env, args.every, args.fps, title)
     if animate_env is not None and treatment.task.name != tasks.DEFAULT:
-        from . import render
+        from ..replay import render
 
         if render.gymnasium_environment(treatment.task) is None:
             print(f"no animation: task {treatment.task.name} has no MuJoCo body to render")
@@ -337,3 +224,11 @@ def _replay(args, out: Path, made: list[Path]) -> int:
         f"{', '.join(p.name for p in files)}, {SUMMARY}"
     )
     return 0
+
+
+def entry(argv=None) -> int:
+    """The command as a process runs it (`python -m devcomp.replay`, `devcomp replay`): main() with
+    SIGINT and SIGTERM as Ctrl-C, installed here, not in main(), so that callers of main() keep
+    their own handlers."""
+    interrupt_on_signals()
+    return main(argv)

@@ -1,0 +1,208 @@
+"""The flags and argument types the command lines share, each flag declared once with one help text.
+
+A flag that several commands take (`--task`, `--selection`, `--population`, ...) is added by one
+function here; a command passes only what differs, its default (`default=`), and whether it takes
+one value or several (`many=`: a study's grid takes several, a run one).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .. import mutation, registry, selection, tasks
+from ..sim import SCHEDULES, SimConfig
+
+INT_MAX = 2**31 - 1  # the simulator's integers are C ints
+
+
+def integer_argument(minimum: int, maximum: int | None = None, where: str = ""):
+    """An argparse type: an integer in [minimum, maximum], or a one-line error saying which (and
+    `where` the range holds: " on task toy-line")."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+        if maximum is not None and maximum - minimum < 100 and not minimum <= value <= maximum:
+            raise argparse.ArgumentTypeError(f"must be an integer from {minimum} to {maximum}{where}, got {value}")
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"must be an integer at least {minimum}, got {value}")
+        if maximum is not None and value > maximum:
+            raise argparse.ArgumentTypeError(f"must be an integer at most {maximum}, got {value}")
+        return value
+
+    return parse
+
+
+def directory(text: str) -> Path:
+    """A path argument: an empty one is an error, not the current directory."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("must not be empty")
+    return Path(text)
+
+
+PLUGIN_HELP = (
+    "import MODULE first: a module that registers treatments, selection methods, mutation "
+    "operators or tasks (docs/extending.md); repeatable"
+)
+
+
+def import_plugins(argv, prog: str) -> None:
+    """Import the --plugin modules of a command line before its parser is built, since the
+    parser's choices (treatments, selections, mutations, tasks) come from the registries they fill.
+    A module that cannot be imported is a bad argument: one line on stderr, exit 2."""
+    pre = argparse.ArgumentParser(add_help=False)
+    pre.add_argument("--plugin", action="append", default=[])
+    known, _ = pre.parse_known_args(sys.argv[1:] if argv is None else argv)
+    try:
+        registry.import_modules(known.plugin, "this command", field="")
+    except ValueError as exc:
+        print(f"{prog}: error: argument --plugin: {exc}", file=sys.stderr)
+        raise SystemExit(2) from None
+
+
+def given_task(argv) -> str | None:
+    """The registered task a command line names with --task (before its parser is built), or None."""
+    pre = argparse.ArgumentParser(add_help=False)
+    pre.add_argument("--task")
+    known, _ = pre.parse_known_args(sys.argv[1:] if argv is None else argv)
+    return known.task if known.task in tasks.names() else None
+
+
+#: What each shared flag means: the start of its help on every command that takes it (tests/py/test_cli.py)
+HELP = {
+    "--plugin": PLUGIN_HELP,
+    "--task": "the body, a registered task",
+    "--selection": "selection method",
+    "--mutation": "mutation operator",
+    "--envs": "number of environments E: a run uses environments 0..E-1 of its task",
+    "--population": "population size",
+    "--generations": "control-equivalent budget; dc and reverse-dc run G/2 generations",
+    "--steps": "simulation length in steps; anything but 1000 departs from the published robot: for smoke tests only",
+    "--threads": "simulator threads of a run; results are identical whatever N is",
+    "--checkpoint-every": "write a checkpoint and the results every K generations; a resumed run keeps its own",
+    "--quiet": "plain log lines instead of a progress bar (also the default when stderr is not a terminal)",
+    "--schedule": "developmental schedule of the developing simulations (default: linear, the published one; "
+    "the static ones always use it)",
+    "--onset": "step and sigmoid: where in the run, 0-1",
+    "--steepness": "sigmoid: steepness",
+    "--exponent": "power: exponent (k < 1 early, k > 1 late)",
+}
+
+
+def _values(many: bool, metavar: str) -> dict:
+    """Several values (a study's grid) under `metavar`, or one (a run: argparse shows the choices)."""
+    return {"nargs": "+", "metavar": metavar} if many else {}
+
+
+def add_plugin(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--plugin", action="append", metavar="MODULE", help=HELP["--plugin"])
+
+
+def add_task(p: argparse.ArgumentParser, default: str) -> None:
+    p.add_argument(
+        "--task",
+        choices=tasks.names(),
+        help=f"{HELP['--task']} (default: {default}); the MuJoCo bodies need pip install 'devcomp[tasks]' "
+        "(docs/tasks.md)",
+    )
+
+
+def add_selection(p: argparse.ArgumentParser, many: bool = False) -> None:
+    p.add_argument(
+        "--selection",
+        choices=selection.names(),
+        **_values(many, "S"),
+        help=f"{HELP['--selection']}, from {', '.join(selection.names())} (default: the treatment's own; "
+        "the published one is truncation)" + ("; each one given is combined with every treatment" if many else ""),
+    )
+
+
+def add_mutation(p: argparse.ArgumentParser, many: bool = False) -> None:
+    p.add_argument(
+        "--mutation",
+        choices=mutation.names(),
+        **_values(many, "M"),
+        help=f"{HELP['--mutation']}, from {', '.join(mutation.names())} (default: the treatment's own; "
+        "the published one is 'published')" + ("; each one given is combined with every treatment" if many else ""),
+    )
+
+
+def add_envs(p: argparse.ArgumentParser, default: str, task: str | None = None, many: bool = False) -> None:
+    """--envs E. Its upper limit is the task's number of environments: `task`'s (checked as the flag
+    is read), or, when the task is not known before the parse (a study's comes from its preset or
+    study.json), the study's check of its grid."""
+    body = tasks.get(task or tasks.DEFAULT)
+    envs = f"1-{body.max_envs} on {body.name} ({', '.join(body.env_names)})"
+    limit = envs if task is not None else f"from 1 to the task's number of environments, {envs}"
+    p.add_argument(
+        "--envs",
+        type=integer_argument(1, body.max_envs, "" if body.name == tasks.DEFAULT else f" on task {body.name}")
+        if task is not None
+        else integer_argument(1),
+        metavar="E",
+        **({"nargs": "+"} if many else {}),
+        help=f"{HELP['--envs']}; E is {limit} (default: {default})",
+    )
+
+
+def add_population(p: argparse.ArgumentParser, default: str) -> None:
+    p.add_argument(
+        "--population", type=integer_argument(1), metavar="P", help=f"{HELP['--population']} (default: {default})"
+    )
+
+
+def add_generations(p: argparse.ArgumentParser, default: str) -> None:
+    p.add_argument(
+        "--generations", type=integer_argument(1), metavar="G", help=f"{HELP['--generations']} (default: {default})"
+    )
+
+
+def add_steps(p: argparse.ArgumentParser, default: str) -> None:
+    p.add_argument(
+        "--steps", type=integer_argument(2, INT_MAX), metavar="T", help=f"{HELP['--steps']} (default: {default})"
+    )
+
+
+def add_threads(p: argparse.ArgumentParser, default: str) -> None:
+    p.add_argument(
+        "--threads", type=integer_argument(1, INT_MAX), metavar="N", help=f"{HELP['--threads']} (default: {default})"
+    )
+
+
+def add_checkpoint_every(p: argparse.ArgumentParser, default: str) -> None:
+    p.add_argument(
+        "--checkpoint-every",
+        type=integer_argument(1),
+        metavar="K",
+        help=f"{HELP['--checkpoint-every']} (default: {default})",
+    )
+
+
+def add_quiet(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--quiet", action="store_true", help=HELP["--quiet"])
+
+
+def add_schedule_arguments(p: argparse.ArgumentParser) -> None:
+    """--schedule and its parameters: how developing weights move from base to target (SimConfig)."""
+    p.add_argument("--schedule", choices=tuple(SCHEDULES), help=HELP["--schedule"])
+    p.add_argument("--onset", type=float, metavar="F", help=HELP["--onset"])
+    p.add_argument("--steepness", type=float, metavar="K", help=HELP["--steepness"])
+    p.add_argument("--exponent", type=float, metavar="K", help=HELP["--exponent"])
+
+
+SCHEDULE_FLAGS = ("schedule", "onset", "steepness", "exponent")
+
+
+def schedule_flags(args) -> dict:
+    """The schedule fields the command line named: what `Treatment.check_config` must see as asked
+    even when a value is the default (`--schedule linear` to dc-timed is refused, not ignored)."""
+    return {k: getattr(args, k) for k in SCHEDULE_FLAGS if getattr(args, k) is not None}
+
+
+def schedule_config(config: SimConfig, args) -> SimConfig:
+    given = schedule_flags(args)
+    return SimConfig(**{**config.to_dict(), **given}) if given else config
