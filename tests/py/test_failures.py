@@ -464,8 +464,6 @@ def test_analyze_into_an_unwritable_place_is_one_line(tmp_path, capsys):
 
 
 def test_a_replay_onto_a_full_disk_is_one_line(tmpfs, tmp_path, capsys, tree):
-    from devcomp import replay
-
     run = tmp_path / "run"
     evolution.run("dc", 2, 0, 4, 4, config=devcomp.SimConfig(steps=60), out=run)
     before = tree(run)

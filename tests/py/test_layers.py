@@ -92,9 +92,7 @@ LAYERS = {
     "devcomp.cli": 6,
     "devcomp.cli.*": 6,
     "devcomp.experiment": 6,
-    "devcomp.study.cli": 6,
     "devcomp.study.__main__": 6,
-    "devcomp.replay.cli": 6,
     "devcomp.replay.__main__": 6,
 }
 
