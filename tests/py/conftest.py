@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 import devcomp
-from devcomp import evolution, mutation, selection, tasks, treatments
+from devcomp import evolution, mutation, runio, selection, tasks, treatments
 from devcomp.study import Study, run_study
 
 #: E, the number of environments a treatment is built for
@@ -96,8 +96,13 @@ def tiny_run(tmp_path_factory):
 
 
 def _tree(root) -> dict[str, bytes]:
-    """{relative path: bytes} of every file below root."""
-    return {str(p.relative_to(root)): p.read_bytes() for p in sorted(Path(root).rglob("*")) if p.is_file()}
+    """{relative path: bytes} of every file below root but the runs' provenance.json (when and where
+    each attempt ran: two equal runs differ there; tests/py/test_provenance.py reads it)."""
+    return {
+        str(p.relative_to(root)): p.read_bytes()
+        for p in sorted(Path(root).rglob("*"))
+        if p.is_file() and p.name != runio.PROVENANCE
+    }
 
 
 def _stamps(root) -> dict[str, int]:
@@ -107,7 +112,7 @@ def _stamps(root) -> dict[str, int]:
 
 @pytest.fixture(scope="session")
 def tree():
-    """tree(root): {relative path: bytes} of every file below root."""
+    """tree(root): {relative path: bytes} of every file below root but provenance.json."""
     return _tree
 
 

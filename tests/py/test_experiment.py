@@ -59,6 +59,7 @@ def test_cli_runs_each_treatment(tmp_path, capsys, treatment):
         "checkpoint.npz",
         "config.json",
         "generations.csv",
+        "provenance.json",
     ]
     with open(out / "generations.csv") as f:
         rows = list(csv.DictReader(f))

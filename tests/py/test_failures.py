@@ -339,7 +339,7 @@ def test_an_interrupt_during_generation_0_does_not_claim_a_kept_generation(tmp_p
     err = capsys.readouterr().err
     assert "last completed generation" not in err and "no generation was completed" in err, err
     assert f"{experiment.PROG} --resume {out} starts it again from generation 0" in err
-    assert sorted(p.name for p in out.iterdir()) == [".lock", "config.json"]
+    assert sorted(p.name for p in out.iterdir()) == [".lock", "config.json", "provenance.json"]
 
 
 def test_hints_are_shell_quoted(tmp_path, capsys, monkeypatch):

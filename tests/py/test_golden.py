@@ -21,8 +21,11 @@ def test_truncation_run_directories_equal_those_of_version_0_1(name, tmp_path):
         name, 2, 3, 4, 12, config=devcomp.SimConfig(steps=60), out=out, selection="truncation", mutation="published"
     )
     golden = GOLDEN / f"{name}-E2-seed3"
-    # every result file, and nothing else but the run's lock (runio.LOCK, an empty file)
-    assert sorted(p.name for p in out.iterdir() if p.name != runio.LOCK) == sorted(p.name for p in golden.iterdir())
+    # every result file, and nothing else but the run's lock (runio.LOCK, an empty file) and its
+    # provenance.json (when and where it ran), which the golden directories predate
+    assert runio.read_provenance(out) and not (golden / runio.PROVENANCE).exists()
+    made = sorted(p.name for p in out.iterdir() if p.name not in (runio.LOCK, runio.PROVENANCE))
+    assert made == sorted(p.name for p in golden.iterdir())
     for path in golden.iterdir():
         ours = (out / path.name).read_bytes()
         if path.name == runio.CONFIG:  # the numpy version may differ on another machine

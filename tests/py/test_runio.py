@@ -30,8 +30,8 @@ def fast(**kwargs):
 
 def test_written_files_load_back(tmp_path):
     result = fast(treatment="reverse-dc", envs=3, seed=2, population=6, generations=10, out=tmp_path)
-    # the results, and the empty lock the writer held (hidden, not a result)
-    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(runio.RESULT_FILES + (runio.LOCK,))
+    # the results, the empty lock the writer held (hidden, not a result) and the provenance
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(runio.RESULT_FILES + (runio.LOCK, runio.PROVENANCE))
     assert (tmp_path / runio.LOCK).read_bytes() == b""
     c = runio.read_champion(tmp_path)
     for field in ("genome", "fitness", "faults", "env_fitness", "dev_fitness", "simulations"):

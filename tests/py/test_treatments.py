@@ -77,7 +77,7 @@ def test_a_bad_layout_is_refused_naming_the_treatment_and_e():
 def test_a_run_writes_its_files_and_they_say_what_ran(treatment, envs, tiny_run):
     run = tiny_run(treatment, envs)
     t = devcomp.make_treatment(treatment, envs)
-    assert sorted(p.name for p in run.iterdir()) == sorted((*runio.RESULT_FILES, runio.LOCK))
+    assert sorted(p.name for p in run.iterdir()) == sorted((*runio.RESULT_FILES, runio.LOCK, runio.PROVENANCE))
     config = runio.read_config(run)
     assert (config.treatment, config.population, config.budget) == (t, 4, 4)
     assert config.sim == t.configure(devcomp.SimConfig(steps=10))  # with the treatment's own schedule

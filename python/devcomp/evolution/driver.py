@@ -12,7 +12,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .. import runio, tasks
-from ..runio import Champion, RunDirError
+from ..runio import Champion, RunDirError, provenance
 from ..sim import SimConfig
 from ..treatments import Treatment, make_treatment
 from .engine import Evaluator, Evolution, Threads, positive_integer, target_generations
@@ -99,7 +99,8 @@ def run(
     treatment's own (the published truncation and one-weight mutation for the paper's four).
     `threads`: simulator threads, None for every core, or a function asked before each batch
     (a study pool shares its cores this way); results do not depend on it.
-    While it writes `out`, the run holds `out`/.lock: a second writer is refused.
+    While it writes `out`, the run holds `out`/.lock: a second writer is refused. `out`/provenance.json
+    records this attempt (runio.provenance).
     `on_save(generation, genomes)` is called after each checkpoint is written (a study logs the
     population's distinct genomes with it); it sees the state, never changes it.
     `task`: the body (devcomp.tasks), the published quadruped unless given.
@@ -129,6 +130,7 @@ def run(
                 f"(--resume {runio.quote(run_dir)}) or choose another output directory"
             )
         runio.atomic_write(run_dir / runio.CONFIG, config_bytes)
+        runio.append_attempt(run_dir, provenance.attempt("started"))
         return _drive(evo, target, json.loads(config_bytes), run_dir, checkpoint_every, progress, stop_after, on_save)
 
 
@@ -150,7 +152,8 @@ def resume(
     `generations` (control-equivalent) may extend the run; default: its config.json.
     `checkpoint_every`: default, what the run was started with. `selection` and
     `mutation`, if given, must be the run's (a different one is refused, naming both).
-    Everything is checked, under the run's lock, before any file is touched. `on_save`: as in `run`.
+    Everything is checked, under the run's lock, before any file is touched; provenance.json then
+    gets this attempt's record. `on_save`: as in `run`.
     """
     _check_driving(CHECKPOINT_EVERY if checkpoint_every is None else checkpoint_every, progress, stop_after)
     run_dir = Path(run_dir)
@@ -189,6 +192,7 @@ def resume(
         # else: stopped before its first checkpoint; the run is deterministic, so start again
         config_bytes = runio.config_bytes(evo.identity(), t, budget, checkpoint_every)
         runio.atomic_write(run_dir / runio.CONFIG, config_bytes)
+        runio.append_attempt(run_dir, provenance.attempt("resumed"))
         return _drive(evo, target, json.loads(config_bytes), run_dir, checkpoint_every, progress, stop_after, on_save)
 
 

@@ -6,6 +6,7 @@
 - `champion`: champion.npz (`Champion`) and champions.npz;
 - `tables`: generations.csv;
 - `lock`: one writer per run directory (`RunLock`);
+- `provenance`: provenance.json, what code on what machine made each attempt (not a result file);
 - `errors`: what goes wrong (`RunDirError`, `WriteError`) and the line a command prints about it.
 
 docs/evolution.md lists what each file holds, docs/failures.md what each failure leaves behind.
@@ -42,6 +43,7 @@ from .files import (
     read_npz,
 )
 from .lock import RunLock
+from .provenance import PROVENANCE, append_attempt, read_provenance
 from .tables import csv_bytes, read_csv, read_table
 
 __all__ = [
@@ -52,6 +54,7 @@ __all__ = [
     "CONFIG",
     "DEFAULT_CHECKPOINT_EVERY",
     "LOCK",
+    "PROVENANCE",
     "RESULT_FILES",
     "RUN_FORMAT",
     "TABLE",
@@ -63,6 +66,7 @@ __all__ = [
     "RunLock",
     "RunState",
     "WriteError",
+    "append_attempt",
     "atomic_write",
     "champion_bytes",
     "champions_bytes",
@@ -82,6 +86,7 @@ __all__ = [
     "read_csv",
     "read_json",
     "read_npz",
+    "read_provenance",
     "read_population",
     "read_table",
     "remedy",

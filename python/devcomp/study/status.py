@@ -6,8 +6,9 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
+from .. import runio
 from ..runio import RunDirError
-from .model import Study, cell_cost, load_study, ms_per_simulation, read_log, run_status
+from .model import Study, cell_cost, load_study, ms_per_simulation, read_log, run_dir, run_status
 
 
 class Progress(NamedTuple):
@@ -23,6 +24,7 @@ class Progress(NamedTuple):
     recent_core_seconds: float  # the latest attempts holding RECENT_SIMULATIONS: what the ETA goes by
     recent_simulations: int
     cached: int = 0  # simulations the simulation cache answered instead (devcomp.study.simcache)
+    warnings: tuple = ()  # what `study status` warns of (`code_warnings`)
 
     @property
     def core_ms_per_simulation(self) -> float:
@@ -76,4 +78,46 @@ def read_progress(study_dir) -> Progress:
         sum(map(_core_seconds, recent)),
         sum(map(_simulations, recent)),
         sum(r.get("cached", 0) for r in attempts),
+        tuple(code_warnings(study_dir, study)),
     )
+
+
+def _code(attempt: dict) -> tuple:
+    sources = attempt.get("simulation_sources") or {}
+    return sources.get("basis"), sources.get("sha256")
+
+
+def _revision(attempt: dict) -> str:
+    source = attempt.get("source")
+    if not source:
+        return f"devcomp {attempt.get('devcomp_version')}, not from a checkout"
+    return f"commit {source['commit'][:12]}" + (", dirty" if source.get("dirty") else "")
+
+
+def code_warnings(study_dir, study: Study) -> list[str]:
+    """One line when the study's runs were made by simulation code that differs: the attempts'
+    provenance.json records of the hash of the simulation code (runio.provenance), compared over
+    every attempt of every run. Runs without the file are counted, not guessed
+    at. Nothing when every recorded attempt ran the same code."""
+    by_code: dict[tuple, dict] = {}  # code -> {"runs": set, "revisions": set}
+    unknown = 0
+    for cell in study.cells():
+        attempts = runio.read_provenance(run_dir(study_dir, cell))
+        if not attempts:
+            unknown += (run_dir(study_dir, cell) / runio.CONFIG).exists()
+        for a in attempts:
+            seen = by_code.setdefault(_code(a), {"runs": set(), "revisions": set()})
+            seen["runs"].add(cell.name)
+            seen["revisions"].add(_revision(a))
+    if len(by_code) < 2:
+        return []
+    versions = "; ".join(
+        f"{sha[:12] if sha else 'unknown'} ({basis}; {', '.join(sorted(seen['revisions']))}) in "
+        f"{len(seen['runs'])} run{'' if len(seen['runs']) == 1 else 's'}: {', '.join(sorted(seen['runs']))}"
+        for (basis, sha), seen in sorted(by_code.items(), key=lambda kv: str(kv[0]))
+    )
+    more = f"; {unknown} more runs have no provenance.json" if unknown else ""
+    return [
+        f"the runs were made by {len(by_code)} versions of the simulation code, so they may not be "
+        f"comparable: {versions}{more} (provenance.json in each run)"
+    ]

@@ -114,6 +114,7 @@ def run_one(study_dict: dict, study_dir: str, cell: tuple, threads: int | None, 
     if status.state == "finished":
         return {**record, "action": "skipped", "seconds": 0.0, "simulations": 0}
     before = int(runio.read_table(d)["simulations"][-1]) if status.completed else 0
+    known = len(runio.read_provenance(d))  # attempts recorded before this one
     started = time.monotonic()
     # [generation, distinct genomes] at each checkpoint this attempt writes: whether a population has
     # collapsed to copies of one genome, checkable later (the run files keep only the last population)
@@ -130,6 +131,7 @@ def run_one(study_dict: dict, study_dir: str, cell: tuple, threads: int | None, 
             result = _run_or_resume(study, d, cell, status, cores, checkpoint_every, saved, evaluator)
     except KeyboardInterrupt:
         record["threads"] = cores.mean
+        _record_provenance(record, d, known)
         if cache is not None:
             record["cached"] = cache.hits  # simulations answered from the cache, not run
         # the engine saved its last generation: log what this attempt cost, so a study's measured
@@ -158,6 +160,7 @@ def run_one(study_dict: dict, study_dir: str, cell: tuple, threads: int | None, 
     action = "started" if status.state == "new" else ("repaired" if damage else "resumed")
     if cache is not None:
         record["cached"] = cache.hits
+    _record_provenance(record, d, known)
     return {
         **record,
         "threads": cores.mean,
@@ -168,6 +171,14 @@ def run_one(study_dict: dict, study_dir: str, cell: tuple, threads: int | None, 
         "champion_min_fitness": result.champion.min_fitness,
         "checkpoints": checkpoints,
     }
+
+
+def _record_provenance(record: dict, d: Path, known: int) -> None:
+    """Put this attempt's provenance into its log record: the record the run's provenance.json got
+    past the `known` it held before, if the attempt got as far as writing one."""
+    attempts = runio.read_provenance(d)
+    if len(attempts) > known:
+        record["provenance"] = attempts[-1]
 
 
 class RunFailed(Exception):
