@@ -5,7 +5,10 @@
 (docs/extending.md),
 `devcomp.evolution` evolves, `devcomp.study` runs many runs and `devcomp.analysis` /
 `devcomp.report` analyse them, `devcomp.viz` draws (imported on its own, so that
-`import devcomp` needs no matplotlib).
+`import devcomp` needs no matplotlib). This face holds what a notebook starts with: the
+simulator's API (`evaluate`, `evaluate_batch`, `SimConfig`, `ENVIRONMENTS`, ...), the
+treatments' `TREATMENTS` and `make_treatment`, and the packages `evolution` (a run) and
+`runio` (a run's files: `runio.read_table`, `runio.read_champion`).
 
 The modules stand in layers, bottom to top. A module imports only from its own layer or
 below, never from above, and no modules import each other round in a circle (checked by
@@ -37,10 +40,8 @@ so that `import devcomp` loads the engine and nothing above it; `devcomp.study` 
 `__main__`, which stands with the command it runs.
 """
 
-from . import evolution, mutation, selection, treatments
+from . import evolution, mutation, runio, selection, treatments
 from ._version import __version__
-from .evolution import PRESETS
-from .runio import RunDirError, read_champion as load_champion, read_table as load_table
 from .sim import (
     ENVIRONMENTS,
     BatchResult,
@@ -51,26 +52,21 @@ from .sim import (
     evaluate_batch,
     weight_schedule,
 )
-from .treatments import TREATMENTS, TreatmentSpec, make_treatment, register as register_treatment
+from .treatments import TREATMENTS, make_treatment
 
 __all__ = [
     "BatchResult",
     "ENVIRONMENTS",
     "Environment",
     "Evaluation",
-    "PRESETS",
-    "RunDirError",
     "SimConfig",
     "TREATMENTS",
-    "TreatmentSpec",
     "evaluate",
     "evaluate_batch",
     "evolution",
-    "load_champion",
-    "load_table",
     "make_treatment",
     "mutation",
-    "register_treatment",
+    "runio",
     "selection",
     "treatments",
     "weight_schedule",

@@ -60,8 +60,8 @@ def test_written_files_load_back(tmp_path):
     assert not [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]
     np.testing.assert_array_equal(runio.read_population(tmp_path), result.genomes)
     np.testing.assert_array_equal(runio.read_champions(tmp_path)[-1], result.champion.genome)
-    # the package's face reads with the same functions
-    assert (devcomp.load_table, devcomp.load_champion) == (runio.read_table, runio.read_champion)
+    # one public name each: the package's face holds no second name for runio's readers
+    assert devcomp.runio is runio and not {"load_table", "load_champion"} & set(dir(devcomp))
 
 
 def test_a_checkpoint_reads_back_to_a_state_that_writes_the_same_bytes(tmp_path):

@@ -10,13 +10,12 @@ and resumable.
 - `progress`: the bar or log lines a run shows;
 - `memory`: what a run needs in memory, refused up front when the machine has less.
 
-A run's files are read with `devcomp.runio` (`read_table`, `read_champion`, ...). See
+A run's files and the types they hold (`Champion`, `RunState`, the default checkpoint interval
+`DEFAULT_CHECKPOINT_EVERY`) are `devcomp.runio`'s (`read_table`, `read_champion`, ...). See
 docs/evolution.md for the design and the interpretation choices.
 """
 
-from ..runio import Champion, RunDirError, RunState
-from ..treatments import TREATMENTS
-from .driver import CHECKPOINT_EVERY, PRESETS, Preset, RunResult, resume, run
+from .driver import PRESETS, Preset, RunResult, resume, run
 from .engine import (
     Evaluator,
     Evolution,
@@ -32,16 +31,11 @@ from .engine import (
 from .memory import check_memory
 
 __all__ = [
-    "CHECKPOINT_EVERY",
     "PRESETS",
-    "TREATMENTS",
-    "Champion",
     "Evaluator",
     "Evolution",
     "Preset",
-    "RunDirError",
     "RunResult",
-    "RunState",
     "Threads",
     "check_memory",
     "check_population",

@@ -12,15 +12,12 @@ from typing import NamedTuple
 import numpy as np
 
 from .. import runio, tasks
-from ..runio import Champion, RunDirError, provenance
+from ..runio import DEFAULT_CHECKPOINT_EVERY, Champion, RunDirError, provenance
 from ..sim import SimConfig
 from ..treatments import Treatment, make_treatment
 from .engine import Evaluator, Evolution, Threads, positive_integer, target_generations
 from .memory import check_memory
 from .progress import Progress
-
-#: Checkpoint every this many generations unless told otherwise.
-CHECKPOINT_EVERY = runio.DEFAULT_CHECKPOINT_EVERY
 
 
 class Preset(NamedTuple):
@@ -80,7 +77,7 @@ def run(
     evaluator: Evaluator | None = None,
     reuse: bool = True,
     out=None,
-    checkpoint_every: int | None = CHECKPOINT_EVERY,
+    checkpoint_every: int | None = DEFAULT_CHECKPOINT_EVERY,
     progress: str | None = None,
     stop_after: int | None = None,
     selection: str | None = None,
@@ -90,30 +87,85 @@ def run(
 ) -> RunResult:
     """Run one experiment from generation 0.
 
-    `generations` is the control-equivalent budget: DC and reverse DC run half as
-    many generations, so every treatment gets generations * population * envs
-    nominal simulations. Defaults: the `quick` preset. Files are written only when
-    `out` (a run directory) is given. `progress`: None, "bar" (tqdm) or "log".
-    `stop_after`: stop once that many generations are complete (resume later).
-    `selection`, `mutation`: by name (devcomp.selection, devcomp.mutation); None: the
-    treatment's own (the published truncation and one-weight mutation for the paper's four).
-    `threads`: simulator threads, None for every core, or a function asked before each batch
-    (a study pool shares its cores this way); results do not depend on it.
-    While it writes `out`, the run holds `out`/.lock: a second writer is refused. `out`/provenance.json
-    records this attempt (runio.provenance).
-    `on_save(generation, genomes)` is called after each checkpoint is written (a study logs the
-    population's distinct genomes with it); it sees the state, never changes it.
-    `task`: the body (devcomp.tasks), the published quadruped unless given.
+    Every treatment gets generations * population * envs nominal simulations: DC and reverse DC
+    run half as many generations as the budget. Files are written only when `out` is given; while
+    it writes `out`, the run holds `out`/.lock, so a second writer is refused, and
+    `out`/provenance.json records this attempt (runio.provenance). Every argument is checked
+    before anything is written.
+
+    Parameters
+    ----------
+    treatment : str
+        A registered treatment (devcomp.treatments), e.g. "control", "dc", "random", "reverse-dc".
+    envs : int
+        E, the number of environments, from 1 to the task's count.
+    seed : int
+        The one seed of the whole run (`make_rng`).
+    population : int or None
+        P, the population size; None: the `quick` preset's.
+    generations : int or None
+        The control-equivalent budget in generations; None: the `quick` preset's.
+    config : SimConfig or None
+        The simulator's settings; None: the published robot's. The treatment may fix some (a schedule).
+    threads : int, callable or None
+        Simulator threads: a count, None for every core, or a function asked before each batch (a
+        study pool shares its cores this way). Results do not depend on it.
+    evaluator : callable or None
+        Runs a batch of simulations in place of the treatment's own `evaluate_batch` (tests use a
+        fake one); None: the task's simulator.
+    reuse : bool
+        Whether a child reuses its parent's results for the simulations its mutation cannot have
+        changed (the same run either way, fewer simulations with it).
+    out : str, path or None
+        The run directory to write; None: nothing is written.
+    checkpoint_every : int or None
+        Checkpoint every this many generations (None: `runio.DEFAULT_CHECKPOINT_EVERY`).
+    progress : {None, "bar", "log"}
+        What the run shows while it goes: nothing, a tqdm bar or log lines.
+    stop_after : int or None
+        Stop once that many generations are complete (resume later); None: run to the budget.
+    selection : str or None
+        A registered selection method (devcomp.selection); None: the treatment's own (the
+        published truncation for the paper's four).
+    mutation : str or None
+        A registered mutation operator (devcomp.mutation); None: the treatment's own (the
+        published one-weight mutation for the paper's four).
+    on_save : callable or None
+        ``on_save(generation, genomes)``, called after each checkpoint is written (a study logs the
+        population's distinct genomes with it); it sees the state, never changes it.
+    task : str
+        The body (devcomp.tasks): the published quadruped unless given.
+
+    Returns
+    -------
+    RunResult
+        The table (one row per completed generation), the run champion, the final population and
+        its scores, the run's config and directory, and whether the budget was reached.
+
+    Raises
+    ------
+    ValueError
+        If an argument is out of range or names nothing registered, the config sets a field the
+        task does not take, or the run would need more memory than the machine has.
+    devcomp.tasks.TaskUnavailable
+        If the task needs software that is not installed (a ValueError naming the install).
+    devcomp.runio.RunDirError
+        If `out` is not a directory, already holds a run, is locked by another writer, or cannot
+        be written (`runio.WriteError`).
+    KeyboardInterrupt
+        On Ctrl-C (or SIGTERM through devcomp.interrupt), after saving the last completed generation.
     """
-    checkpoint_every = CHECKPOINT_EVERY if checkpoint_every is None else checkpoint_every
+    checkpoint_every = DEFAULT_CHECKPOINT_EVERY if checkpoint_every is None else checkpoint_every
     _check_driving(checkpoint_every, progress, stop_after)
     tasks.get(task).check_available()
     t = make_treatment(treatment, envs, task)
     population = PRESETS["quick"].population if population is None else population
     budget = PRESETS["quick"].generations if generations is None else generations
     target = target_generations(t, budget)
-    if config is None or isinstance(config, SimConfig):  # (Evolution names any other type)
-        t.check_config(SimConfig() if config is None else config)  # when a run is made, never on resume
+    if config is None:  # the task's settings for a new run (a MuJoCo task's servo and scaling)
+        config = t.task.new_run_config(SimConfig())
+    if isinstance(config, SimConfig):  # (Evolution names any other type)
+        t.check_config(config)  # when a run is made, never on resume
     evo = Evolution(t, population, seed, config, evaluator, threads, reuse, selection=selection, mutation=mutation)
     check_memory(evo.population, t.sheets, len(t.simulations), target)
     config_bytes = runio.config_bytes(evo.identity(), t, budget, checkpoint_every)
@@ -149,13 +201,50 @@ def resume(
 ) -> RunResult:
     """Continue the run in `run_dir` from its checkpoint; the result equals an uninterrupted run.
 
-    `generations` (control-equivalent) may extend the run; default: its config.json.
-    `checkpoint_every`: default, what the run was started with. `selection` and
-    `mutation`, if given, must be the run's (a different one is refused, naming both).
     Everything is checked, under the run's lock, before any file is touched; provenance.json then
-    gets this attempt's record. `on_save`: as in `run`.
+    gets this attempt's record. A run stopped before its first checkpoint starts again from
+    generation 0 (the run is deterministic).
+
+    Parameters
+    ----------
+    run_dir : str or path
+        The run directory `run(..., out=run_dir)` wrote.
+    generations : int or None
+        A control-equivalent budget that may extend the run; None: its config.json's.
+    threads : int, callable or None
+        As in `run`; results do not depend on it.
+    evaluator : callable or None
+        As in `run`.
+    checkpoint_every : int or None
+        Checkpoint every this many generations; None: what the run was started with.
+    progress : {None, "bar", "log"}
+        As in `run`.
+    stop_after : int or None
+        Stop once that many generations are complete in all; None: run to the budget.
+    selection : str or None
+        If given, must be the run's selection method (a different one is refused, naming both).
+    mutation : str or None
+        If given, must be the run's mutation operator (a different one is refused, naming both).
+    on_save : callable or None
+        As in `run`.
+
+    Returns
+    -------
+    RunResult
+        As `run` returns it, for the whole run from generation 0.
+
+    Raises
+    ------
+    ValueError
+        If an argument is out of range, or the run would need more memory than the machine has.
+    devcomp.runio.RunDirError
+        If `run_dir` holds no run, a file of it is damaged (`runio.DamagedFileError`), the
+        selection or mutation given is not the run's, the run is already past `generations`, it is
+        locked by another writer, or it cannot be written (`runio.WriteError`).
+    KeyboardInterrupt
+        On Ctrl-C (or SIGTERM through devcomp.interrupt), after saving the last completed generation.
     """
-    _check_driving(CHECKPOINT_EVERY if checkpoint_every is None else checkpoint_every, progress, stop_after)
+    _check_driving(DEFAULT_CHECKPOINT_EVERY if checkpoint_every is None else checkpoint_every, progress, stop_after)
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
         raise RunDirError(f"{run_dir / runio.CONFIG}: no such file")
@@ -168,7 +257,7 @@ def resume(
                     f"a run keeps its {what} (start a new run for another)"
                 )
         if checkpoint_every is None:
-            checkpoint_every = positive_integer("checkpoint_every", saved.checkpoint_every or CHECKPOINT_EVERY)
+            checkpoint_every = positive_integer("checkpoint_every", saved.checkpoint_every or DEFAULT_CHECKPOINT_EVERY)
         t = saved.treatment
         evo = Evolution(
             t,

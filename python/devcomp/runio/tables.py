@@ -48,5 +48,5 @@ def read_csv(path: Path) -> np.ndarray:
 
 
 def read_table(run_dir) -> np.ndarray:
-    """The run's generations.csv as a numpy structured array (`devcomp.load_table`)."""
+    """The run's generations.csv as a numpy structured array (`devcomp.runio.read_table`)."""
     return read_csv(Path(run_dir) / TABLE)
