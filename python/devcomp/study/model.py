@@ -299,7 +299,7 @@ class Study:
     def settings(self) -> dict:
         """What every run shares; runs made with other settings do not belong to this study."""
         return {
-            # only when not the quadruped, so that every study made before tasks keeps its study.json
+            # the quadruped is the default, written as absence: study.json of a quadruped study is fixed
             **({} if self.task == tasks.DEFAULT else {"task": self.task}),
             "population": self.population,
             "generations": self.generations,
@@ -320,7 +320,7 @@ class Study:
             d["selections"] = list(self.selections)
         if self.mutations != (None,):
             d["mutations"] = list(self.mutations)
-        if self.checkpoint_every is not None:  # so that a study resumes as it started (issue 24)
+        if self.checkpoint_every is not None:  # a study resumes with the interval it started with
             d["checkpoint_every"] = self.checkpoint_every
         plugins = registry.plugin_modules(
             treatment=self.treatments,
@@ -572,8 +572,8 @@ def read_log(study_dir) -> list[dict]:
 def checkpoint_history(records: list[dict], run: str) -> list[tuple[int, int]]:
     """(generation, distinct genomes in the population) at each checkpoint the log's attempts of
     `run` wrote, by generation (a generation saved twice, by an interrupted attempt and its
-    resume, is the same population: listed once). Empty for attempts logged before devcomp
-    recorded it."""
+    resume, is the same population: listed once). Empty when no attempt's record holds
+    checkpoints."""
     seen = {int(g): int(n) for r in records if r.get("run") == run for g, n in r.get("checkpoints", ())}
     return sorted(seen.items())
 

@@ -47,8 +47,8 @@ def prepare(study: Study, study_dir) -> Study:
 
     The grid may grow (more seeds, treatments, methods, E, a larger G): the new cells are added
     and the existing runs stay valid. A study that recorded its checkpoint_every keeps it. Every
-    check comes before the write, and only the new cells' settings are checked (`check_cells`),
-    so a study made before a check existed still resumes.
+    check comes before the write, and only the new cells' settings are checked (`check_cells`):
+    cells a study already holds were accepted when added, and a later check never refuses them.
     """
     study_dir = Path(study_dir)
     path = study_dir / STUDY_FILE
@@ -91,16 +91,54 @@ def run_study(
     the runner has slots; a run the simulation cache covers starts once the run covering it is done
     (`model.covering`).
 
-    Local pool by default: `workers` processes (default: one per core, at most one
-    per run), each run's simulations on `threads` threads (default: the cores shared
-    out among the runs going at the time, so the last runs of a study use the cores
-    the finished ones freed). `dask`: a scheduler address or file, "local" for a
-    LocalCluster of `workers` single-threaded processes, or a `cluster.JobQueue`
-    (Slurm, PBS); see devcomp.cluster.connect, which `connect_timeout` (seconds) bounds.
-    `progress`: None, "bar", "log".
-    `checkpoint_every`: default, 10 for a new run and what a resumed run was started with.
-    `adopt_from`: other study directories whose finished runs of the same cells are copied in
-    first (see `adopt`) rather than run again.
+    Finished runs are skipped and interrupted ones resumed from their checkpoints. A run that fails
+    does not stop the others: it is listed in the summary. A refused `study run` leaves no trace.
+
+    Parameters
+    ----------
+    study : Study
+        The grid and the settings every run shares (`Study`, `PRESETS`); written as study.json, or
+        checked against the study.json already there (`prepare`).
+    study_dir : str or path
+        The study directory, created if missing.
+    workers : int or None
+        Local pool: worker processes (None: one per core, at most one per run); with `dask`, the
+        LocalCluster's processes or the slots asked for (None: one per core).
+    threads : int or None
+        Simulator threads of each run; None: the cores shared out among the runs going at the
+        time (local pool), 1 on Dask.
+    dask : str, cluster.JobQueue or None
+        None: a local pool. Otherwise a scheduler address or file, "local" for a LocalCluster of
+        `workers` single-threaded processes, or a `cluster.JobQueue` (Slurm, PBS); see
+        devcomp.cluster.connect.
+    checkpoint_every : int or None
+        Checkpoint interval of every run; None: the study's, else 10 for a new run and what a
+        resumed run was started with.
+    progress : {None, "bar", "log"}
+        What the command shows while the runs go.
+    adopt_from : tuple of str or path
+        Other study directories whose finished runs of the same cells are copied in first
+        (`adopt`) rather than run again.
+    connect_timeout : float
+        Seconds to wait for a Dask scheduler (`cluster.connect`).
+
+    Returns
+    -------
+    Summary
+        The log records of this invocation (skipped, adopted, finished), the failed runs with
+        their errors, and whether it was interrupted (Ctrl-C or SIGTERM: the runs going saved
+        their last generation).
+
+    Raises
+    ------
+    ValueError
+        If an argument contradicts the study (`checkpoint_every`), the runs would need more memory
+        than the machine has, the grid cannot grow as asked, or a study to adopt from is this one.
+    devcomp.tasks.TaskUnavailable
+        If the study's task needs software that is not installed.
+    devcomp.runio.RunDirError
+        If another `study run` holds the study's lock, its study.json or a run directory cannot
+        be read, or the directory cannot be written (`runio.WriteError`).
     """
     study_dir = Path(study_dir)
     tasks.get(study.task).check_available()  # a MuJoCo task without Gymnasium: the install, before anything

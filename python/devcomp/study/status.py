@@ -50,7 +50,24 @@ def _simulations(attempt: dict) -> int:
 
 
 def read_progress(study_dir) -> Progress:
-    """Read a study's state without touching it (it may be running meanwhile)."""
+    """Read a study's state without touching it (it may be running meanwhile): what `study status` shows.
+
+    Parameters
+    ----------
+    study_dir : str or path
+        The study directory.
+
+    Returns
+    -------
+    Progress
+        Every run's status (runs that cannot be read are listed with why), the cost its log
+        records, the expected simulations still to run, and the warnings `study status` gives.
+
+    Raises
+    ------
+    devcomp.runio.RunDirError
+        If study.json is missing, damaged or not a usable study definition.
+    """
     study = load_study(study_dir)
     statuses, unreadable = {}, {}
     for cell in study.cells():
