@@ -1,11 +1,13 @@
 """Runs against tests/py/data/runs-v0.1, written by the code before selection and mutation were
 plug-ins: the published truncation and mutation give those directories to the byte, and those
-directories still resume and replay."""
+directories still resume and replay. And the published simulator's developing case (W0 -> We over
+the 1000 steps), an outside reference for development, to the static golden cases' tolerances."""
 
 import json
 import shutil
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import devcomp
@@ -44,3 +46,23 @@ def test_version_0_1_run_directories_still_resume_and_replay(tmp_path):
     replay.replay_champion(replay.run_champion(run))
     extended = evolution.resume(run, generations=16)
     assert len(extended.table) == 8
+
+
+DEVELOPING = json.loads((Path(__file__).parent / "data" / "golden.json").read_text())["developing_cases"]
+
+
+@pytest.mark.parametrize("case", DEVELOPING, ids=lambda c: f"env{c['env']}")
+def test_developing_case_of_the_published_simulator(case):
+    """golden.json's `about_developing`: at step t every weight is ((T-1-t) W0 + t We) / (T-1)."""
+    base, target = np.array(case["weights_start"]), np.array(case["weights_end"])
+    assert not np.array_equal(base, target)
+    result = devcomp.evaluate(base, target, env=case["env"], record=True)
+    assert result.fault is None
+    # the same tolerances as the static cases (test_sim.py)
+    assert np.mean(np.round(result.light, 6)) == pytest.approx(case["fitness_exact_mean"], abs=1e-12)
+    assert result.fitness == pytest.approx(case["fitness_exact_mean"], abs=1e-6)
+    assert result.fitness == pytest.approx(case["fitness"], abs=2e-6)
+    np.testing.assert_allclose(result.light[:5], case["light_first5"], atol=1e-6)
+    np.testing.assert_allclose(result.light[-5:], case["light_last5"], atol=1e-6)
+    np.testing.assert_allclose(result.position[-1], case["final_position"], atol=1e-6)
+    np.testing.assert_array_equal((result.touch == 1).sum(axis=0), case["touch_counts"])

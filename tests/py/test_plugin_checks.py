@@ -88,12 +88,19 @@ def test_a_mutation_that_breaks_the_contract_is_one_line_naming_it_and_what_it_r
     assert evo.current is before and np.array_equal(before.genomes, genomes)
 
 
-def test_an_under_reported_change_would_have_left_stale_fitness():
-    """What the check prevents: with it bypassed, children keep fitness their genomes do not have."""
+def test_an_under_reported_change_would_have_left_stale_fitness(monkeypatch):
+    """What the check prevents: with it bypassed, the engine re-runs nothing for the children, and
+    the population then holds fitness its genomes do not have."""
+    monkeypatch.setattr(evolution.engine, "checked_mutation", lambda op, m, *args: m._replace(parent=m.parent))
     evo = evolve(1, mutation="bad-under-report")
-    m = mutation.get("bad-under-report").mutate(evo.current.genomes, {}, np.random.default_rng(0), 4)
-    really = (m.children != evo.current.genomes[m.parent]).any(axis=(2, 3))
-    assert really.any() and not m.changed.any()  # the reuse rule would re-run nothing
+    before = evo.current
+    evo.step()
+    s, spec = evo.current, evo.treatment.simulations
+    assert s.simulations == before.simulations  # not one simulation of the generation's children ran
+    sims = zip(spec["base"], spec["target"], spec["env"])
+    fresh = np.stack([fake_evaluator(s.genomes[:, b], s.genomes[:, t], e)[0] for b, t, e in sims], axis=1)
+    stale = (fresh != s.fitness).any(axis=1)
+    assert stale.any() and (s.birth[stale] == 1).all()  # children of generation 1, kept with their parents' fitness
 
 
 def test_a_report_of_more_sheets_than_changed_only_costs_simulations():
