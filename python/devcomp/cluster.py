@@ -7,7 +7,7 @@
 
 One idea, a Dask deployment made from a target: `devcomp.study` submits runs to what
 this returns and waits; Dask (and, through dask-jobqueue, Slurm or PBS) decides
-where they go; `study run`'s --dask and --slurm flags are read by devcomp.study.cli.
+where they go; `study run`'s --dask and --slurm flags are read by devcomp.cli.study.
 Dask and dask-jobqueue are the `cluster` extra: without them every entry point here
 says so in one line. See docs/study.md.
 """

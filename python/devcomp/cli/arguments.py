@@ -93,11 +93,6 @@ HELP = {
 }
 
 
-def _values(many: bool, metavar: str) -> dict:
-    """Several values (a study's grid) under `metavar`, or one (a run: argparse shows the choices)."""
-    return {"nargs": "+", "metavar": metavar} if many else {}
-
-
 def add_plugin(p: argparse.ArgumentParser) -> None:
     p.add_argument("--plugin", action="append", metavar="MODULE", help=HELP["--plugin"])
 
@@ -115,7 +110,8 @@ def add_selection(p: argparse.ArgumentParser, many: bool = False) -> None:
     p.add_argument(
         "--selection",
         choices=selection.names(),
-        **_values(many, "S"),
+        nargs="+" if many else None,
+        metavar="S" if many else None,  # one value: argparse shows the choices
         help=f"{HELP['--selection']}, from {', '.join(selection.names())} (default: the treatment's own; "
         "the published one is truncation)" + ("; each one given is combined with every treatment" if many else ""),
     )
@@ -125,7 +121,8 @@ def add_mutation(p: argparse.ArgumentParser, many: bool = False) -> None:
     p.add_argument(
         "--mutation",
         choices=mutation.names(),
-        **_values(many, "M"),
+        nargs="+" if many else None,
+        metavar="M" if many else None,
         help=f"{HELP['--mutation']}, from {', '.join(mutation.names())} (default: the treatment's own; "
         "the published one is 'published')" + ("; each one given is combined with every treatment" if many else ""),
     )
@@ -144,7 +141,7 @@ def add_envs(p: argparse.ArgumentParser, default: str, task: str | None = None, 
         if task is not None
         else integer_argument(1),
         metavar="E",
-        **({"nargs": "+"} if many else {}),
+        nargs="+" if many else None,
         help=f"{HELP['--envs']}; E is {limit} (default: {default})",
     )
 

@@ -5,7 +5,7 @@ record (the quadruped's through devcomp.sim with record=True, any other task's t
 `Task.replay`); its fitness must equal the recorded one to the last bit, since the simulator is
 deterministic.
 A difference means the genome, the run's configuration or the simulator build changed, and is a
-ReplayMismatch. The command that draws the replay is `python -m devcomp.replay` (replay.cli).
+ReplayMismatch. `replay.pictures` draws a replay; the command is `python -m devcomp.replay` (`devcomp.cli.replay`).
 """
 
 from __future__ import annotations
