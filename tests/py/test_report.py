@@ -159,7 +159,7 @@ def test_the_treatments_line_keeps_labels_with_commas_apart(tmp_path):
     # random's runs relabelled as control with lexicase selection, whose label has a comma of its own
     lexicase = study.Variant("control", "lexicase")
     g = r.groups.pop((study.Variant("random"), 2))
-    g.treatment = lexicase
+    g.variant = lexicase
     r.groups[(lexicase, 2)] = g
     assert lexicase.label == "control, lexicase"
     text = (report.write_report(r, tmp_path / "report", resamples=200) / "report.md").read_text()
@@ -278,7 +278,7 @@ def test_a_study_at_e3_and_e4_has_its_dc_reverse_panels_and_its_paper_effects(tm
     for e in (3, 4):
         for old, new in (("dc", "dc"), ("random", "reverse-dc")):
             g = copy.deepcopy(base.groups[(study.Variant(old), 2)])
-            g.treatment, g.envs = study.Variant(new), e
+            g.variant, g.envs = study.Variant(new), e
             g.lineages = []  # E = 2's genomes have the wrong sheets here; the figure then draws no drift band
             groups[(study.Variant(new), e)] = g
     s = Study(("dc", "reverse-dc"), (3, 4), base.study.seeds, population=4, generations=20, sim=base.study.sim)
@@ -299,8 +299,7 @@ def test_a_study_at_e3_and_e4_has_its_dc_reverse_panels_and_its_paper_effects(tm
 
 
 def test_tests_text_names_a_complete_separation_instead_of_its_collapsed_interval():
-    from devcomp.analysis.format import Table
-    from devcomp.analysis.tables import TESTS_COLUMNS
+    from devcomp.analysis import TESTS
     from devcomp.report.markdown import tests_text
 
     separated = dict(E=3, family="paper", a="dc", b="control", n_a=5, n_b=5, median_min_a=0.13, median_min_b=0.08)
@@ -309,7 +308,7 @@ def test_tests_text_names_a_complete_separation_instead_of_its_collapsed_interva
     separated.update(paper_shift=1.18, power_at_paper_effect=0.18)
     partial = {**separated, "U": 7.0, "p": 0.31, "p_bonferroni": 0.93, "common_language": 0.28}
     partial.update(cl_low=0.0, cl_high=0.68, rank_biserial=-0.44, power_at_paper_effect=0.36)
-    rows = [[r[c] for c in TESTS_COLUMNS] for r in (separated, partial)]
-    text = tests_text(Table(list(TESTS_COLUMNS), rows), {"dc": "DC", "control": "control"})
+    rows = [[r[c] for c in TESTS.names] for r in (separated, partial)]
+    text = tests_text(TESTS.table(rows), {"dc": "DC", "control": "control"})
     assert "1.00 (complete separation)" in text and "[1.00, 1.00]" not in text
     assert "0.28 [0.00, 0.68]" in text

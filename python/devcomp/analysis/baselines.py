@@ -37,8 +37,14 @@ def neutral_compression(
 
 
 @functools.lru_cache(maxsize=32)
+def zero_controller_fitness(config: SimConfig, envs: int, task: str = tasks.DEFAULT) -> tuple[float, ...]:
+    """`task`'s zero controller (every weight 0, `Task.baseline`) in each of its first `envs`
+    environments, simulated once. Cached: a report and a comparison of studies ask for it many times."""
+    return tuple(float(x) for x in tasks.get(task).baseline(envs, config))
+
+
 def stand_still_fitness(config: SimConfig, envs: int, task: str = tasks.DEFAULT) -> float:
-    """Median over the environments of `task`'s zero controller (every weight 0, `Task.baseline`):
-    the quadruped holds its pose (paper: ~0.111). What the reports call standing still, and a
-    specialist falls below. Cached: a report and a comparison of studies ask for it many times."""
-    return float(np.median(tasks.get(task).baseline(envs, config)))
+    """Median over the environments of `task`'s zero controller (`zero_controller_fitness`): the
+    quadruped holds its pose (paper: ~0.111). What the reports call standing still, and a
+    specialist falls below."""
+    return float(np.median(zero_controller_fitness(config, envs, task)))

@@ -3,14 +3,54 @@
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..sim import SimConfig
 from ..study import model, simcache
 from ..study.model import Cell, Variant
+from .columns import Column, Columns
 from .format import Table
 from .results import Results
+
+
+@dataclass(frozen=True)
+class _Cost:
+    """A row of the cost table: a treatment at one E, measured in this study or estimated for the
+    paper preset."""
+
+    grid: str
+    e: int
+    treatment: str
+    runs: int
+    share: float
+    ms: float
+    hours: float
+
+
+COST = Columns(
+    "cost",
+    "measured ms per simulation and share simulated per treatment, and the paper preset's estimated core-hours",
+    (
+        Column("grid", "`this study` (measured) or `paper preset (estimate)`", lambda r: r.grid),
+        Column("E", "the number of environments", lambda r: r.e),
+        Column("treatment", "the variant (this study) or the paper's treatment", lambda r: r.treatment),
+        Column("runs", "finished runs (this study) or the preset's seeds", lambda r: r.runs),
+        Column(
+            "simulated_share",
+            "median over runs of the simulations run over the nominal ones (the rest reused); expected for the preset",
+            lambda r: r.share,
+        ),
+        Column(
+            "core_ms_per_simulation",
+            "core milliseconds per simulation run (seconds x simulator threads over simulations run); for the preset, "
+            "scaled to its 1000-step simulations",
+            lambda r: r.ms,
+        ),
+        Column("core_hours", "core-hours measured (this study) or estimated (the preset)", lambda r: r.hours),
+    ),
+)
 
 
 def cost_table(results: Results) -> tuple[Table, dict]:
@@ -23,7 +63,6 @@ def cost_table(results: Results) -> tuple[Table, dict]:
     for r in results.log:
         if r.get("simulations", 0) - r.get("cached", 0) > 0 and r.get("seconds", 0) > 0:
             attempts.setdefault(r["run"], []).append(r)
-    columns = ["grid", "E", "treatment", "runs", "simulated_share", "core_ms_per_simulation", "core_hours"]
     rows, measured = [], {}
     total_seconds, total_sims = 0.0, 0
     for e in results.study.envs:
@@ -42,7 +81,7 @@ def cost_table(results: Results) -> tuple[Table, dict]:
             total_seconds, total_sims = total_seconds + seconds, total_sims + sims
             ms = model.ms_per_simulation(seconds, sims)
             measured[(v, e)] = (share, ms)
-            rows.append(["this study", e, v.name, g.runs, share, ms, seconds / 3600])
+            rows.append(COST.row(_Cost("this study", e, v.name, g.runs, share, ms, seconds / 3600)))
     overall_ms = model.ms_per_simulation(total_seconds, total_sims)
     # simulation time scales with its steps; the paper preset runs the published 1000
     steps_ratio = SimConfig().steps / results.study.sim.steps
@@ -58,7 +97,7 @@ def cost_table(results: Results) -> tuple[Table, dict]:
             ms *= steps_ratio
             hours = paper.seeds * paper.generations * paper.population * e * share * ms / 3.6e6
             paper_total += hours
-            rows.append(["paper preset (estimate)", e, t, paper.seeds, share, ms, hours])
+            rows.append(COST.row(_Cost("paper preset (estimate)", e, t, paper.seeds, share, ms, hours)))
     summary = {
         "overall_core_ms_per_simulation": overall_ms * steps_ratio,
         "paper_core_hours": paper_total,
@@ -66,7 +105,7 @@ def cost_table(results: Results) -> tuple[Table, dict]:
         "measured_simulations": total_sims,
         "measured_core_seconds": total_seconds,
     }
-    return Table(columns, rows), summary
+    return COST.table(rows), summary
 
 
 def paper_envs(results: Results) -> tuple[int, ...]:

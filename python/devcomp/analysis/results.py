@@ -10,6 +10,7 @@ mutation operator, see devcomp.study.Variant).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -19,14 +20,15 @@ from .. import drift, evolution, runio, tasks
 from ..runio import RunDirError
 from ..study import model
 from ..study.model import Study, Variant
-from .baselines import stand_still_fitness
+from ..treatments import make_treatment
+from .baselines import stand_still_fitness, zero_controller_fitness
 
 
 @dataclass
 class Group:
     """The finished runs of one variant at one E."""
 
-    treatment: Variant  # a plain treatment name is read as that treatment with its own methods
+    variant: Variant  # a plain treatment name is read as that treatment with its own methods
     envs: int
     env_names: tuple
     seeds: list[int] = field(default_factory=list)
@@ -38,12 +40,8 @@ class Group:
     lineages: list[drift.LineageCounts] = field(default_factory=list)
 
     def __post_init__(self):
-        if isinstance(self.treatment, str):
-            self.treatment = Variant(self.treatment)
-
-    @property
-    def variant(self) -> Variant:
-        return self.treatment
+        if isinstance(self.variant, str):
+            self.variant = Variant(self.variant)
 
     @property
     def runs(self) -> int:
@@ -85,9 +83,6 @@ class Results:
         """The variants in report order (the registry's order, then selection and mutation)."""
         return sorted({v for v, _ in self.groups}, key=Variant.sort_key)
 
-    # the name tables and older callers use
-    treatments = variants
-
     @property
     def task(self) -> tasks.Task:
         """The body the study's runs evolved for (devcomp.tasks): its baseline, environment names,
@@ -99,6 +94,30 @@ class Results:
         """The median over the largest E's environments of the task's zero controller (the quadruped
         standing still): the line below which a champion is a specialist."""
         return stand_still_fitness(self.study.sim, max(self.study.envs), self.study.task)
+
+    @property
+    def zero_controller(self) -> dict[str, float]:
+        """The task's zero controller in each environment of the largest E, by environment name:
+        what `stand_still` is the median of."""
+        envs = max(self.study.envs)
+        scores = zero_controller_fitness(self.study.sim, envs, self.study.task)
+        return dict(zip(self.task.env_names[:envs], scores))
+
+    @property
+    def generations(self) -> dict[Variant, int]:
+        """The generations each variant runs on the study's control-equivalent budget G (DC half)."""
+        return {v: make_treatment(v.treatment, 1).generations(self.study.generations) for v in self.variants}
+
+    @property
+    def developmental(self) -> list[Variant]:
+        """The variants whose treatment develops (DC, reverse DC), in report order."""
+        return [v for v in self.variants if make_treatment(v.treatment, 1).developmental]
+
+    @property
+    def budget_share(self) -> float:
+        """The study's budget per run (P x G) as a share of the paper preset's."""
+        s, paper = self.study, model.PRESETS["paper"]
+        return s.population * s.generations / (paper.population * paper.generations)
 
     @property
     def colours(self) -> dict[Variant, str]:
@@ -123,12 +142,27 @@ def _shade(colour: str, k: int) -> str:
     return to_hex(tuple(np.clip(mixed, 0, 1)))
 
 
-def collect(study_dir, seeds: int | None = None) -> Results:
+class NoFinishedRun(ValueError):
+    """A study with no finished run to analyze (`collect(..., require_finished=True)`)."""
+
+    def __init__(self, study_dir, states: dict[str, int]):
+        self.study_dir, self.states = study_dir, states
+        counted = ", ".join(f"{n} {k}" for k, n in states.items() if n)
+        super().__init__(f"{study_dir}: no finished run to analyze ({counted})")
+
+
+def collect(
+    study_dir, seeds: int | None = None, on_problem: Callable[[str], None] | None = None, require_finished: bool = False
+) -> Results:
     """Read a study: its definition, every finished run's champion and table, the run log.
 
     `seeds` = n reads seeds 0..n-1 only, so that a study cut part-way through a seed can be
     analysed at the seeds every cell holds; `Results.study` is then the study narrowed to them.
+    `on_problem` is called with each run that could not be read (`Results.problems`), in order;
+    `require_finished` raises NoFinishedRun for a study without a finished run (the command line's
+    rule: a report of empty tables says nothing).
     """
+    given = study_dir
     study_dir = Path(study_dir)
     s = model.load_study(study_dir)
     left_out: tuple = ()
@@ -167,4 +201,10 @@ def collect(study_dir, seeds: int | None = None) -> Results:
         g.distinct_genomes.append(evolution.distinct_genomes(population))
         if lineage is not None:
             g.lineages.append(lineage)
-    return Results(s, study_dir, groups, states, model.read_log(study_dir), problems, left_out)
+    results = Results(s, study_dir, groups, states, model.read_log(study_dir), problems, left_out)
+    if on_problem is not None:
+        for problem in problems:
+            on_problem(problem)
+    if require_finished and not states["finished"]:
+        raise NoFinishedRun(given, states)
+    return results

@@ -5,7 +5,7 @@ is on different scales and their baselines differ, so their rows would not compa
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -18,13 +18,23 @@ from .markdown import paper_table, tests_text
 from .write import rngs
 
 
-def compare(study_dirs: Sequence, out, resamples: int = 10000, seed: int = 0) -> Path:
+def compare(
+    study_dirs: Sequence,
+    out,
+    resamples: int = 10000,
+    seed: int = 0,
+    seeds: int | None = None,
+    on_problem: Callable[[str], None] | None = None,
+    require_finished: bool = False,
+) -> Path:
     """Studies of the same E and task side by side (another P, G or simulator): the paper's table and
     the tests of each, every row labelled with its study's settings, and one figure of the run
-    champions' worst- and best-environment fitness per variant, study by study. Writes into `out`."""
+    champions' worst- and best-environment fitness per variant, study by study. Writes into `out`
+    and returns it. A directory is read as `analysis.collect` reads it, with `seeds`, `on_problem`
+    and `require_finished`, one after the other; `Results` are taken as they are."""
     if len(study_dirs) < 1:
         raise ValueError("compare needs at least one study directory")
-    studies = [d if isinstance(d, Results) else collect(d) for d in study_dirs]
+    studies = [d if isinstance(d, Results) else collect(d, seeds, on_problem, require_finished) for d in study_dirs]
     envs = {r.study_dir.name: tuple(r.study.envs) for r in studies}
     if len(set(envs.values())) > 1:
         raise ValueError(
@@ -41,13 +51,12 @@ def compare(study_dirs: Sequence, out, resamples: int = 10000, seed: int = 0) ->
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     combined: dict[str, Table] = {}
-    stand_still = {r.study_dir.name: r.stand_still for r in studies}
     for r in studies:
         label = [r.study_dir.name, r.study.describe()]
         for name, t in (
             ("table", fitness_table(r, rngs(seed)[0], resamples)),  # the same intervals as its own report
             ("tests", tests_table(r)),
-            ("specialisation", specialisation_table(r, stand_still[r.study_dir.name])),
+            ("specialisation", specialisation_table(r)),
         ):
             c = combined.setdefault(name, Table(["study", "settings"] + t.columns, []))
             c.rows += [label + row for row in t.rows]
@@ -80,7 +89,7 @@ def compare(study_dirs: Sequence, out, resamples: int = 10000, seed: int = 0) ->
             "",
             tests_text(Table(combined["tests"].columns[2:], tests), labels, task.published),
             "",
-            f"Specialists (worst environment below standing still, {stand_still[r.study_dir.name]:.4f}) among "
+            f"Specialists (worst environment below standing still, {r.stand_still:.4f}) among "
             "the generational champions:",
             "",
             Table(combined["specialisation"].columns[2:], forgetting).markdown(),

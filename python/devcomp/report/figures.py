@@ -12,15 +12,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import drift, replay, stats, tasks, viz
-from ..analysis import Results
+from .. import replay, stats, tasks, viz
+from ..analysis import BestRun, Results, best_runs, curve, drift_band
 from ..runio import atomic_write
-from ..study import model
-from ..study.model import Cell, Variant
-from ..treatments import make_treatment
-
-CURVE_POINTS = 300  # per curve: enough for the eye, and it bounds the bootstrap's cost
-DRIFT_LINEAGES = 500  # per run in the compression figure's null band: its mean to about 0.2%
+from ..study.model import Variant
 
 
 def pyplot():
@@ -58,10 +53,6 @@ def evaluations_axis(ax) -> None:
 
     ax.xaxis.set_major_locator(MaxNLocator("auto", steps=[1, 2, 2.5, 5, 10], integer=True))  # AutoLocator, whole
     ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v / 1000:g}k" if abs(v) >= 1000 else f"{v:g}"))
-
-
-def _thin(n: int) -> np.ndarray:
-    return np.unique(np.linspace(0, n - 1, min(n, CURVE_POINTS)).round().astype(int))
 
 
 class Figures:
@@ -112,12 +103,10 @@ class Figures:
         for g in groups:
             if g.runs == 0:
                 continue
-            x = g.tables[0]["evaluations"].astype(float)
-            keep = _thin(len(x))
-            b = stats.band(g.column(column)[:, keep], self.rng, statistic, min(self.resamples, 2000))
+            b = curve(g, column, self.rng, self.resamples, statistic)
             colour = self.results.colours[g.variant]
-            ax.plot(x[keep], b.centre, color=colour, lw=1.5, label=f"{g.variant.label} (n={g.runs})")
-            ax.fill_between(x[keep], b.low, b.high, color=colour, alpha=0.2, lw=0)
+            ax.plot(b.evaluations, b.centre, color=colour, lw=1.5, label=f"{g.variant.label} (n={g.runs})")
+            ax.fill_between(b.evaluations, b.low, b.high, color=colour, alpha=0.2, lw=0)
             drawn += [b.centre, b.low, b.high]
         if not drawn:
             ax.text(0.5, 0.62, "no finished runs yet", transform=ax.transAxes, ha="center", color="0.4")
@@ -148,7 +137,7 @@ class Figures:
 
     def compression(self) -> str | None:
         r = self.results
-        developmental = [v for v in r.variants if make_treatment(v.treatment, 1).developmental]
+        developmental = r.developmental
         if not developmental:
             return None
         envs = r.study.envs
@@ -159,8 +148,9 @@ class Figures:
             drawn = self._curves(ax, groups, "compression", "mean")
             references = []
             for g in groups:
-                if g.runs and len(g.lineages) == g.runs:
-                    low, high = self._drift_band(g)
+                band = drift_band(g, r.study.task)
+                if band is not None:
+                    low, high = band
                     ax.fill_between(
                         g.tables[0]["evaluations"].astype(float),
                         low,
@@ -184,19 +174,6 @@ class Figures:
         self.save(fig, "compression")
         return "compression"
 
-    def _drift_band(self, g) -> tuple[np.ndarray, np.ndarray]:
-        """The null model of g's compression curve: each run's champion lineage drifting with no
-        selection from its generation-0 champion, at the lower and at the upper count of the
-        mutations it took by each generation (devcomp.drift), mean over runs."""
-        study = self.results.study
-        curves = [
-            drift.bracket_curves(
-                g.variant.treatment, g.envs, lineage, g.variant.mutation, DRIFT_LINEAGES, seed, study.task
-            )
-            for seed, lineage in zip(g.seeds, g.lineages)
-        ]
-        return np.mean([c[0] for c in curves], axis=0), np.mean([c[1] for c in curves], axis=0)
-
     def dc_vs_reverse(self) -> str | None:
         r = self.results
         # the paper's own comparison of its two developmental treatments
@@ -219,20 +196,15 @@ class Figures:
         self.save(fig, "dc-vs-reverse-dc")
         return "dc-vs-reverse-dc"
 
-    def best_runs(self) -> list[tuple[str, str, int, int]]:
-        """Each treatment's best run at each E (highest worst-environment fitness of its champion),
-        replayed from its run directory (checked against what the run recorded) and drawn top down.
-        Returns (figure name, treatment, E, seed) of each."""
+    def best_runs(self) -> list[BestRun]:
+        """Each variant's best run at each E (`analysis.best_runs`), replayed from its run directory
+        (checked against what the run recorded) and drawn top down. Returns those drawn."""
         drawn = []
-        for (v, e), g in self.results.groups.items():
-            if not g.runs:
-                continue
-            best = int(np.argmax([f.min() for f in g.champion_fitness]))
-            seed = g.seeds[best]
-            run_dir = model.run_dir(self.results.study_dir, Cell(v.treatment, e, seed, v.selection, v.mutation))
-            if not run_dir.is_dir():
+        for best in best_runs(self.results):
+            v, e, seed = best.variant, best.envs, best.seed
+            if not best.run_dir.is_dir():
                 continue  # results assembled in memory: nothing to replay
-            replayed = replay.replay_champion(replay.run_champion(run_dir))
+            replayed = replay.replay_champion(replay.run_champion(best.run_dir))
             labels = [f"{r.env_name}, {r.label}" for r in replayed]
             if self.results.task.name == tasks.DEFAULT:
                 fig = viz.trajectory_plot(
@@ -247,9 +219,8 @@ class Figures:
                     [r.env for r in replayed],
                     title=f"{v.label}, E = {e}{self.on_task}: the best run's champion (seed {seed})",
                 )
-            name = f"best-{v.name}-E{e}"
-            self.save(fig, name)
-            drawn.append((name, v.name, e, seed))
+            self.save(fig, best.name)
+            drawn.append(best)
         return drawn
 
     def champions(self) -> str:

@@ -10,13 +10,23 @@ from collections.abc import Collection, Sequence
 from string import Template
 
 from .. import tasks
-from ..analysis import PAPER_CLAIM, PAPER_PAIRS, POWER_TRIALS, Results, Table, paper_shift
+from ..analysis import (
+    PAPER_CLAIM,
+    PAPER_PAIRS,
+    POWER_TRIALS,
+    RUNS,
+    SPECIALISATION,
+    BestRun,
+    Results,
+    Table,
+    paper_shift,
+)
+from ..analysis.columns import listed
 from ..analysis.cost import paper_envs
 from ..analysis.format import missing, number, p_value
 from ..sim import SimConfig
 from ..study import model
 from ..study.model import Variant
-from ..treatments import make_treatment
 
 # A backslash at a line's end joins it to the next: each paragraph is one line of Markdown.
 REPORT = Template("""\
@@ -62,13 +72,8 @@ ${tests}
 
 A generational champion is a *specialist* when its worst-environment static fitness is below \
 standing still (${stand_still}): it does worse in some world than not moving at all. Per \
-treatment: runs whose champion is one at the end, runs whose champion ever was one, runs that were \
-and are no longer (`recovered`), the median first generation of those that were (the treatment's \
-own generations), the median share of a run's generations spent as one, and the median lowest \
-worst-environment fitness a champion reached. See the `specialisation` figure for every run, and \
-[runs.md](runs.md) ([CSV](runs.csv)) for its numbers: per run, the generation-0 and final champions' \
-worst and best environment, the lowest worst environment and its generation, the generations spent \
-as a specialist, and the compression at the start and the end.
+treatment: ${specialisation_words}. See the `specialisation` figure for every run, and \
+[runs.md](runs.md) ([CSV](runs.csv)) for its numbers: per run, ${runs_words}.
 
 ${specialisation_table}
 
@@ -133,15 +138,14 @@ def report_markdown(
     cost: dict,
     figures: Sequence[str],
     notes: Sequence[str],
-    stand_still: float,
     resamples: int,
     seed: int,
-    best_runs: Sequence[tuple[str, str, int, int]] = (),
+    best_runs: Sequence[BestRun] = (),
     linear: Collection[str] = (),
 ) -> str:
     """report.md: `figures` are the names drawn, `notes` what their axes clipped, `best_runs` the
-    (figure, variant, E, seed) of each replayed best run, `linear` the figures whose fitness axis
-    is linear rather than log (fitness at or below zero)."""
+    best runs replayed and drawn, `linear` the figures whose fitness axis is linear rather than
+    log (fitness at or below zero)."""
     s = results.study
     task = results.task
     quadruped = task.name == tasks.DEFAULT
@@ -176,7 +180,7 @@ def report_markdown(
         paper_population=paper.population,
         paper_generations=paper.generations,
         paper_seeds=paper.seeds,
-        budget_share=f"{s.population * s.generations / (paper.population * paper.generations):.2%}",
+        budget_share=f"{results.budget_share:.2%}",
         finished=results.states["finished"],
         total=sum(results.states.values()),
         partial=results.states["partial"],
@@ -184,13 +188,15 @@ def report_markdown(
         problems=_problems_text(results.problems),
         resamples=resamples,
         seed=seed,
-        stand_still=f"{stand_still:.4f}",
+        stand_still=f"{results.stand_still:.4f}",
         paper_table=paper_table(tables["table"], labels, task.published),
         tests=tests_text(tables["tests"], labels, task.published),
+        specialisation_words=listed(SPECIALISATION.phrases()),
+        runs_words=listed(RUNS.phrases()),
         specialisation_table=tables["specialisation"].markdown(),
         faults_table=tables["faults"].markdown(),
         figures=_figures_text(figures, notes, linear),
-        best_runs=_best_runs_text(best_runs, labels, quadruped),
+        best_runs=_best_runs_text(best_runs, quadruped),
         simulations=f"{cost['measured_simulations']:,}",
         core_hours=f"{cost['measured_core_seconds'] / 3600:.2f}",
         ms_per_simulation=f"{cost['overall_core_ms_per_simulation']:.1f}",
@@ -221,11 +227,8 @@ def _power_text(envs: Sequence[int]) -> str:
 
 def _baseline_text(results: Results) -> str:
     """What the zero controller scores in each environment of the largest E (the median is the line)."""
-    s = results.study
-    envs = max(s.envs)
-    scores = results.task.baseline(envs, s.sim)
-    each = ", ".join(f"{name} {value:.4f}" for name, value in zip(results.task.env_names[:envs], scores))
-    return f" (the median over the environments at E = {envs}: {each})"
+    each = ", ".join(f"{name} {value:.4f}" for name, value in results.zero_controller.items())
+    return f" (the median over the environments at E = {max(results.study.envs)}: {each})"
 
 
 def _left_out_text(left_out: Sequence[int]) -> str:
@@ -267,9 +270,7 @@ def _figures_text(figures: Sequence[str], notes: Sequence[str], linear: Collecti
     return text
 
 
-def _best_runs_text(
-    best_runs: Sequence[tuple[str, str, int, int]], labels: dict[str, str], quadruped: bool = True
-) -> str:
+def _best_runs_text(best_runs: Sequence[BestRun], quadruped: bool = True) -> str:
     if not best_runs:
         return ""
     drawn = "drawn top down" if quadruped else "drawn from the per-step arrays its replay records"
@@ -280,14 +281,13 @@ def _best_runs_text(
         "static simulations solid, developing ones dashed. `python -m devcomp.replay RUN_DIR` "
         "draws any run, with time series and an animation.\n\n"
     )
-    return text + "".join(f"![{labels[t]}, E = {e}, seed {seed}]({name}.png)\n\n" for name, t, e, seed in best_runs)
+    return text + "".join(f"![{b.variant.label}, E = {b.envs}, seed {b.seed}]({b.name}.png)\n\n" for b in best_runs)
 
 
 def _generations_text(results: Results) -> str:
     """What each variant's budget rule makes of G, e.g. "DC and reverse DC run 60, control 120"."""
     by_count: dict[int, list[str]] = {}
-    for v in results.variants:
-        g = make_treatment(v.treatment, 1).generations(results.study.generations)
+    for v, g in results.generations.items():
         by_count.setdefault(g, []).append(v.label)
     return "; ".join(
         f"{' and '.join(names)} run{'s' if len(names) == 1 else ''} {g} generations" for g, names in by_count.items()

@@ -3,6 +3,7 @@ into its report directory, the same bytes for the same study and seed."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -23,11 +24,21 @@ from .figures import Figures
 from .markdown import report_markdown
 
 
-def analyze(study_dir, out=None, resamples: int = 10000, seed: int = 0, seeds: int | None = None) -> Path:
-    """Write the report of the study in `study_dir` into `out` (default STUDY_DIR/report);
-    `seeds` = n reports seeds 0..n-1 only (`analysis.collect`)."""
+def analyze(
+    study_dir,
+    out=None,
+    resamples: int = 10000,
+    seed: int = 0,
+    seeds: int | None = None,
+    on_problem: Callable[[str], None] | None = None,
+    require_finished: bool = False,
+) -> Path:
+    """Write the report of the study in `study_dir` into `out` (default STUDY_DIR/report) and return
+    `out`: `study analyze` and the Python API alike. `seeds` = n reports seeds 0..n-1 only;
+    `on_problem` hears of each run that could not be read; `require_finished` refuses a study
+    without a finished run with analysis.NoFinishedRun (all three as `analysis.collect`)."""
     out = Path(out) if out is not None else Path(study_dir) / model.REPORT
-    return write_report(collect(study_dir, seeds), out, resamples, seed)
+    return write_report(collect(study_dir, seeds, on_problem, require_finished), out, resamples, seed)
 
 
 def rngs(seed: int) -> tuple[np.random.Generator, np.random.Generator]:
@@ -46,8 +57,8 @@ def write_report(results: Results, out: Path, resamples: int = 10000, seed: int 
     tables = {
         "table": fitness_table(results, table_rng, resamples),
         "tests": tests_table(results),
-        "specialisation": specialisation_table(results, figures.stand_still),
-        "runs": runs_table(results, figures.stand_still),
+        "specialisation": specialisation_table(results),
+        "runs": runs_table(results),
         "faults": faults_table(results),
     }
     cost, cost_summary = cost_table(results)
@@ -69,7 +80,6 @@ def write_report(results: Results, out: Path, resamples: int = 10000, seed: int 
         cost_summary,
         [d for d in drawn if d],
         figures.notes,
-        figures.stand_still,
         resamples,
         seed,
         best_runs,
