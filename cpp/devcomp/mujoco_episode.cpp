@@ -46,6 +46,24 @@ void MujocoBody::validate() const {
   if (reward == MujocoReward::planar_with_contacts && nq < 3)
     refuse("a planar body needs qpos[2], its height");
   if (fault_warning_names.size() != fault_warnings.size()) refuse("every fault warning needs its name");
+  if (motor == MujocoMotor::servo) {
+    if (servos.size() != static_cast<std::size_t>(nu)) refuse("a servo motor needs one servo per actuator");
+    for (const MujocoServo& s : servos) {
+      if (s.qpos < 0 || s.qpos >= nq || s.dof < 0 || s.dof >= nv)
+        refuse("a servo's joint is outside qpos or qvel");
+      if (!(s.low <= s.rest && s.rest <= s.high))
+        refuse("a servo's rest angle must lie in its joint's range");
+      if (!(s.kp >= 0.0 && s.kd >= 0.0 && std::isfinite(s.kp) && std::isfinite(s.kd)))
+        refuse("a servo's gains must be finite and not negative");
+      if (!(s.ctrl_low <= s.ctrl_high)) refuse("a servo's control range is empty");
+    }
+  }
+  if (observation_centre.size() != observation_scale.size() ||
+      (!observation_centre.empty() && observation_centre.size() != static_cast<std::size_t>(observations())))
+    refuse("the observation's centre and scale need one value per observation element, or none");
+  for (double scale : observation_scale)
+    if (!(scale > 0.0) || !std::isfinite(scale)) refuse("an observation scale must be positive");
+  if (!(observation_clip > 0.0)) refuse("observation_clip must be positive");
   if (directions.empty()) refuse("no environments");
   for (const MujocoDirection& d : directions) {
     if (d.axis != 0 && d.axis != 1) refuse("a direction's axis must be 0 (x) or 1 (y)");
@@ -122,6 +140,10 @@ MujocoOutcome run(const MujocoBody& body, const MujocoData& d, const double* w0,
   const bool planar = body.reward == MujocoReward::planar_with_contacts;
   const double* torso = d.xpos + 3 * body.torso;
   const std::size_t contact_values = static_cast<std::size_t>(body.nbody) * 6;
+  const int observations = body.observations();
+  const bool scaled = !body.observation_centre.empty();
+  const bool servo = body.motor == MujocoMotor::servo;
+  std::vector<double> targets(servo ? static_cast<std::size_t>(body.nu) : 0);
   std::vector<double> sensors(static_cast<std::size_t>(shape.inputs));
   std::vector<double> squares(std::max<std::size_t>(static_cast<std::size_t>(body.nu), contact_values));
   std::copy(direction.cue.begin(), direction.cue.end(), sensors.begin() + body.observations());
@@ -141,6 +163,12 @@ MujocoOutcome run(const MujocoBody& body, const MujocoData& d, const double* w0,
   for (int t = 0; t < config.steps; ++t) {
     std::copy(d.qpos + body.observed_qpos_from, d.qpos + body.nq, sensors.begin());
     std::copy(d.qvel, d.qvel + body.nv, sensors.begin() + observed_qpos);
+    if (scaled) {
+      for (int i = 0; i < observations; ++i) {
+        const double o = (sensors[i] - body.observation_centre[i]) / body.observation_scale[i];
+        sensors[i] = std::min(std::max(o, -body.observation_clip), body.observation_clip);
+      }
+    }
     network.update(t, sensors.data());
     const std::vector<double>& action = network.motors();
     if (recording) {
@@ -153,8 +181,27 @@ MujocoOutcome run(const MujocoBody& body, const MujocoData& d, const double* w0,
 
     const double x_before = planar ? torso[0] : d.qpos[0];
     const double y_before = torso[1];
-    std::copy(action.begin(), action.end(), d.ctrl);
-    for (int k = 0; k < body.frame_skip; ++k) body.mujoco.step(body.model, d.data);
+    double control_squares = 0.0;  // sum over the step's mj_steps of sum(ctrl^2)
+    if (servo) {
+      for (int i = 0; i < body.nu; ++i) {
+        const MujocoServo& s = body.servos[static_cast<std::size_t>(i)];
+        const double m = action[i];
+        targets[i] = m >= 0.0 ? s.rest + m * (s.high - s.rest) : s.rest + m * (s.rest - s.low);
+      }
+      for (int k = 0; k < body.frame_skip; ++k) {
+        for (int i = 0; i < body.nu; ++i) {
+          const MujocoServo& s = body.servos[static_cast<std::size_t>(i)];
+          const double control = s.kp * (targets[i] - d.qpos[s.qpos]) - s.kd * d.qvel[s.dof];
+          d.ctrl[i] = std::min(std::max(control, s.ctrl_low), s.ctrl_high);
+          squares[i] = d.ctrl[i] * d.ctrl[i];
+        }
+        control_squares += numpy_sum(squares.data(), static_cast<std::size_t>(body.nu));
+        body.mujoco.step(body.model, d.data);
+      }
+    } else {
+      std::copy(action.begin(), action.end(), d.ctrl);
+      for (int k = 0; k < body.frame_skip; ++k) body.mujoco.step(body.model, d.data);
+    }
     if (planar) body.mujoco.rne_post_constraint(body.model, d.data);  // fills cfrc_ext
 
     // MuJoCo resets the data itself when it finds a bad state, and then the step's
@@ -169,9 +216,13 @@ MujocoOutcome run(const MujocoBody& body, const MujocoData& d, const double* w0,
       break;
     }
 
-    for (int i = 0; i < body.nu; ++i) squares[i] = action[i] * action[i];
-    const double ctrl_cost =
-        body.ctrl_cost_weight * numpy_sum(squares.data(), static_cast<std::size_t>(body.nu));
+    double ctrl_cost;
+    if (servo) {
+      ctrl_cost = body.ctrl_cost_weight * (control_squares / body.frame_skip);
+    } else {
+      for (int i = 0; i < body.nu; ++i) squares[i] = action[i] * action[i];
+      ctrl_cost = body.ctrl_cost_weight * numpy_sum(squares.data(), static_cast<std::size_t>(body.nu));
+    }
     double reward;
     bool healthy = true;
     if (planar) {

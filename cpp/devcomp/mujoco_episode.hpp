@@ -51,6 +51,27 @@ enum class MujocoReward {
   planar_with_contacts,
 };
 
+// What the network's motor value m in (-1, 1) drives.
+enum class MujocoMotor {
+  // m is the actuator's control (data.ctrl), as Gymnasium's env.step(m) sets it
+  torque,
+  // m sets a joint-angle target, and a servo inside each physics step turns the target
+  // into the control (MujocoServo): the analogue of the quadruped's motor
+  servo,
+};
+
+// The servo of one actuator on its hinge or slide joint. The target of m is
+//   rest + m * (high - rest) for m >= 0, rest + m * (rest - low) for m < 0,
+// so m = 0 holds the rest angle and m -> +-1 approaches the joint's limits; before
+// every mj_step the control is
+//   ctrl = clip(kp * (target - qpos[qpos]) - kd * qvel[dof], ctrl_low, ctrl_high).
+struct MujocoServo {
+  int qpos = 0, dof = 0;  // the joint's qpos and dof addresses
+  double low = -1.0, rest = 0.0, high = 1.0;
+  double kp = 0.0, kd = 0.0;
+  double ctrl_low = -1.0, ctrl_high = 1.0;
+};
+
 // One environment: the direction the body must go and the cue it senses.
 struct MujocoDirection {
   int axis = 0;             // 0 x, 1 y
@@ -74,6 +95,14 @@ struct MujocoBody {
   double healthy_reward = 0.0, healthy_z_low = 0.0, healthy_z_high = 0.0;
   double contact_cost_weight = 0.0, contact_force_low = -1.0, contact_force_high = 1.0;
   bool terminate_when_unhealthy = true;
+  // Under the servo the control cost is ctrl_cost_weight * (the sum over the step's
+  // frame_skip mj_steps of sum(ctrl^2)) / frame_skip: Gymnasium's term on the controls applied.
+  MujocoMotor motor = MujocoMotor::torque;
+  std::vector<MujocoServo> servos;  // nu, in actuator order, for MujocoMotor::servo
+  // The observation as the network senses it: clip((o - centre) / scale, -clip, clip)
+  // element by element; empty: the raw observation. The cue is never scaled.
+  std::vector<double> observation_centre, observation_scale;
+  double observation_clip = 1.0;
   // mjtWarning indices whose counter, nonzero after a step, is a fault
   std::vector<int> fault_warnings;
   std::vector<std::string> fault_warning_names;  // "mjWARN_BADQVEL", ..., for the fault message

@@ -79,6 +79,34 @@ class MujocoReward:
     forward_from_qpos: MujocoReward
     planar_with_contacts: MujocoReward
 
+class MujocoMotor:
+    torque: MujocoMotor
+    servo: MujocoMotor
+
+class MujocoServo:
+    # one actuator's servo on its joint (cpp/devcomp/mujoco_episode.hpp)
+    qpos: int
+    dof: int
+    low: float
+    rest: float
+    high: float
+    kp: float
+    kd: float
+    ctrl_low: float
+    ctrl_high: float
+    def __init__(
+        self,
+        qpos: int,
+        dof: int,
+        low: float,
+        rest: float,
+        high: float,
+        kp: float,
+        kd: float,
+        ctrl_low: float,
+        ctrl_high: float,
+    ) -> None: ...
+
 class MujocoBody:
     # the const mjModel* address
     model: int
@@ -101,6 +129,11 @@ class MujocoBody:
     contact_force_low: float
     contact_force_high: float
     terminate_when_unhealthy: bool
+    motor: MujocoMotor
+    servos: list[MujocoServo]
+    observation_centre: list[float]
+    observation_scale: list[float]
+    observation_clip: float
     fault_warnings: list[int]
     fault_warning_names: list[str]
     # (inputs, outputs) of the controller: observation + cue, actuators

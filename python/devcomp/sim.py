@@ -45,6 +45,23 @@ SCHEDULES = dict(_core.SCHEDULES)
 #: The value a schedule parameter takes when the schedule needs it and it is omitted.
 SCHEDULE_DEFAULTS = {"onset": 0.5, "steepness": 10.0, "exponent": 2.0}
 _SCHEDULE_FIELDS = ("schedule", "onset", "steepness", "exponent")
+#: The settings only a task other than the quadruped takes, and their values; None: unstated,
+#: which a MuJoCo task reads as "torque" and "raw" (docs/tasks.md, "Settings").
+_TASK_SETTINGS = {"motor": ("servo", "torque"), "observations": ("scaled", "raw")}
+#: The quadruped's body: the SimConfig fields that no other task reads.
+BODY_FIELDS = (
+    "dt",
+    "gravity",
+    "joint_range",
+    "motor_speed",
+    "motor_force",
+    "touch",
+    "light_clip",
+    "slip",
+    "max_contacts",
+    "max_extent",
+    "fault_fitness",
+)
 
 
 class Environment(NamedTuple):
@@ -75,6 +92,12 @@ class SimConfig:
     A parameter the schedule takes and that is omitted gets its
     SCHEDULE_DEFAULTS value when the config is made; one it does not take must
     stay None. `to_dict()` leaves the schedule out when it is linear.
+
+    `motor` ("servo" or "torque") and `observations` ("scaled" or "raw") are a MuJoCo task's
+    settings (docs/tasks.md); the quadruped refuses them. None leaves them unstated, which a
+    MuJoCo task reads as "torque" and "raw", what every config written before them meant; a new
+    run states them (`Task.new_run_config`). `to_dict()` leaves unstated ones out, and a config
+    that states one leaves out the quadruped's body fields (BODY_FIELDS) at their defaults.
     """
 
     dt: float = _NATIVE_DEFAULTS.dt
@@ -94,8 +117,13 @@ class SimConfig:
     onset: float | None = None
     steepness: float | None = None
     exponent: float | None = None
+    motor: str | None = None
+    observations: str | None = None
 
     def __post_init__(self):
+        for name, values in _TASK_SETTINGS.items():
+            if getattr(self, name) not in (None, *values):
+                raise ValueError(f"SimConfig.{name} must be one of {values} or None, got {getattr(self, name)!r}")
         if self.touch not in _TOUCH_ENCODINGS:
             raise ValueError(f"SimConfig.touch must be one of {_TOUCH_ENCODINGS}, got {self.touch!r}")
         if not isinstance(self.schedule, str):
@@ -125,6 +153,8 @@ class SimConfig:
                 native.light_clip = math.inf if value is None else float(value)
             elif field.name in _SCHEDULE_FIELDS:
                 setattr(native, field.name, value)  # checked in __post_init__
+            elif field.name in _TASK_SETTINGS:
+                continue  # a task's own (devcomp.tasks.mujoco), not the core's config
             else:
                 # "int" or "float": annotations are strings under `from __future__ import annotations`
                 kind = cast(str, field.type)
@@ -135,8 +165,8 @@ class SimConfig:
     def to_dict(self) -> dict:
         """The fields as a dict, `SimConfig(**d)` gives the config back.
 
-        A linear (published) schedule is left out, so the published robot's
-        dict is the same as before schedules existed; any other schedule adds
+        A linear (published) schedule is the default, written as absence, so
+        the published robot's dict is fixed; any other schedule adds
         "schedule" and only the parameters it takes, after the other fields.
         """
         d = dataclasses.asdict(self)
@@ -144,6 +174,16 @@ class SimConfig:
         for name in _SCHEDULE_FIELDS:
             if self.schedule == "linear" or (name != "schedule" and name not in takes):
                 del d[name]
+        # Unstated task settings are absent; a config that states one is a MuJoCo task's, which
+        # never reads the quadruped's body, so its body fields are written only off their defaults.
+        stated = [name for name in _TASK_SETTINGS if d[name] is not None]
+        for name in _TASK_SETTINGS:
+            if d[name] is None:
+                del d[name]
+        if stated:
+            for name in BODY_FIELDS:
+                if d[name] == getattr(_DEFAULT_BODY, name):
+                    del d[name]
         return d
 
 
@@ -197,7 +237,7 @@ class BatchResult(NamedTuple):
     faults: np.ndarray  # (N,) bool
 
 
-_DEFAULT_CONFIG = SimConfig()
+_DEFAULT_CONFIG = _DEFAULT_BODY = SimConfig()
 
 
 def native_config(config: SimConfig | None) -> _core.SimConfig:
@@ -232,11 +272,36 @@ def evaluate(
 ) -> Evaluation:
     """Simulate one robot for `config.steps` steps in environment `env`.
 
-    `base` and `target` are 5x8 weight matrices, W[i, o] from sensor neuron i to
-    the motor of joint o; the weights develop from base at t = 0 to target at
-    t = T-1 on `config.schedule` (linear unless set). `target=None` means static
-    weights. `timing`: the 5x8 onsets in [0, 1] of SimConfig(schedule="timed"),
-    required for it and refused for the other schedules.
+    The weights develop from `base` at t = 0 to `target` at t = T-1 on `config.schedule`
+    (linear unless set).
+
+    Parameters
+    ----------
+    base : array_like, (5, 8)
+        The weights at t = 0, W[i, o] from sensor neuron i to the motor of joint o.
+    target : array_like, (5, 8), or None
+        The weights at t = T-1; None: static weights (`base` throughout).
+    env : int
+        The environment, an index into `ENVIRONMENTS` (0 to 3).
+    config : SimConfig or None
+        The simulator's settings; None: the published robot's.
+    record : bool
+        Whether to keep the per-step arrays (light, touch, poses, ...) in the result.
+    timing : array_like, (5, 8), or None
+        The per-synapse onsets in [0, 1] of SimConfig(schedule="timed"): required for it and
+        refused for the other schedules.
+
+    Returns
+    -------
+    Evaluation
+        The fitness, the fault (None unless the simulation went wrong) and, with `record`, the
+        per-step arrays.
+
+    Raises
+    ------
+    ValueError
+        If an array has the wrong shape or values, `env` is not an environment, `config` is not a
+        SimConfig, or `timing` does not go with the schedule; the message names the value.
     """
     base = _matrix("base", base)
     target = base if target is None else _matrix("target", target)
@@ -250,11 +315,35 @@ def evaluate(
 def evaluate_batch(
     bases, targets=None, envs=0, config: SimConfig | None = None, threads: int | None = None, timings=None
 ) -> BatchResult:
-    """Run N simulations in one native call on `threads` threads (None: every core).
+    """Run N simulations in one native call on `threads` threads.
 
-    `bases`, `targets`: (N, 5, 8); `envs`: an int or (N,) ints; `timings`: (N, 5, 8)
-    onsets for SimConfig(schedule="timed"), else None. Results are bit-identical
-    to N calls of `evaluate`, whatever the thread count.
+    Results are bit-identical to N calls of `evaluate`, whatever the thread count.
+
+    Parameters
+    ----------
+    bases : array_like, (N, 5, 8)
+        Each simulation's weights at t = 0 (as `evaluate`'s `base`).
+    targets : array_like, (N, 5, 8), or None
+        Each simulation's weights at t = T-1; None: static weights.
+    envs : int or array_like of int, (N,)
+        One environment for all, or one per simulation.
+    config : SimConfig or None
+        The simulator's settings, shared by all; None: the published robot's.
+    threads : int or None
+        Native threads to run on; None: every core.
+    timings : array_like, (N, 5, 8), or None
+        Per-synapse onsets for SimConfig(schedule="timed"), else None.
+
+    Returns
+    -------
+    BatchResult
+        `fitness` ((N,) float64) and `faults` ((N,) bool).
+
+    Raises
+    ------
+    ValueError
+        If an array has the wrong shape or values, an environment index or `threads` is out of
+        range, or `config` is not a SimConfig; the message names the value and its index.
     """
     bases = _stack("bases", bases)
     n = bases.shape[0]

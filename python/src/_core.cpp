@@ -217,6 +217,27 @@ void bind_mujoco(py::module_& m) {
       .value("forward_from_qpos", MujocoReward::forward_from_qpos)
       .value("planar_with_contacts", MujocoReward::planar_with_contacts);
 
+  py::enum_<MujocoMotor>(m, "MujocoMotor")
+      .value("torque", MujocoMotor::torque)
+      .value("servo", MujocoMotor::servo);
+
+  py::class_<MujocoServo>(m, "MujocoServo")
+      .def(py::init([](int qpos, int dof, double low, double rest, double high, double kp, double kd,
+                       double ctrl_low, double ctrl_high) {
+             return MujocoServo{qpos, dof, low, rest, high, kp, kd, ctrl_low, ctrl_high};
+           }),
+           py::arg("qpos"), py::arg("dof"), py::arg("low"), py::arg("rest"), py::arg("high"), py::arg("kp"),
+           py::arg("kd"), py::arg("ctrl_low"), py::arg("ctrl_high"))
+      .def_readonly("qpos", &MujocoServo::qpos)
+      .def_readonly("dof", &MujocoServo::dof)
+      .def_readonly("low", &MujocoServo::low)
+      .def_readonly("rest", &MujocoServo::rest)
+      .def_readonly("high", &MujocoServo::high)
+      .def_readonly("kp", &MujocoServo::kp)
+      .def_readonly("kd", &MujocoServo::kd)
+      .def_readonly("ctrl_low", &MujocoServo::ctrl_low)
+      .def_readonly("ctrl_high", &MujocoServo::ctrl_high);
+
   py::class_<MujocoBody>(m, "MujocoBody")
       .def(py::init<>())
       .def_property(
@@ -249,6 +270,11 @@ void bind_mujoco(py::module_& m) {
       .def_readwrite("contact_force_low", &MujocoBody::contact_force_low)
       .def_readwrite("contact_force_high", &MujocoBody::contact_force_high)
       .def_readwrite("terminate_when_unhealthy", &MujocoBody::terminate_when_unhealthy)
+      .def_readwrite("motor", &MujocoBody::motor)
+      .def_readwrite("servos", &MujocoBody::servos)
+      .def_readwrite("observation_centre", &MujocoBody::observation_centre)
+      .def_readwrite("observation_scale", &MujocoBody::observation_scale)
+      .def_readwrite("observation_clip", &MujocoBody::observation_clip)
       .def_readwrite("fault_warnings", &MujocoBody::fault_warnings)
       .def_readwrite("fault_warning_names", &MujocoBody::fault_warning_names)
       .def(

@@ -40,6 +40,24 @@ WARNINGS: collections.deque[str] = collections.deque(maxlen=100)
 FAULT_WARNINGS = ("mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC")
 
 
+#: kd = SERVO_DAMPING * kp: the servo pushes the joint's velocity toward (target - angle) / 0.2 s
+SERVO_DAMPING = 0.2
+#: a scaled observation element is clip((o - mean) / (SCALE_SDS * max(sd, SD_FLOOR)), -1, 1)
+SCALE_SDS = 3.0
+SD_FLOOR = 0.01
+OBSERVATION_CLIP = 1.0
+#: what a new run states (Task.new_run_config); an unstated setting is the one before it existed
+NEW_RUN = {"motor": "servo", "observations": "scaled"}
+UNSTATED = {"motor": "torque", "observations": "raw"}
+
+
+def settings(config: SimConfig) -> tuple[str, str]:
+    """(motor, observations) of `config` on a MuJoCo task: an unstated one is "torque" or "raw"."""
+    motor = UNSTATED["motor"] if config.motor is None else config.motor
+    observations = UNSTATED["observations"] if config.observations is None else config.observations
+    return motor, observations
+
+
 @dataclass(frozen=True)
 class Direction:
     """One environment: the way the body must go."""
@@ -65,6 +83,12 @@ class Body:
     contact_cost_weight: float = 0.0
     contact_force_range: tuple[float, float] = (-1.0, 1.0)
     terminate_when_unhealthy: bool = False
+    #: the servo's kd / kp in seconds (docs/tasks.md, "The motor")
+    servo_damping: float = SERVO_DAMPING
+    #: the calibration's mean and standard deviation of each observation element
+    #: (scripts/calibrate_tasks.py); () until calibrated
+    observation_mean: tuple[float, ...] = ()
+    observation_sd: tuple[float, ...] = ()
 
 
 def _modules(task: str):
@@ -163,10 +187,36 @@ class _Simulator:
         self.init_qvel = [float(x) for x in unwrapped.init_qvel]
         self.frame_skip, self.dt = int(unwrapped.frame_skip), float(unwrapped.dt)
         self.data: list[tuple[Any, _core.MujocoData]] = []
-        self.bodies: dict[int, _core.MujocoBody] = {}
+        self.bodies: dict[tuple[int, str, str], _core.MujocoBody] = {}
 
-    def native_body(self, task: MujocoTask, envs: int) -> _core.MujocoBody:
-        if envs not in self.bodies:
+    def servos(self, task: MujocoTask) -> list[_core.MujocoServo]:
+        """Each actuator's servo on its joint (docs/tasks.md, "The motor"): the target range is
+        the joint's jnt_range, its rest angle init_qpos put inside it, kp = (control range) /
+        (joint range), kd = servo_damping * kp."""
+        m, mujoco = self.model, self.mujoco
+        servos = []
+        for i in range(m.nu):
+            joint = int(m.actuator_trnid[i, 0])
+            if int(m.actuator_trntype[i]) != int(mujoco.mjtTrn.mjTRN_JOINT) or int(m.jnt_type[joint]) not in (
+                int(mujoco.mjtJoint.mjJNT_HINGE),
+                int(mujoco.mjtJoint.mjJNT_SLIDE),
+            ):
+                raise RuntimeError(f"task {task.name}: actuator {i} does not drive one hinge or slide joint")
+            if not (m.jnt_limited[joint] and m.actuator_ctrllimited[i]):
+                raise RuntimeError(f"task {task.name}: actuator {i} or its joint has no range for a servo")
+            low, high = (float(x) for x in m.jnt_range[joint])
+            ctrl_low, ctrl_high = (float(x) for x in m.actuator_ctrlrange[i])
+            qpos, dof = int(m.jnt_qposadr[joint]), int(m.jnt_dofadr[joint])
+            rest = min(max(self.init_qpos[qpos], low), high)
+            kp = (ctrl_high - ctrl_low) / (high - low)
+            kd = task.body.servo_damping * kp
+            servos.append(_core.MujocoServo(qpos, dof, low, rest, high, kp, kd, ctrl_low, ctrl_high))
+        return servos
+
+    def native_body(self, task: MujocoTask, envs: int, config: SimConfig) -> _core.MujocoBody:
+        motor, observations = settings(config)
+        key = (envs, motor, observations)
+        if key not in self.bodies:
             b, m = task.body, self.model
             native = _core.MujocoBody()
             native.model = int(m._address)
@@ -188,9 +238,15 @@ class _Simulator:
             native.set_directions(
                 [(d.axis, d.sign, list(task.cue(envs, e))) for e, d in enumerate(task.directions[:envs])]
             )
+            native.motor = getattr(_core.MujocoMotor, motor)
+            if motor == "servo":
+                native.servos = self.servos(task)
+            if observations == "scaled":
+                native.observation_centre, native.observation_scale = task.observation_scaling()
+                native.observation_clip = OBSERVATION_CLIP
             native.validate()
-            self.bodies[envs] = native
-        return self.bodies[envs]
+            self.bodies[key] = native
+        return self.bodies[key]
 
     def native_data(self, threads: int) -> list[_core.MujocoData]:
         while len(self.data) < threads:
@@ -202,7 +258,7 @@ class _Simulator:
 class MujocoTask(Task):
     """A Gymnasium MuJoCo body that must go in one of its `directions`, one controller for all."""
 
-    accepts = frozenset({"steps", "tau", "schedule", "onset", "steepness", "exponent"})
+    accepts = frozenset({"steps", "tau", "schedule", "onset", "steepness", "exponent", "motor", "observations"})
 
     def __init__(self, name: str, label: str, body: Body, directions: tuple[Direction, ...]):
         self.name, self.label, self.body, self.directions = name, label, body, tuple(directions)
@@ -229,6 +285,21 @@ class MujocoTask(Task):
 
     def check_available(self) -> None:
         self._simulate()
+
+    def new_run_config(self, config: SimConfig) -> SimConfig:
+        """`config` with an unstated motor and observations set to what a new run takes: the
+        servo and scaled observations (NEW_RUN)."""
+        motor = NEW_RUN["motor"] if config.motor is None else config.motor
+        observations = NEW_RUN["observations"] if config.observations is None else config.observations
+        return replace(config, motor=motor, observations=observations)
+
+    def observation_scaling(self) -> tuple[list[float], list[float]]:
+        """(centre, scale) of each observation element: the calibration's mean, and SCALE_SDS
+        times its standard deviation floored at SD_FLOOR."""
+        body = self.body
+        if len(body.observation_mean) != body.observations or len(body.observation_sd) != body.observations:
+            raise ValueError(f"task {self.name} has no observation calibration: observations='raw' runs it unscaled")
+        return list(body.observation_mean), [SCALE_SDS * max(sd, SD_FLOOR) for sd in body.observation_sd]
 
     def _simulate(self) -> _Simulator:
         with self._lock:
@@ -278,7 +349,7 @@ class MujocoTask(Task):
         native = self._native_config(config)
         threads = checks.thread_count(threads)
         with self._lock:
-            body = simulator.native_body(self, envs)
+            body = simulator.native_body(self, envs, config or SimConfig())
             data = simulator.native_data(max(1, min(threads, n)))
             fitness, faults = _core.mujoco_evaluate_batch(body, data, bases, targets, indices, native, timings)
         return BatchResult(fitness, faults)
@@ -295,7 +366,7 @@ class MujocoTask(Task):
         index = checks.env_index(env, "env", *self._of(envs))
         native = self._native_config(config)
         with self._lock:
-            body = simulator.native_body(self, envs)
+            body = simulator.native_body(self, envs, config or SimConfig())
             data = simulator.native_data(1)[0]
             fitness, steps, _, fault, arrays = _core.mujoco_evaluate(
                 body, data, base, target, index, native, True, timing
@@ -329,6 +400,45 @@ CHEETAH_DIR = MujocoTask(
         observed_qpos_from=1,
         reward="forward_from_qpos",
         ctrl_cost_weight=0.1,
+        # scripts/calibrate_tasks.py
+        observation_mean=(
+            -0.13247706498216494,
+            0.04085781713686018,
+            0.03183858143862887,
+            0.03463024891075883,
+            0.004722187078789758,
+            -0.06359567545964558,
+            -0.03393807612240476,
+            -0.08652497181206331,
+            0.011082403064819196,
+            -0.007332836827067111,
+            -0.0009477567632309067,
+            -0.00035943159658151076,
+            -0.00551394116753803,
+            -0.00866728559514791,
+            -0.0020268706309715893,
+            0.014940942494354245,
+            0.007917744660866925,
+        ),
+        observation_sd=(
+            0.04694647866085059,
+            0.0792200108229627,
+            0.1955963712102697,
+            0.21283672988202113,
+            0.18626027645072296,
+            0.2547219110706515,
+            0.23261557690631807,
+            0.16693119921540253,
+            0.16453297426291355,
+            0.27253578154971164,
+            0.2672462414986885,
+            0.6897006428371728,
+            0.7088807756019352,
+            0.5918417367083765,
+            0.7863695573449,
+            0.9538826116006756,
+            0.4590273218460898,
+        ),
     ),
     (Direction("forward", X, 1.0), Direction("backward", X, -1.0)),
 )
@@ -349,6 +459,65 @@ ANT_DIR = MujocoTask(
         contact_cost_weight=5e-4,
         contact_force_range=(-1.0, 1.0),
         terminate_when_unhealthy=True,
+        # scripts/calibrate_tasks.py
+        observation_mean=(
+            0.5194732067391595,
+            0.8780703022453626,
+            -0.00658578576355775,
+            -0.005400471939940068,
+            0.041214164723260505,
+            -0.008472879751030131,
+            0.8420430717007757,
+            -0.028210269007821132,
+            -0.7286692162558807,
+            0.0088435669829572,
+            -0.7752965235215514,
+            -0.0030900262102401535,
+            0.7460193256694447,
+            0.013071411679349876,
+            0.003929566151316696,
+            -0.008123538653293691,
+            -0.000801591017331418,
+            -2.5273401659009343e-05,
+            0.007110303375893539,
+            -0.0011527780407637024,
+            0.013994371753167463,
+            -0.0005948516877740796,
+            -0.011176312859326054,
+            0.0008364520253355273,
+            -0.011637090977516761,
+            -0.0009069144095354046,
+            0.011641382815960374,
+        ),
+        observation_sd=(
+            0.05728368122387615,
+            0.29767366544099555,
+            0.06182116176721873,
+            0.055431783284027314,
+            0.36292871136389543,
+            0.38433609967526505,
+            0.27677684910789474,
+            0.38095700290623524,
+            0.2656426206699462,
+            0.3876239846992328,
+            0.2788262851521025,
+            0.3985124168745617,
+            0.2475806183782346,
+            0.22437503896153396,
+            0.18717644276762502,
+            0.17686925660774017,
+            0.27753620157552805,
+            0.1920071631766154,
+            0.27043337580594146,
+            0.6608593642945739,
+            0.6013774778749683,
+            0.7494698991335187,
+            0.5345006706934188,
+            0.7456419703201863,
+            0.4669217444206217,
+            0.6674794553286303,
+            0.5431025910755372,
+        ),
     ),
     (Direction("+x", X, 1.0), Direction("-x", X, -1.0), Direction("+y", Y, 1.0), Direction("-y", Y, -1.0)),
 )

@@ -1,5 +1,5 @@
 """The published quadruped (docs/simulation.md) as the task `quadruped`, the default: its simulations
-are devcomp.sim's, unchanged, so every run and study made before tasks existed is the same to the byte."""
+are devcomp.sim's, unchanged, and a run or study of it names no task, so its files are the simulator's to the byte."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ class Quadruped(Task):
     name = "quadruped"
     label = "the published quadruped (ODE)"
     env_names = tuple(e.name for e in sim.ENVIRONMENTS)
-    accepts = frozenset(SimConfig.__dataclass_fields__)
+    accepts = frozenset(SimConfig.__dataclass_fields__) - {"motor", "observations"}  # its motor is the published servo
     published = True
 
     def shape(self, envs: int) -> tuple[int, int]:

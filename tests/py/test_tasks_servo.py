@@ -1,0 +1,193 @@
+"""The MuJoCo tasks' servo and observation scaling (docs/tasks.md, "The motor" and "Observations"):
+the C++ episode against a plain Python loop over mj_step, bit for bit; the zero controller stands;
+the stored calibration is the script's; what a run records and how an old run reads."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import math
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from devcomp import evolution, runio, tasks
+from devcomp.replay.champion import replay_champion, run_champion
+from devcomp.sim import SimConfig
+from devcomp.tasks.mujoco import ANT_DIR, ANT_DIR_FULL, CHEETAH_DIR
+
+gym = pytest.importorskip("gymnasium", reason="the MuJoCo tasks need the tasks extra: pip install 'devcomp[tasks]'")
+mujoco = pytest.importorskip("mujoco", reason="the MuJoCo tasks need the tasks extra: pip install 'devcomp[tasks]'")
+
+ROOT = Path(__file__).resolve().parents[2]
+STUDIES = ROOT / "docs" / "results" / "studies"
+SERVO = SimConfig(steps=150, motor="servo", observations="scaled")
+
+
+def sum_left_to_right(values) -> float:
+    total = 0.0
+    for v in values.tolist():
+        total += v
+    return total
+
+
+def reference_episode(task, envs, env, base, target, config):
+    """The episode in plain Python: Gymnasium's reset, the network on the scaled observation and
+    the cue, the servo before every mj_step, and the task's reward, in the core's order."""
+    simulator = task._simulate()
+    model, body = simulator.model, task.body
+    data = mujoco.MjData(model)
+    mujoco.mj_resetData(model, data)
+    data.qpos[:] = simulator.init_qpos
+    data.qvel[:] = simulator.init_qvel
+    mujoco.mj_forward(model, data)
+    motor, observations = tasks.mujoco.settings(config)
+    servos = simulator.servos(task)
+    centre, scale = task.observation_scaling() if observations == "scaled" else (None, None)
+    cue = np.array(task.cue(envs, env))
+    direction = task.directions[env]
+    weights = task.weight_schedule(envs, base, target, config)
+    m = np.zeros(model.nu)
+    rewards = []
+    for t in range(config.steps):
+        o = np.concatenate([data.qpos[body.observed_qpos_from :], data.qvel])
+        if centre is not None:
+            o = np.array([min(max((x - c) / s, -1.0), 1.0) for x, c, s in zip(o, centre, scale)])
+        s = np.concatenate([o, cue])
+        # the network in the core's order: each motor's sum left to right, libm's tanh
+        w = weights[t]
+        m = np.array([math.tanh(m[o] + config.tau * sum_left_to_right(w[:, o] * s)) for o in range(model.nu)])
+        before = data.xpos[1, :2].copy(), float(data.qpos[0])
+        squares = 0.0
+        if motor == "servo":
+            targets = [
+                v.rest + x * (v.high - v.rest) if x >= 0 else v.rest + x * (v.rest - v.low) for v, x in zip(servos, m)
+            ]
+            for _ in range(simulator.frame_skip):
+                for i, v in enumerate(servos):
+                    control = v.kp * (targets[i] - data.qpos[v.qpos]) - v.kd * data.qvel[v.dof]
+                    data.ctrl[i] = min(max(control, v.ctrl_low), v.ctrl_high)
+                squares += float(np.sum(np.square(data.ctrl)))
+                mujoco.mj_step(model, data)
+            ctrl_cost = body.ctrl_cost_weight * (squares / simulator.frame_skip)
+        else:
+            data.ctrl[:] = m
+            for _ in range(simulator.frame_skip):
+                mujoco.mj_step(model, data)
+            ctrl_cost = body.ctrl_cost_weight * float(np.sum(np.square(m)))
+        if body.reward == "planar_with_contacts":
+            mujoco.mj_rnePostConstraint(model, data)
+            velocity = direction.sign * (data.xpos[1, direction.axis] - before[0][direction.axis]) / simulator.dt
+            z = data.qpos[2]
+            healthy = bool(np.isfinite(data.qpos).all() and np.isfinite(data.qvel).all())
+            healthy = healthy and body.healthy_z_range[0] <= z <= body.healthy_z_range[1]
+            contact = body.contact_cost_weight * float(
+                np.sum(np.square(np.clip(data.cfrc_ext, *body.contact_force_range)))
+            )
+            reward = (velocity + (body.healthy_reward if healthy else 0.0)) - (ctrl_cost + contact)
+            rewards.append(reward)
+            if not healthy and body.terminate_when_unhealthy:
+                break
+        else:
+            rewards.append(direction.sign * (data.qpos[0] - before[1]) / simulator.dt - ctrl_cost)
+    return np.array(rewards)
+
+
+@pytest.mark.parametrize(
+    "task, envs, env, config",
+    [
+        (CHEETAH_DIR, 2, 1, SERVO),
+        (ANT_DIR, 4, 2, SERVO),
+        (ANT_DIR_FULL, 2, 1, SERVO),
+        (CHEETAH_DIR, 2, 0, SimConfig(steps=60, motor="servo", observations="raw")),
+        (ANT_DIR, 2, 0, SimConfig(steps=60, motor="torque", observations="scaled", schedule="sigmoid")),
+    ],
+    ids=lambda p: getattr(p, "name", None) or (f"{p.motor}-{p.observations}" if isinstance(p, SimConfig) else str(p)),
+)
+def test_the_servo_episode_equals_a_plain_python_loop_to_the_bit(task, envs, env, config):
+    rng = np.random.default_rng(40 + env)
+    base, target = np.clip(rng.standard_normal((2,) + task.shape(envs)), -1, 1)
+    replay = task.replay(envs, base, target, env, config)
+    assert replay.fault is None
+    expected = reference_episode(task, envs, env, base, target, config)
+    np.testing.assert_array_equal(replay.arrays["rewards"], expected)
+    assert replay.fitness == sum(expected.tolist())
+    assert task.evaluate_batch(envs, base[None], target[None], env, config, threads=1).fitness[0] == replay.fitness
+    sensed = replay.arrays["sensors"][:, : task.body.observations]
+    if config.observations == "scaled":
+        assert np.abs(sensed).max() <= 1.0
+
+
+def test_the_zero_controller_stands_in_every_direction_under_the_servo():
+    config = SimConfig(motor="servo", observations="scaled")
+    zero = np.zeros((4,) + ANT_DIR.shape(4))
+    for e in range(4):
+        assert ANT_DIR.replay(4, zero[e], None, e, config).steps == 1000  # healthy all the way
+    baseline = ANT_DIR.baseline(4, config)
+    assert (baseline > 900).all()
+    # the cheetah holds its pose: it barely moves either way
+    cheetah = CHEETAH_DIR.replay(2, np.zeros(CHEETAH_DIR.shape(2)), None, 0, config)
+    assert np.abs(cheetah.arrays["qpos"][:, 0]).max() < 0.5
+
+
+def test_the_stored_observation_calibration_is_the_scripts():
+    spec = importlib.util.spec_from_file_location("calibrate_tasks", ROOT / "scripts" / "calibrate_tasks.py")
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    assert script.main(["--check"]) == 0
+    # and the check can fail: a calibration of other genomes differs
+    assert script.calibrate("cheetah-dir", genomes=2, steps=50) != (
+        CHEETAH_DIR.body.observation_mean,
+        CHEETAH_DIR.body.observation_sd,
+    )
+    assert ANT_DIR_FULL.body.observation_mean == ANT_DIR.body.observation_mean
+
+
+def test_settings_a_task_cannot_apply_are_refused():
+    with pytest.raises(ValueError, match=r"task quadruped does not take SimConfig.motor; the fields it takes"):
+        tasks.get("quadruped").check_config(SimConfig(motor="servo"))
+    with pytest.raises(
+        ValueError, match=r"SimConfig.motor must be one of \('servo', 'torque'\) or None, got 'position'"
+    ):
+        SimConfig(motor="position")
+    with pytest.raises(ValueError, match="task cheetah-dir does not take SimConfig.dt"):
+        CHEETAH_DIR.check_config(SimConfig(dt=0.01, motor="servo"))
+
+
+def test_a_new_mujoco_run_records_its_settings_and_only_the_fields_it_uses(tmp_path):
+    new = CHEETAH_DIR.new_run_config(SimConfig(steps=30))
+    result = evolution.run("dc", 2, 0, 4, 2, task="cheetah-dir", config=new, out=tmp_path / "run")
+    sim = json.loads((tmp_path / "run" / "config.json").read_text())["sim"]
+    assert sim == {"steps": 30, "tau": 0.3, "motor": "servo", "observations": "scaled"}
+    assert runio.read_config(tmp_path / "run").sim == SimConfig(steps=30, motor="servo", observations="scaled")
+    assert SimConfig(**sim).to_dict() == sim
+    # no config is the task's settings for a new run; a config that states none is torque, raw
+    assert evolution.run("control", 2, 0, 4, 1, task="cheetah-dir").config["sim"]["motor"] == "servo"
+    assert "motor" not in evolution.run("dc", 2, 0, 4, 2, task="cheetah-dir", config=SimConfig(steps=20)).config["sim"]
+    # the quadruped's run records its body as always, and no motor
+    assert "motor" not in evolution.run("dc", 2, 0, 4, 2, config=SimConfig(steps=20)).config["sim"]
+    assert result.config["sim"] == sim
+
+
+@pytest.mark.parametrize(
+    "study, run, resume",
+    [
+        ("cheetah-dir-e2", "dc-E2-seed0", True),
+        ("ant-dir-e4", "control-E4-seed1", True),
+        ("ant-dir-full-e4", "dc-E4-seed0", False),
+    ],
+)
+def test_a_run_made_before_the_servo_reads_as_torque_replays_and_resumes(tmp_path, study, run, resume):
+    copy = tmp_path / run
+    shutil.copytree(STUDIES / study / "runs" / run, copy)
+    config = runio.read_config(copy)
+    assert "motor" not in config.raw["sim"] and "dt" in config.raw["sim"]
+    assert tasks.mujoco.settings(config.sim) == ("torque", "raw")
+    assert config.identity()["sim"] == config.raw["sim"]  # what its checkpoint was written with
+    replay_champion(run_champion(copy))  # raises unless every fitness is the recorded one, to the bit
+    if resume:  # one more generation from its checkpoint, whose identity must match
+        evolution.resume(copy, generations=config.budget + 2)
+        assert runio.read_config(copy).raw["sim"] == config.raw["sim"]
+        assert len(runio.read_table(copy)) == config.treatment.generations(config.budget + 2) > config.generations
