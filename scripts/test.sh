@@ -32,10 +32,8 @@ if [ "$(id -u)" = 0 ] && command -v apt-get > /dev/null; then
   real=$(missing scripts/debian-packages-test.txt)
   if [ -n "$build$real" ]; then
     apt-get update
-    # shellcheck disable=SC2086  # one word a package
     if [ -n "$build" ]; then apt-get install -y $build; fi
     # the test components without recommends: only what they need to run
-    # shellcheck disable=SC2086
     if [ -n "$real" ]; then apt-get install -y --no-install-recommends $real; fi
   fi
   if ! slurm_up; then
