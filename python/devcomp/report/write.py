@@ -33,10 +33,47 @@ def analyze(
     on_problem: Callable[[str], None] | None = None,
     require_finished: bool = False,
 ) -> Path:
-    """Write the report of the study in `study_dir` into `out` (default STUDY_DIR/report) and return
-    `out`: `study analyze` and the Python API alike. `seeds` = n reports seeds 0..n-1 only;
-    `on_problem` hears of each run that could not be read; `require_finished` refuses a study
-    without a finished run with analysis.NoFinishedRun (all three as `analysis.collect`)."""
+    """Write the report of the study in `study_dir` into `out` and return `out`: `study analyze`
+    and the Python API alike.
+
+    The tables (CSV and Markdown), the figures and report.md; the same study and `seed` give the
+    same bytes. Only finished runs are analysed.
+
+    Parameters
+    ----------
+    study_dir : str or path
+        The study directory (study.json and its runs).
+    out : str, path or None
+        The report directory; None: STUDY_DIR/report.
+    resamples : int
+        Bootstrap resamples of every interval.
+    seed : int
+        The seed of the report's bootstrap streams (`rngs`).
+    seeds : int or None
+        n: report seeds 0..n-1 only (a study cut part-way through a seed, at the seeds every cell
+        holds); None: every seed.
+    on_problem : callable or None
+        Called with each run that could not be read, in order (as `analysis.collect`).
+    require_finished : bool
+        Refuse a study without a finished run (the command line's rule).
+
+    Returns
+    -------
+    pathlib.Path
+        `out`.
+
+    Raises
+    ------
+    devcomp.analysis.NoFinishedRun
+        With `require_finished`, if the study has no finished run.
+    ValueError
+        If `seeds` leaves no seed of the study.
+    devcomp.runio.RunDirError
+        If study.json is missing, damaged or not a usable study definition, or a report file
+        cannot be written (`runio.WriteError`).
+    OSError
+        If the report directory cannot be created.
+    """
     out = Path(out) if out is not None else Path(study_dir) / model.REPORT
     return write_report(collect(study_dir, seeds, on_problem, require_finished), out, resamples, seed)
 
