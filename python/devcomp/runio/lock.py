@@ -12,7 +12,8 @@ from .files import LOCK, RESULT_FILES
 
 
 def _temporaries(run_dir: Path) -> list:
-    """Temporaries of result files left by a killed writer (any pid, and the old fixed names)."""
+    """Temporaries of result files left by a killed writer: `.NAME.*tmp`, whatever pid and suffix
+    (`.NAME.tmp`, a temporary without them, included)."""
     return [p for name in RESULT_FILES for p in run_dir.glob(f".{name}.*tmp")]
 
 
