@@ -5,6 +5,7 @@ import numpy as np
 
 import devcomp
 from devcomp import report, study
+from devcomp.cli import study as study_cli
 from synthetic_study import rows, svg_text, synthetic
 
 
@@ -79,7 +80,7 @@ def test_figures_have_their_panels_and_labels(tmp_path):
 
 def test_analyze_a_real_study_end_to_end_and_deterministically(tiny_study_every_treatment, tmp_path, capsys):
     _, real_study = tiny_study_every_treatment
-    assert study.main(["analyze", str(real_study), "--resamples", "500"]) == 0
+    assert study_cli.main(["analyze", str(real_study), "--resamples", "500"]) == 0
     assert "report in" in capsys.readouterr().out
     out = real_study / "report"
     names = sorted(p.name for p in out.iterdir())
@@ -110,9 +111,11 @@ def test_analyze_a_real_study_end_to_end_and_deterministically(tiny_study_every_
     assert "**12 of 12 finished**" in text and "![dc-vs-reverse-dc](dc-vs-reverse-dc.png)" in text
     assert "## What the best runs do" in text and "(best-control-E2.png)" in text
     # the best DC run is the one whose champion's worst environment is highest, drawn with its fitness
-    best = max(range(3), key=lambda seed: devcomp.load_champion(real_study / "runs" / f"dc-E2-seed{seed}").min_fitness)
+    best = max(
+        range(3), key=lambda seed: devcomp.runio.read_champion(real_study / "runs" / f"dc-E2-seed{seed}").min_fitness
+    )
     assert f"DC, E = 2, seed {best}]" in text
-    champion = devcomp.load_champion(real_study / "runs" / f"dc-E2-seed{best}")
+    champion = devcomp.runio.read_champion(real_study / "runs" / f"dc-E2-seed{best}")
     assert f"fitness {champion.env_fitness[0]:.6f}" in svg_text(out / "best-dc-E2.svg")
     dvr = svg_text(out / "dc-vs-reverse-dc.svg")
     assert "DC against reverse DC, E = 2: worst environment" in dvr and "reverse DC (n=3)" in dvr
@@ -130,7 +133,7 @@ def test_analyze_a_real_study_end_to_end_and_deterministically(tiny_study_every_
         assert float(r["median_distinct_genomes"]) == np.median(mine)
     # the same study and seed give the same bytes, figures included
     again = tmp_path / "again"
-    study.main(["analyze", str(real_study), "--resamples", "500", "--out", str(again)])
+    study_cli.main(["analyze", str(real_study), "--resamples", "500", "--out", str(again)])
     for name in names:
         assert (again / name).read_bytes() == (out / name).read_bytes(), name
 
