@@ -19,7 +19,7 @@ from .. import cluster, runio, tasks, treatments
 from ..interrupt import interrupt_on_signals
 from ..runio import RunDirError
 from ..sim import SimConfig
-from ..study.model import PRESETS, REPORT, STUDY_FILE, Study, StudyPreset, check_cells, load_study
+from ..study.model import PRESETS, STUDY_FILE, Study, StudyPreset, check_cells, load_study
 from ..study.run import run_study
 from .arguments import (
     add_checkpoint_every,
@@ -355,26 +355,19 @@ def _analyze(args) -> int:
     # which `study run` and `study status` do not need
     from .. import analysis, report
 
-    dirs = [args.study_dir] if args.command == "analyze" else args.study_dirs
-    studies = []
-    for d in dirs:
-        results = analysis.collect(d, args.seeds)
-        for problem in results.problems:
-            print(f"{PROG}: warning: cannot read a run, left out: {problem}", file=sys.stderr)
-        if not results.states["finished"]:
-            states = ", ".join(f"{n} {k}" for k, n in results.states.items() if n)
-            print(
-                f"{PROG}: error: {d}: no finished run to analyze ({states}); finish them "
-                f"with {PROG} run --out {runio.quote(d)}",
-                file=sys.stderr,
-            )
-            return 1
-        studies.append(results)
-    if args.command == "analyze":
-        out = args.out if args.out is not None else args.study_dir / REPORT
-        written = report.write_report(studies[0], out, resamples=args.resamples, seed=args.seed)
-    else:
-        written = report.compare(studies, out=args.out, resamples=args.resamples, seed=args.seed)
+    def warn(problem: str) -> None:
+        print(f"{PROG}: warning: cannot read a run, left out: {problem}", file=sys.stderr)
+
+    how = {"resamples": args.resamples, "seed": args.seed, "seeds": args.seeds, "on_problem": warn}
+    try:
+        if args.command == "analyze":
+            written = report.analyze(args.study_dir, args.out, **how, require_finished=True)
+        else:
+            written = report.compare(args.study_dirs, args.out, **how, require_finished=True)
+    except analysis.NoFinishedRun as exc:
+        again = f"{PROG} run --out {runio.quote(exc.study_dir)}"
+        print(f"{PROG}: error: {exc}; finish them with {again}", file=sys.stderr)
+        return 1
     print(f"report in {written}/: report.md, tables (CSV and Markdown), figures (PNG and SVG)")
     return 0
 
