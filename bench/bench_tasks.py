@@ -1,14 +1,25 @@
-"""What a MuJoCo task's simulation costs against MuJoCo's own step (docs/performance.md).
+"""What a MuJoCo task's simulation costs against MuJoCo's own step, and what random genomes do on it
+(docs/performance.md, docs/tasks.md).
 
     python bench/bench_tasks.py [--rounds 20] [--sims 8] [--steps 1000]
+    python bench/bench_tasks.py --genomes 200      # random genomes: standing, motor values
 
-For each task, one devcomp simulation (one C++ episode: reset, network, observation, reward and
-fault checks, through `task.evaluate_batch` on one thread) against a Python loop of `mujoco.mj_step`
-over the same physics steps with the same controls (those the devcomp episode recorded), on the
-task's own model, in one process: the two alternate round after round (the order swapped every
-round), and each round's ratio devcomp / mj_step loop is one paired sample. The median ratio and
-its spread are printed, wall and thread CPU time (goal: <= 1.3). The loop's states are checked to
-be the episode's, bit for bit. Then simulations per second of a batch on 1 and 2 threads.
+Timing. For each task and each motor model (the servo with scaled observations, and the torque
+model with raw ones), one devcomp simulation (one C++ episode: reset, network, observation
+scaling, servo, reward and fault checks, through `task.evaluate_batch` on one thread) against a
+Python loop of `mujoco.mj_step` over the same physics steps with the same controls (those the
+devcomp episode recorded, set before every mj_step), on the task's own model, in one process. The
+four calls alternate round after round (the order reversed every other round); each round gives
+paired ratios: episode / its mj_step loop for each motor model (goal <= 1.3), and the servo's
+ratio over the torque model's (the servo's and the scaling's own cost, goal <= 1.05), wall and
+thread CPU time. The loops' states are checked to be the episodes', bit for bit. Then simulations
+per second of a batch of the servo on 1 and 2 threads.
+
+Random genomes (--genomes N). N genomes drawn as generation 0 is (each weight clip(N(0, 1), -1, 1),
+default_rng(35)), one sheet held static, genome g in environment g mod E at the task's largest E:
+the zero controller's fitness per direction; the share of episodes that run all their steps; the
+median over genomes of the mean |m|; the median share of steps with |m| > 0.95 (and that share
+over all steps), for the torque model with raw observations and for the servo with scaled ones.
 """
 
 from __future__ import annotations
@@ -19,7 +30,10 @@ import time
 import numpy as np
 
 from devcomp import tasks
+from devcomp.evolution.engine import initial_genomes
 from devcomp.sim import SimConfig
+
+MODELS = {"servo": {"motor": "servo", "observations": "scaled"}, "torque": {"motor": "torque", "observations": "raw"}}
 
 
 def genome(task, envs, seed, scale):
@@ -28,15 +42,15 @@ def genome(task, envs, seed, scale):
     return rng.uniform(-scale, scale, size=shape), rng.uniform(-scale, scale, size=shape)
 
 
-def mj_step_loop(mujoco, model, data, init_qpos, init_qvel, frame_skip, actions, states=None):
-    """Gymnasium's reset, then each action held for frame_skip calls of mujoco.mj_step."""
+def mj_step_loop(mujoco, model, data, init_qpos, init_qvel, controls, states=None):
+    """Gymnasium's reset, then for each step its controls, one row per mj_step."""
     mujoco.mj_resetData(model, data)
     data.qpos[:] = init_qpos
     data.qvel[:] = init_qvel
     mujoco.mj_forward(model, data)
-    for t, action in enumerate(actions):
-        data.ctrl[:] = action
-        for _ in range(frame_skip):
+    for t, step in enumerate(controls):
+        for control in step:
+            data.ctrl[:] = control
             mujoco.mj_step(model, data)
         if states is not None:
             states[t] = data.qpos
@@ -59,36 +73,47 @@ def bench_task(name, envs, scale, args):
     task.check_available()
     simulator = task._simulate()
     mujoco, model = simulator.mujoco, simulator.model
-    config = SimConfig(steps=args.steps)
     base, target = genome(task, envs, seed=2018, scale=scale)
-    replay = task.replay(envs, base, target, 0, config)
-    actions = replay.arrays["motors"]
     data = mujoco.MjData(model)
-
-    # the same physics: the loop's state after each step is the episode's at the next sensing time
-    states = np.empty((len(actions), model.nq))
-    mj_step_loop(mujoco, model, data, simulator.init_qpos, simulator.init_qvel, simulator.frame_skip, actions, states)
-    same = np.array_equal(states[:-1], replay.arrays["qpos"][1:])
-
-    one = (base[None], target[None])
-    run_devcomp = lambda: task.evaluate_batch(envs, *one, 0, config, threads=1)
-    run_loop = lambda: mj_step_loop(
-        mujoco, model, data, simulator.init_qpos, simulator.init_qvel, simulator.frame_skip, actions
-    )
-    run_devcomp(), run_loop()  # warm-up
-    walls, cpus = [], []
+    calls, same, steps = {}, True, {}
+    for motor, settings in MODELS.items():
+        config = SimConfig(steps=args.steps, **settings)
+        replay = task.replay(envs, base, target, 0, config)
+        controls = replay.arrays["controls"].reshape(replay.steps, simulator.frame_skip, model.nu)
+        # the same physics: the loop's state after each step is the episode's at the next sensing time
+        states = np.empty((replay.steps, model.nq))
+        mj_step_loop(mujoco, model, data, simulator.init_qpos, simulator.init_qvel, controls, states)
+        same = same and np.array_equal(states[:-1], replay.arrays["qpos"][1:])
+        steps[motor] = replay.steps
+        calls[motor] = lambda c=config: task.evaluate_batch(envs, base[None], target[None], 0, c, threads=1)
+        calls[f"{motor} loop"] = lambda c=controls: mj_step_loop(
+            mujoco, model, data, simulator.init_qpos, simulator.init_qvel, c
+        )
+    for call in calls.values():
+        call()  # warm-up
+    times = {k: [] for k in calls}
     for r in range(args.rounds):
-        order = (run_devcomp, run_loop) if r % 2 == 0 else (run_loop, run_devcomp)
-        times = {}
-        for call in order:
-            times[call] = timed(call)
-        walls.append(times[run_devcomp][0] / times[run_loop][0])
-        cpus.append(times[run_devcomp][1] / times[run_loop][1])
-    walls, cpus = np.array(walls), np.array(cpus)
-    loop_ms = 1e3 * timed(run_loop)[0]
+        for k in list(calls) if r % 2 == 0 else list(calls)[::-1]:
+            times[k].append(timed(calls[k]))
+    t = {k: np.array(v) for k, v in times.items()}  # (rounds, 2): wall, cpu
+    print(f"{name} (E = {envs}, weights U[-{scale}, {scale}]): x {simulator.frame_skip} mj_step a step")
+    print(f"  the mj_step loops' trajectories are the episodes': {'yes' if same else 'NO'}")
+    for motor in MODELS:
+        wall, cpu = 1e3 * np.median(t[motor], axis=0)
+        print(f"  {motor}: {steps[motor]} steps, {wall:.1f} ms a simulation wall, {cpu:.1f} ms thread CPU (medians)")
+    for column, what in ((0, "wall"), (1, "thread CPU")):
+        for motor in MODELS:
+            print(
+                f"  {motor} / its mj_step loop, {what}: {spread(t[motor][:, column] / t[f'{motor} loop'][:, column])}"
+            )
+        overhead = (t["servo"][:, column] / t["servo loop"][:, column]) / (
+            t["torque"][:, column] / t["torque loop"][:, column]
+        )
+        print(f"  servo's ratio / torque's ratio, {what}: {spread(overhead)}   (goals <= 1.3 and <= 1.05)")
 
     bases, targets = (np.stack(x) for x in zip(*(genome(task, envs, seed=s, scale=scale) for s in range(args.sims))))
     env = np.arange(args.sims) % envs
+    config = SimConfig(steps=args.steps, **MODELS["servo"])
     rates = {}
     for threads in (1, 2):
         best = 0.0
@@ -96,14 +121,35 @@ def bench_task(name, envs, scale, args):
             wall = timed(lambda k=threads: task.evaluate_batch(envs, bases, targets, env, config, threads=k))[0]
             best = max(best, args.sims / wall)
         rates[threads] = best
-
-    print(f"{name} (E = {envs}, weights U[-{scale}, {scale}]): {replay.steps} steps x {simulator.frame_skip} mj_step")
-    print(f"  same trajectory as the mj_step loop: {'yes' if same else 'NO'}; mj_step loop {loop_ms:.1f} ms/episode")
-    print(f"  devcomp / mj_step loop, {args.rounds} paired rounds: wall {spread(walls)}")
-    print(f"  {'':31s}thread CPU {spread(cpus)}   (goal <= 1.3)")
-    scaling = rates[2] / rates[1]
-    print(f"  batch of {args.sims}: {rates[1]:.2f} sims/s on 1 thread, {rates[2]:.2f} on 2 ({scaling:.2f}x)")
+    print(
+        f"  servo batch of {args.sims}: {rates[1]:.2f} sims/s on 1 thread, "
+        f"{rates[2]:.2f} on 2 ({rates[2] / rates[1]:.2f}x)"
+    )
     return same
+
+
+def random_genomes(name, n, steps):
+    task = tasks.get(name)
+    envs = task.max_envs
+    sheets = initial_genomes(np.random.default_rng(35), n, 1, task.shape(envs))[:, 0]
+    for motor, settings in MODELS.items():
+        config = SimConfig(steps=steps, **settings)
+        zero = task.baseline(envs, config)
+        full, mean_abs, saturated, pooled = [], [], [], []
+        for g, w in enumerate(sheets):
+            r = task.replay(envs, w, None, g % envs, config)
+            m = np.abs(r.arrays["motors"])
+            full.append(r.steps == steps)
+            mean_abs.append(m.mean())
+            saturated.append((m > 0.95).mean())
+            pooled.append(m.ravel() > 0.95)
+        print(
+            f"{name} E = {envs}, {motor}: zero controller {', '.join(f'{x!r}' for x in zero)}; {n} genomes: "
+            f"{np.mean(full):.3f} run all {steps} steps, median mean |m| {np.median(mean_abs):.3f}, "
+            f"median share of steps |m| > 0.95 {np.median(saturated):.3f} "
+            f"(over all steps {np.concatenate(pooled).mean():.3f})",
+            flush=True,
+        )
 
 
 def main():
@@ -112,9 +158,16 @@ def main():
     parser.add_argument("--sims", type=int, default=8, help="simulations per batch for sims/s")
     parser.add_argument("--repeats", type=int, default=3, help="batches timed per thread count (best kept)")
     parser.add_argument("--steps", type=int, default=1000)
+    parser.add_argument("--genomes", type=int, metavar="N", help="the random-genome figures instead of timing")
+    parser.add_argument("--tasks", nargs="+", default=["cheetah-dir", "ant-dir"])
     args = parser.parse_args()
-    # small weights keep the ant on its feet, so that its episodes run the full length
-    same = [bench_task("cheetah-dir", 2, 1.0, args), bench_task("ant-dir", 2, 0.05, args)]
+    if args.genomes:
+        for name in args.tasks:
+            random_genomes(name, args.genomes, args.steps)
+        return
+    # small weights keep the torque-driven ant on its feet, so that its episodes run the full length
+    scales = {"cheetah-dir": (2, 1.0), "ant-dir": (2, 0.05)}
+    same = [bench_task(name, *scales.get(name, (2, 1.0)), args) for name in args.tasks]
     if not all(same):
         raise SystemExit("a devcomp episode left the mj_step loop's trajectory")
 

@@ -119,6 +119,7 @@ void truncate(MujocoRecording& r, int steps, const MujocoBody& body) {
   r.qvel.resize(t * body.nv);
   r.sensors.resize(t * body.shape().inputs);
   r.motors.resize(t * body.nu);
+  r.controls.resize(t * body.frame_skip * body.nu);
   r.rewards.resize(t);
   r.torso_xy.resize(t * 2);
 }
@@ -154,6 +155,7 @@ MujocoOutcome run(const MujocoBody& body, const MujocoData& d, const double* w0,
     recording->qvel.reserve(t * body.nv);
     recording->sensors.reserve(t * shape.inputs);
     recording->motors.reserve(t * body.nu);
+    recording->controls.reserve(t * body.frame_skip * body.nu);
     recording->rewards.reserve(t);
     recording->torso_xy.reserve(t * 2);
   }
@@ -196,11 +198,15 @@ MujocoOutcome run(const MujocoBody& body, const MujocoData& d, const double* w0,
           squares[i] = d.ctrl[i] * d.ctrl[i];
         }
         control_squares += numpy_sum(squares.data(), static_cast<std::size_t>(body.nu));
+        if (recording) append(recording->controls, d.ctrl, static_cast<std::size_t>(body.nu));
         body.mujoco.step(body.model, d.data);
       }
     } else {
       std::copy(action.begin(), action.end(), d.ctrl);
-      for (int k = 0; k < body.frame_skip; ++k) body.mujoco.step(body.model, d.data);
+      for (int k = 0; k < body.frame_skip; ++k) {
+        if (recording) append(recording->controls, d.ctrl, static_cast<std::size_t>(body.nu));
+        body.mujoco.step(body.model, d.data);
+      }
     }
     if (planar) body.mujoco.rne_post_constraint(body.model, d.data);  // fills cfrc_ext
 

@@ -121,7 +121,8 @@ struct MujocoRecording {
   std::vector<double> qpos;      // T x nq, at sensing time (row 0: the reset state)
   std::vector<double> qvel;      // T x nv, at sensing time
   std::vector<double> sensors;   // T x inputs: observation and cue
-  std::vector<double> motors;    // T x nu: m(t), the action
+  std::vector<double> motors;    // T x nu: m(t), the network's motor values
+  std::vector<double> controls;  // T x (frame_skip * nu): data.ctrl at each mj_step of the step
   std::vector<double> rewards;   // T
   std::vector<double> torso_xy;  // T x 2: xpos[torso] at sensing time
 };

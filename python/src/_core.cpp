@@ -160,6 +160,7 @@ py::dict mujoco_recording_to_dict(MujocoRecording&& r, const MujocoBody& body) {
   arrays["qvel"] = to_numpy(std::move(r.qvel), {t, body.nv});
   arrays["sensors"] = to_numpy(std::move(r.sensors), {t, body.shape().inputs});
   arrays["motors"] = to_numpy(std::move(r.motors), {t, body.nu});
+  arrays["controls"] = to_numpy(std::move(r.controls), {t, body.frame_skip * body.nu});
   arrays["rewards"] = to_numpy(std::move(r.rewards), {t});
   arrays["torso_xy"] = to_numpy(std::move(r.torso_xy), {t, 2});
   return arrays;

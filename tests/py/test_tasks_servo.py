@@ -50,7 +50,7 @@ def reference_episode(task, envs, env, base, target, config):
     direction = task.directions[env]
     weights = task.weight_schedule(envs, base, target, config)
     m = np.zeros(model.nu)
-    rewards = []
+    rewards, controls = [], []
     for t in range(config.steps):
         o = np.concatenate([data.qpos[body.observed_qpos_from :], data.qvel])
         if centre is not None:
@@ -70,11 +70,13 @@ def reference_episode(task, envs, env, base, target, config):
                     control = v.kp * (targets[i] - data.qpos[v.qpos]) - v.kd * data.qvel[v.dof]
                     data.ctrl[i] = min(max(control, v.ctrl_low), v.ctrl_high)
                 squares += float(np.sum(np.square(data.ctrl)))
+                controls.append(data.ctrl.copy())
                 mujoco.mj_step(model, data)
             ctrl_cost = body.ctrl_cost_weight * (squares / simulator.frame_skip)
         else:
             data.ctrl[:] = m
             for _ in range(simulator.frame_skip):
+                controls.append(data.ctrl.copy())
                 mujoco.mj_step(model, data)
             ctrl_cost = body.ctrl_cost_weight * float(np.sum(np.square(m)))
         if body.reward == "planar_with_contacts":
@@ -92,7 +94,7 @@ def reference_episode(task, envs, env, base, target, config):
                 break
         else:
             rewards.append(direction.sign * (data.qpos[0] - before[1]) / simulator.dt - ctrl_cost)
-    return np.array(rewards)
+    return np.array(rewards), np.array(controls)
 
 
 @pytest.mark.parametrize(
@@ -111,8 +113,9 @@ def test_the_servo_episode_equals_a_plain_python_loop_to_the_bit(task, envs, env
     base, target = np.clip(rng.standard_normal((2,) + task.shape(envs)), -1, 1)
     replay = task.replay(envs, base, target, env, config)
     assert replay.fault is None
-    expected = reference_episode(task, envs, env, base, target, config)
+    expected, controls = reference_episode(task, envs, env, base, target, config)
     np.testing.assert_array_equal(replay.arrays["rewards"], expected)
+    np.testing.assert_array_equal(replay.arrays["controls"].reshape(controls.shape), controls)
     assert replay.fitness == sum(expected.tolist())
     assert task.evaluate_batch(envs, base[None], target[None], env, config, threads=1).fitness[0] == replay.fitness
     sensed = replay.arrays["sensors"][:, : task.body.observations]

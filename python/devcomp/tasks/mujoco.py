@@ -356,7 +356,9 @@ class MujocoTask(Task):
 
     def replay(self, envs, base, target, env, config, timing=None) -> Replay:
         """One episode with its per-step arrays: qpos (T, nq) and qvel (T, nv) at sensing time,
-        sensors (T, inputs), motors (T, actuators) (the actions), rewards (T,), torso_xy (T, 2)."""
+        sensors (T, inputs) as the network sensed them, motors (T, actuators) the network's motor
+        values, controls (T, frame_skip * actuators) data.ctrl at each mj_step of the step, rewards (T,),
+        torso_xy (T, 2)."""
         simulator = self._simulate()
         envs = self._check_envs(envs)
         inputs, outputs = self.shape(envs)
