@@ -71,6 +71,14 @@ def test_the_exact_p_equals_the_enumeration_on_random_small_tied_samples():
     assert across > 20 and within > 20
 
 
+def test_the_permutation_fallback_never_reports_p_zero():
+    # 15 against 15, apart: C(30, 15) = 1.6e8 splits, two as extreme as this one, so none of the
+    # 10^5 resamples reaches it and p is its floor, twice 1 / (resamples + 1)
+    low, high = np.arange(15.0), np.arange(15.0) + 100
+    for x, y in ((low, high), (high, low)):  # the lower tail, then the upper
+        assert stats.mann_whitney(x, y, method=stats.PERMUTATION).p == 2 / (stats.PERMUTATIONS + 1)
+
+
 # ---------------------------------------------------------------- Ctrl-C keeps the last completed generation
 
 
@@ -167,15 +175,27 @@ def _score_not_the_mean(arrays):
     arrays["scores"][2] = np.nextafter(arrays["scores"][2], 1.0)  # one ulp
 
 
-@pytest.mark.parametrize("spoil", [_weight_past_one, _weight_below_minus_one, _score_not_the_mean])
-def test_a_checkpoint_of_the_right_shapes_but_wrong_content_is_refused(tmp_path, spoil, tree):
+def _table_a_row_short(arrays):
+    arrays["table"] = arrays["table"][:-1]
+
+
+@pytest.mark.parametrize(
+    "spoil,message",
+    [
+        (_weight_past_one, "genomes or scores are inconsistent"),
+        (_weight_below_minus_one, "genomes or scores are inconsistent"),
+        (_score_not_the_mean, "genomes or scores are inconsistent"),
+        (_table_a_row_short, "table does not match generation 2"),
+    ],
+)
+def test_a_checkpoint_of_the_right_shapes_but_wrong_content_is_refused(tmp_path, spoil, message, tree):
     evolution.run("dc", 2, 1, 6, 20, evaluator=fake_evaluator, stop_after=3, out=tmp_path)
     path = tmp_path / runio.CHECKPOINT
     arrays = dict(np.load(path, allow_pickle=False))
     spoil(arrays)
     path.write_bytes(runio.npz_bytes(arrays))
     before = tree(tmp_path)
-    with pytest.raises(runio.RunDirError, match="checkpoint.npz: genomes or scores are inconsistent$"):
+    with pytest.raises(runio.RunDirError, match=f"checkpoint.npz: {message}$"):
         evolution.resume(tmp_path, evaluator=fake_evaluator)
     assert tree(tmp_path) == before
 
