@@ -7,10 +7,11 @@ libode and libccd hidden it still imports and gives the golden runs to the byte.
 checkout, so the wheel installed here proves the sdist complete; installing the sdist itself
 would compile the core a second time for nothing. The repaired wheel is the built one with the
 libraries copied in and the core's RPATH set, so one venv serves both the commands and the
-hidden-library check. Slow, so marked `slow`, still part of the suite: 205 s on 2 cores busy with
-other work (54 s `python -m build`, the one compile of the core; 83 s the venv and the install of
-the dependencies; 65 s the commands). It tests the committed tree (a `git clone` of this
-checkout), as CI sees it.
+hidden-library check. Slow, so marked `slow`, still part of the suite: 356 s on 2 cores at a load
+average of 9-10 from other work (167 s the clone and `python -m build`, the one compile of the
+core; 105 s the repair, about 4 s of it, and the venv with the dependencies; 77 s the commands; 6 s
+the repaired wheel's own two tests). It tests the committed tree (a `git clone` of this checkout),
+as CI sees it.
 """
 
 import json
@@ -310,12 +311,12 @@ def test_the_repaired_wheel_gives_the_golden_runs_with_the_systems_libode_hidden
     libs = root / "venv" / "lib"
     assert sorted(p.name.split("-")[0] for p in mapped) == ["libccd", "libode"], mapped
     assert all(p.parent.name == "devcomp.libs" and p.is_relative_to(libs) for p in mapped), mapped
-    # the golden runs, byte for byte (config.json apart from the versions of numpy and the like)
+    # the golden runs, byte for byte (config.json apart from the versions of numpy and the like), as
+    # test_golden.py compares them: the run's lock and provenance.json are not result files
     for name in ("control", "dc", "random", "reverse-dc"):
         golden, ours = GOLDEN / f"{name}-E2-seed3", tmp_path / "runs" / name
-        assert sorted(p.name for p in ours.iterdir() if p.name != runio.LOCK) == sorted(
-            p.name for p in golden.iterdir()
-        )
+        made = sorted(p.name for p in ours.iterdir() if p.name not in (runio.LOCK, runio.PROVENANCE))
+        assert made == sorted(p.name for p in golden.iterdir()), name
         for path in golden.iterdir():
             mine = (ours / path.name).read_bytes()
             if path.name == runio.CONFIG:
