@@ -23,6 +23,12 @@ main() {  # a function, so bash has read all of it before it starts (the file ma
   grown table-e34 5 dc control random || run table-e34 --preset table-e34 --treatments dc control random --seeds 5
   grown table-e34 5 dc control random reverse-dc || run table-e34 --preset table-e34 --seeds 5
   run table-e34 --preset table-e34
+  # The MuJoCo bodies under the paper's motor model (issue 35, docs/results/tasks.md), before the
+  # whole budget: HalfCheetah at the quadruped table's E = 2 setting (P = 200, G = 150, seeds 0-9),
+  # then Ant at E = 4, seeds 0-4, at the P and G that fit about 10 core-hours (P = 40, G = 90:
+  # 3 x 5 x 40 x 90 x 4 = 216,000 simulations at the 165 ms a simulation measured on 2026-12-25).
+  run cheetah-servo-e2 --task cheetah-dir --treatments dc control random --envs 2 --seeds 10 --population 200 --generations 150
+  run ant-servo-e4 --task ant-dir --treatments dc control random --envs 4 --seeds 5 --population 40 --generations 90
   # 5: the whole budget at E = 2, seeds 2, 3, ... of the sequential plan in paper-e2/plan.json
   # (docs/results/paper-table.md); only with what is left of the issue's hours.
   run paper-e2 --preset paper-e2 --seeds 8
