@@ -43,8 +43,14 @@ void MujocoBody::validate() const {
   if (init_qpos.size() != static_cast<std::size_t>(nq) || init_qvel.size() != static_cast<std::size_t>(nv))
     refuse("init_qpos and init_qvel must have nq and nv values");
   if (torso < 0 || torso >= nbody) refuse("torso = " + std::to_string(torso) + " is not a body");
-  if (reward == MujocoReward::planar_with_contacts && nq < 3)
-    refuse("a planar body needs qpos[2], its height");
+  if (velocity_body < -1 || velocity_body >= nbody)
+    refuse("velocity_body = " + std::to_string(velocity_body) + " is not a body (or -1: qpos)");
+  if (velocity_body < 0 && (velocity_qpos < 0 || velocity_qpos >= nq))
+    refuse("velocity_qpos = " + std::to_string(velocity_qpos) + " is outside qpos");
+  for (const MujocoRange& r : healthy_ranges)
+    if (r.first < 0 || r.count < 1 || r.first + r.count > nq + nv)
+      refuse("a healthy range is outside the state");
+  if (!(observed_qvel_limit > 0.0)) refuse("observed_qvel_limit must be positive");
   if (fault_warning_names.size() != fault_warnings.size()) refuse("every fault warning needs its name");
   if (motor == MujocoMotor::servo) {
     if (servos.size() != static_cast<std::size_t>(nu)) refuse("a servo motor needs one servo per actuator");
@@ -67,6 +73,8 @@ void MujocoBody::validate() const {
   if (directions.empty()) refuse("no environments");
   for (const MujocoDirection& d : directions) {
     if (d.axis != 0 && d.axis != 1) refuse("a direction's axis must be 0 (x) or 1 (y)");
+    if (velocity_body < 0 && d.axis != 0)
+      refuse("a velocity of qpos goes along x only: a y direction needs a body");
     if (d.cue.size() != directions[0].cue.size()) refuse("every environment's cue must have one length");
   }
 }
@@ -104,6 +112,18 @@ bool finite(const double* values, int n) {
   return true;
 }
 
+// Gymnasium's is_healthy from the body's terms (NaN fails every range, as in numpy).
+bool healthy_state(const MujocoBody& body, const MujocoData& d) {
+  if (body.healthy_finite && !(finite(d.qpos, body.nq) && finite(d.qvel, body.nv))) return false;
+  for (const MujocoRange& r : body.healthy_ranges) {
+    for (int k = r.first; k < r.first + r.count; ++k) {
+      const double x = k < body.nq ? d.qpos[k] : d.qvel[k - body.nq];
+      if (!(r.strict ? (r.low < x && x < r.high) : (r.low <= x && x <= r.high))) return false;
+    }
+  }
+  return true;
+}
+
 // The position in body.fault_warnings of the first counter that is nonzero, or -1.
 int first_fault(const MujocoBody& body, const MujocoData& d) {
   for (std::size_t w = 0; w < body.fault_warnings.size(); ++w)
@@ -138,8 +158,12 @@ MujocoOutcome run(const MujocoBody& body, const MujocoData& d, const double* w0,
   const MujocoDirection& direction = body.directions[static_cast<std::size_t>(environment)];
   Network network(shape.inputs, shape.outputs, w0, we, config, timing);
   const int observed_qpos = body.nq - body.observed_qpos_from;
-  const bool planar = body.reward == MujocoReward::planar_with_contacts;
   const double* torso = d.xpos + 3 * body.torso;
+  const double* position = body.velocity_body >= 0 ? d.xpos + 3 * body.velocity_body + direction.axis
+                                                   : d.qpos + body.velocity_qpos;
+  const bool health = body.scores_health();
+  const bool contact = body.contact_cost_weight != 0.0;
+  const bool qvel_limited = std::isfinite(body.observed_qvel_limit);
   const std::size_t contact_values = static_cast<std::size_t>(body.nbody) * 6;
   const int observations = body.observations();
   const bool scaled = !body.observation_centre.empty();
@@ -165,6 +189,10 @@ MujocoOutcome run(const MujocoBody& body, const MujocoData& d, const double* w0,
   for (int t = 0; t < config.steps; ++t) {
     std::copy(d.qpos + body.observed_qpos_from, d.qpos + body.nq, sensors.begin());
     std::copy(d.qvel, d.qvel + body.nv, sensors.begin() + observed_qpos);
+    if (qvel_limited) {
+      for (int i = observed_qpos; i < observations; ++i)
+        sensors[i] = std::min(std::max(sensors[i], -body.observed_qvel_limit), body.observed_qvel_limit);
+    }
     if (scaled) {
       for (int i = 0; i < observations; ++i) {
         const double o = (sensors[i] - body.observation_centre[i]) / body.observation_scale[i];
@@ -181,8 +209,7 @@ MujocoOutcome run(const MujocoBody& body, const MujocoData& d, const double* w0,
       append(recording->torso_xy, torso, 2);
     }
 
-    const double x_before = planar ? torso[0] : d.qpos[0];
-    const double y_before = torso[1];
+    const double before = *position;
     double control_squares = 0.0;  // sum over the step's mj_steps of sum(ctrl^2)
     if (servo) {
       for (int i = 0; i < body.nu; ++i) {
@@ -208,7 +235,7 @@ MujocoOutcome run(const MujocoBody& body, const MujocoData& d, const double* w0,
         body.mujoco.step(body.model, d.data);
       }
     }
-    if (planar) body.mujoco.rne_post_constraint(body.model, d.data);  // fills cfrc_ext
+    if (contact) body.mujoco.rne_post_constraint(body.model, d.data);  // fills cfrc_ext
 
     // MuJoCo resets the data itself when it finds a bad state, and then the step's
     // reward is a spurious number from the jump back to the start: not scored.
@@ -229,31 +256,25 @@ MujocoOutcome run(const MujocoBody& body, const MujocoData& d, const double* w0,
       for (int i = 0; i < body.nu; ++i) squares[i] = action[i] * action[i];
       ctrl_cost = body.ctrl_cost_weight * numpy_sum(squares.data(), static_cast<std::size_t>(body.nu));
     }
-    double reward;
-    bool healthy = true;
-    if (planar) {
-      const double x_velocity = (torso[0] - x_before) / body.dt;
-      const double y_velocity = (torso[1] - y_before) / body.dt;
-      const double velocity = direction.sign * (direction.axis == 0 ? x_velocity : y_velocity);
-      const double z = d.qpos[2];
-      healthy = finite(d.qpos, body.nq) && finite(d.qvel, body.nv) && body.healthy_z_low <= z &&
-                z <= body.healthy_z_high;
-      const double rewards = velocity + (healthy ? body.healthy_reward : 0.0);
+    // Gymnasium's order: rewards = forward + healthy, costs = control + contact, rewards - costs
+    const double velocity = (*position - before) / body.dt;
+    double rewards = direction.sign * velocity;
+    const bool healthy = !health || healthy_state(body, d);
+    if (health) rewards = rewards + (healthy ? body.healthy_reward : 0.0);
+    double costs = ctrl_cost;
+    if (contact) {
       for (std::size_t i = 0; i < contact_values; ++i) {
         // np.clip: NaN stays NaN, as it does here
         const double c = std::min(std::max(d.cfrc_ext[i], body.contact_force_low), body.contact_force_high);
         squares[i] = c * c;
       }
-      const double contact_cost = body.contact_cost_weight * numpy_sum(squares.data(), contact_values);
-      reward = rewards - (ctrl_cost + contact_cost);
-    } else {
-      const double x_velocity = (d.qpos[0] - x_before) / body.dt;
-      reward = direction.sign * x_velocity - ctrl_cost;
+      costs = costs + body.contact_cost_weight * numpy_sum(squares.data(), contact_values);
     }
+    const double reward = rewards - costs;
     outcome.fitness += reward;
     outcome.steps = t + 1;
     if (recording) recording->rewards.push_back(reward);
-    if (planar && !healthy && body.terminate_when_unhealthy) {
+    if (!healthy && body.terminate_when_unhealthy) {
       outcome.ended = true;
       break;
     }

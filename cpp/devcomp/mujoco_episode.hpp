@@ -11,6 +11,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -41,14 +42,12 @@ struct MujocoData {
   int warning_stride = 2;  // mjWarningStat is {int lastinfo; int number;}
 };
 
-// How Gymnasium scores a step (its v5 environments).
-enum class MujocoReward {
-  // HalfCheetah-v5: w * (qpos[0] after - before) / dt - ctrl_cost_weight * sum(a^2)
-  forward_from_qpos,
-  // Ant-v5: (v + healthy_reward * healthy) - (ctrl_cost_weight * sum(a^2) +
-  // contact_cost_weight * sum(clip(cfrc_ext, low, high)^2)), v the torso's
-  // (xpos[torso] after - before) / dt along the environment's axis
-  planar_with_contacts,
+// A range that a healthy state keeps: low <= x <= high (strict: low < x < high) for every
+// x = state[first], ..., state[first + count - 1], the state being qpos then qvel.
+struct MujocoRange {
+  int first = 0, count = 1;
+  double low = 0.0, high = 0.0;
+  bool strict = false;
 };
 
 // What the network's motor value m in (-1, 1) drives.
@@ -88,13 +87,27 @@ struct MujocoBody {
   double dt = 0.0;             // Gymnasium's env.dt = timestep * frame_skip
   int observed_qpos_from = 0;  // the observation is qpos[from:], then qvel
   std::vector<double> init_qpos, init_qvel;
-  MujocoReward reward = MujocoReward::forward_from_qpos;
+  // A step's reward, from Gymnasium v5's terms, each present or not:
+  //   (velocity + healthy) - (control + contact)
+  // velocity: sign * (p after - p before) / dt, p = xpos[velocity_body] along the
+  //   environment's axis, or qpos[velocity_qpos] (velocity_body = -1; axis x only);
+  // healthy: healthy_reward when every healthy_range holds (and qpos and qvel are
+  //   finite, with healthy_finite), else 0; present when either is asked;
+  // control: ctrl_cost_weight * sum(a^2);
+  // contact: contact_cost_weight * sum(clip(cfrc_ext, low, high)^2) over every body,
+  //   present when the weight is not 0.
+  // With terminate_when_unhealthy the episode ends after the first unhealthy step.
+  int velocity_body = -1, velocity_qpos = 0;
+  int torso = 1;  // the body whose xpos the record's torso_xy holds
+  bool healthy_finite = false;
+  std::vector<MujocoRange> healthy_ranges;
+  double healthy_reward = 0.0;
+  bool terminate_when_unhealthy = false;
   double ctrl_cost_weight = 0.0;
-  // planar_with_contacts only
-  int torso = 1;  // the body whose xpos gives the velocity
-  double healthy_reward = 0.0, healthy_z_low = 0.0, healthy_z_high = 0.0;
   double contact_cost_weight = 0.0, contact_force_low = -1.0, contact_force_high = 1.0;
-  bool terminate_when_unhealthy = true;
+  // the observation's qvel part is clip(qvel, -limit, limit) (Hopper's, Walker2d's 10)
+  double observed_qvel_limit = std::numeric_limits<double>::infinity();
+  bool scores_health() const { return healthy_finite || !healthy_ranges.empty(); }
   // Under the servo the control cost is ctrl_cost_weight * (the sum over the step's
   // frame_skip mj_steps of sum(ctrl^2)) / frame_skip: Gymnasium's term on the controls applied.
   MujocoMotor motor = MujocoMotor::torque;

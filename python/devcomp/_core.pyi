@@ -75,9 +75,14 @@ def weight_schedule(
 
 # --- MuJoCo episodes (cpp/devcomp/mujoco_episode.hpp); devcomp.tasks.mujoco gives the addresses ---
 
-class MujocoReward:
-    forward_from_qpos: MujocoReward
-    planar_with_contacts: MujocoReward
+class MujocoRange:
+    # a range a healthy state keeps (cpp/devcomp/mujoco_episode.hpp)
+    first: int
+    count: int
+    low: float
+    high: float
+    strict: bool
+    def __init__(self, first: int, count: int, low: float, high: float, strict: bool) -> None: ...
 
 class MujocoMotor:
     torque: MujocoMotor
@@ -119,12 +124,14 @@ class MujocoBody:
     observed_qpos_from: int
     init_qpos: list[float]
     init_qvel: list[float]
-    reward: MujocoReward
+    velocity_body: int
+    velocity_qpos: int
     ctrl_cost_weight: float
     torso: int
+    healthy_finite: bool
+    healthy_ranges: list[MujocoRange]
     healthy_reward: float
-    healthy_z_low: float
-    healthy_z_high: float
+    observed_qvel_limit: float
     contact_cost_weight: float
     contact_force_low: float
     contact_force_high: float

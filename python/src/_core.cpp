@@ -214,9 +214,16 @@ py::tuple mujoco_evaluate_batch(const MujocoBody& body, const std::vector<Mujoco
 }
 
 void bind_mujoco(py::module_& m) {
-  py::enum_<MujocoReward>(m, "MujocoReward")
-      .value("forward_from_qpos", MujocoReward::forward_from_qpos)
-      .value("planar_with_contacts", MujocoReward::planar_with_contacts);
+  py::class_<MujocoRange>(m, "MujocoRange")
+      .def(py::init([](int first, int count, double low, double high, bool strict) {
+             return MujocoRange{first, count, low, high, strict};
+           }),
+           py::arg("first"), py::arg("count"), py::arg("low"), py::arg("high"), py::arg("strict"))
+      .def_readonly("first", &MujocoRange::first)
+      .def_readonly("count", &MujocoRange::count)
+      .def_readonly("low", &MujocoRange::low)
+      .def_readonly("high", &MujocoRange::high)
+      .def_readonly("strict", &MujocoRange::strict);
 
   py::enum_<MujocoMotor>(m, "MujocoMotor")
       .value("torque", MujocoMotor::torque)
@@ -261,12 +268,14 @@ void bind_mujoco(py::module_& m) {
       .def_readwrite("observed_qpos_from", &MujocoBody::observed_qpos_from)
       .def_readwrite("init_qpos", &MujocoBody::init_qpos)
       .def_readwrite("init_qvel", &MujocoBody::init_qvel)
-      .def_readwrite("reward", &MujocoBody::reward)
+      .def_readwrite("velocity_body", &MujocoBody::velocity_body)
+      .def_readwrite("velocity_qpos", &MujocoBody::velocity_qpos)
       .def_readwrite("ctrl_cost_weight", &MujocoBody::ctrl_cost_weight)
       .def_readwrite("torso", &MujocoBody::torso)
+      .def_readwrite("healthy_finite", &MujocoBody::healthy_finite)
+      .def_readwrite("healthy_ranges", &MujocoBody::healthy_ranges)
       .def_readwrite("healthy_reward", &MujocoBody::healthy_reward)
-      .def_readwrite("healthy_z_low", &MujocoBody::healthy_z_low)
-      .def_readwrite("healthy_z_high", &MujocoBody::healthy_z_high)
+      .def_readwrite("observed_qvel_limit", &MujocoBody::observed_qvel_limit)
       .def_readwrite("contact_cost_weight", &MujocoBody::contact_cost_weight)
       .def_readwrite("contact_force_low", &MujocoBody::contact_force_low)
       .def_readwrite("contact_force_high", &MujocoBody::contact_force_high)

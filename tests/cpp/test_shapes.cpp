@@ -166,7 +166,9 @@ MujocoData pointers(ToyData& d) {
       2};
 }
 
-MujocoBody toy_body(MujocoReward reward) {
+// planar: Ant's terms (velocity of the torso body, healthy by finiteness and a z range,
+// contact cost, termination); else HalfCheetah's (velocity of qpos[0], control cost).
+MujocoBody toy_body(bool planar) {
   static const int model = 0;
   MujocoBody body;
   body.model = &model;
@@ -177,10 +179,15 @@ MujocoBody toy_body(MujocoReward reward) {
   body.observed_qpos_from = 1;
   body.init_qpos = {0.0, 0.0, 0.5};
   body.init_qvel = {0.0, 0.0};
-  body.reward = reward;
   body.ctrl_cost_weight = 0.1;
-  body.healthy_reward = 1.0, body.healthy_z_low = 0.2, body.healthy_z_high = 1.0;
-  body.contact_cost_weight = 5e-4;
+  if (planar) {
+    body.velocity_body = 1;
+    body.healthy_finite = true;
+    body.healthy_ranges = {{2, 1, 0.2, 1.0, false}};
+    body.healthy_reward = 1.0;
+    body.contact_cost_weight = 5e-4;
+    body.terminate_when_unhealthy = true;
+  }
   body.fault_warnings = {4};
   body.fault_warning_names = {"toy BADQVEL"};
   body.directions = {{0, 1.0, {1.0}}, {0, -1.0, {-1.0}}};
@@ -190,7 +197,7 @@ MujocoBody toy_body(MujocoReward reward) {
 }  // namespace
 
 TEST(MujocoEpisode, ScoresGymnasiumsCheetahRewardStepByStep) {
-  const MujocoBody body = toy_body(MujocoReward::forward_from_qpos);
+  const MujocoBody body = toy_body(false);
   ASSERT_EQ(body.shape().inputs, 2 + 2 + 1);
   ToyData d;
   const std::vector<double> w0 = uniform(10, 10), we = uniform(10, 11);
@@ -211,8 +218,36 @@ TEST(MujocoEpisode, ScoresGymnasiumsCheetahRewardStepByStep) {
   EXPECT_EQ(out.fitness, sum);
 }
 
+TEST(MujocoEpisode, ScoresAntsRewardTermByTerm) {
+  const MujocoBody body = toy_body(true);
+  ToyData d;
+  const std::vector<double> w0 = uniform(10, 20, -0.3, 0.3), we = uniform(10, 21, -0.3, 0.3);
+  MujocoRecording r;
+  const MujocoOutcome out =
+      simulate_mujoco(body, pointers(d), w0.data(), we.data(), 1, schedule_config(Schedule::linear), &r);
+  ASSERT_TRUE(out.fault.empty());
+  ASSERT_GT(out.steps, 10);
+  int unhealthy = 0;
+  for (int t = 0; t < out.steps; ++t) {
+    const double* a = &r.motors[t * 2];
+    const bool last = t + 1 == out.steps;
+    // the torso's x before and after the step, z after it
+    const double x0 = r.torso_xy[t * 2], x1 = last ? d.xpos[3] : r.torso_xy[(t + 1) * 2];
+    const double z1 = last ? d.qpos[2] : r.qpos[(t + 1) * 3 + 2];
+    const double velocity = -1.0 * ((x1 - x0) / 0.02);  // environment 1 goes -x
+    const bool healthy = 0.2 <= z1 && z1 <= 1.0;
+    unhealthy += !healthy;
+    const double c = std::min(std::max(3.0 * a[1], -1.0), 1.0);  // the toy's one contact force
+    const double control = 0.1 * (0.0 + a[0] * a[0] + a[1] * a[1]);
+    const double contact = 5e-4 * (c * c);
+    const double expected = (velocity + (healthy ? 1.0 : 0.0)) - (control + contact);
+    ASSERT_EQ(r.rewards[t], expected) << "t " << t;
+  }
+  EXPECT_EQ(unhealthy, out.ended ? 1 : 0);  // only the last step may be unhealthy
+}
+
 TEST(MujocoEpisode, AnUnhealthyPlanarBodyEndsItsEpisodeAfterScoringTheStep) {
-  const MujocoBody body = toy_body(MujocoReward::planar_with_contacts);
+  const MujocoBody body = toy_body(true);
   ToyData d;
   std::vector<double> w(10, 0.0);
   w[4 * 2 + 1] = 1.0;  // cue -> ctrl[1]: z climbs past 1.0
@@ -228,7 +263,7 @@ TEST(MujocoEpisode, AnUnhealthyPlanarBodyEndsItsEpisodeAfterScoringTheStep) {
 }
 
 TEST(MujocoEpisode, AWarningCounterIsAFaultAndTheEpisodeScoresTheStepsBeforeIt) {
-  const MujocoBody body = toy_body(MujocoReward::forward_from_qpos);
+  const MujocoBody body = toy_body(false);
   ToyData d;
   d.gain = 1e6;  // x passes 1e3 within a few steps
   std::vector<double> w(10, 0.0);
@@ -246,7 +281,7 @@ TEST(MujocoEpisode, AWarningCounterIsAFaultAndTheEpisodeScoresTheStepsBeforeIt) 
 }
 
 TEST(MujocoEpisode, ABatchIsBitIdenticalWhateverTheNumberOfData) {
-  const MujocoBody body = toy_body(MujocoReward::planar_with_contacts);
+  const MujocoBody body = toy_body(true);
   const std::size_t n = 9;
   const std::vector<double> bases = uniform(n * 10, 12), targets = uniform(n * 10, 13);
   std::vector<int> envs(n);
@@ -271,7 +306,7 @@ TEST(MujocoEpisode, ABatchIsBitIdenticalWhateverTheNumberOfData) {
 }
 
 TEST(MujocoEpisode, BadInputIsRefusedNamingIt) {
-  const MujocoBody body = toy_body(MujocoReward::forward_from_qpos);
+  const MujocoBody body = toy_body(false);
   ToyData d;
   std::vector<double> w(10, 0.0);
   EXPECT_THROW(simulate_mujoco(body, pointers(d), w.data(), w.data(), 2, SimConfig{}), std::invalid_argument);

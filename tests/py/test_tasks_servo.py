@@ -52,14 +52,19 @@ def reference_episode(task, envs, env, base, target, config):
     m = np.zeros(model.nu)
     rewards, controls = [], []
     for t in range(config.steps):
-        o = np.concatenate([data.qpos[body.observed_qpos_from :], data.qvel])
+        o = np.concatenate(
+            [
+                data.qpos[body.observed_qpos_from :],
+                np.clip(data.qvel, -body.observed_qvel_limit, body.observed_qvel_limit),
+            ]
+        )
         if centre is not None:
             o = np.array([min(max((x - c) / s, -1.0), 1.0) for x, c, s in zip(o, centre, scale)])
         s = np.concatenate([o, cue])
         # the network in the core's order: each motor's sum left to right, libm's tanh
         w = weights[t]
         m = np.array([math.tanh(m[o] + config.tau * sum_left_to_right(w[:, o] * s)) for o in range(model.nu)])
-        before = data.xpos[1, :2].copy(), float(data.qpos[0])
+        before = data.xpos[body.velocity_body or 0, :2].copy(), float(data.qpos[body.velocity_qpos])
         squares = 0.0
         if motor == "servo":
             targets = [
@@ -79,21 +84,28 @@ def reference_episode(task, envs, env, base, target, config):
                 controls.append(data.ctrl.copy())
                 mujoco.mj_step(model, data)
             ctrl_cost = body.ctrl_cost_weight * float(np.sum(np.square(m)))
-        if body.reward == "planar_with_contacts":
-            mujoco.mj_rnePostConstraint(model, data)
-            velocity = direction.sign * (data.xpos[1, direction.axis] - before[0][direction.axis]) / simulator.dt
-            z = data.qpos[2]
-            healthy = bool(np.isfinite(data.qpos).all() and np.isfinite(data.qvel).all())
-            healthy = healthy and body.healthy_z_range[0] <= z <= body.healthy_z_range[1]
-            contact = body.contact_cost_weight * float(
-                np.sum(np.square(np.clip(data.cfrc_ext, *body.contact_force_range)))
-            )
-            reward = (velocity + (body.healthy_reward if healthy else 0.0)) - (ctrl_cost + contact)
-            rewards.append(reward)
-            if not healthy and body.terminate_when_unhealthy:
-                break
+        # the task's terms in Gymnasium's order: (velocity + healthy) - (control + contact)
+        if body.velocity_body is None:
+            velocity = direction.sign * ((data.qpos[body.velocity_qpos] - before[1]) / simulator.dt)
         else:
-            rewards.append(direction.sign * (data.qpos[0] - before[1]) / simulator.dt - ctrl_cost)
+            moved = data.xpos[body.velocity_body, direction.axis] - before[0][direction.axis]
+            velocity = direction.sign * (moved / simulator.dt)
+        state = np.concatenate([data.qpos, data.qvel])
+        healthy = not body.healthy_finite or bool(np.isfinite(state).all())
+        for r in body.healthy_ranges:
+            x = state[r.first : r.first + r.count]
+            healthy = healthy and bool(np.all((r.low < x) & (x < r.high) if r.strict else (r.low <= x) & (x <= r.high)))
+        rewards_ = velocity
+        if body.healthy_finite or body.healthy_ranges:
+            rewards_ = rewards_ + (body.healthy_reward if healthy else 0.0)
+        costs = ctrl_cost
+        if body.contact_cost_weight:
+            mujoco.mj_rnePostConstraint(model, data)
+            clipped = np.clip(data.cfrc_ext, *body.contact_force_range)
+            costs = costs + body.contact_cost_weight * float(np.sum(np.square(clipped)))
+        rewards.append(rewards_ - costs)
+        if not healthy and body.terminate_when_unhealthy:
+            break
     return np.array(rewards), np.array(controls)
 
 

@@ -18,6 +18,7 @@ from __future__ import annotations
 import collections
 import ctypes
 import glob
+import math
 import os
 import threading
 from dataclasses import dataclass, replace
@@ -59,6 +60,18 @@ def settings(config: SimConfig) -> tuple[str, str]:
 
 
 @dataclass(frozen=True)
+class Within:
+    """A range a healthy state keeps: low <= x <= high (strict: low < x < high) for x in
+    state[first:first + count], the state being qpos then qvel (Gymnasium's state_vector())."""
+
+    first: int
+    count: int
+    low: float
+    high: float
+    strict: bool = False
+
+
+@dataclass(frozen=True)
 class Direction:
     """One environment: the way the body must go."""
 
@@ -69,20 +82,30 @@ class Direction:
 
 @dataclass(frozen=True)
 class Body:
-    """A Gymnasium MuJoCo environment and how its reward reads (Gymnasium v5's defaults)."""
+    """A Gymnasium MuJoCo environment: its observation, and its reward as Gymnasium v5's terms,
+    (velocity + healthy) - (control + contact), each present or not (docs/tasks.md, "Reward")."""
 
     env_id: str
     make_kwargs: tuple[tuple[str, Any], ...]
     observations: int  # len(obs): qpos[observed_qpos_from:] then qvel
     actuators: int
     observed_qpos_from: int
-    reward: str  # a _core.MujocoReward name
     ctrl_cost_weight: float
+    #: the velocity term: of this body's xpos along the environment's axis, or (None) of
+    #: qpos[velocity_qpos] (x only)
+    velocity_body: int | None = None
+    velocity_qpos: int = 0
+    #: the healthy term (present when either is asked): healthy_reward while every range
+    #: holds, and qpos and qvel are finite with healthy_finite
+    healthy_ranges: tuple[Within, ...] = ()
+    healthy_finite: bool = False
     healthy_reward: float = 0.0
-    healthy_z_range: tuple[float, float] = (0.0, 0.0)
+    terminate_when_unhealthy: bool = False
+    #: the contact term, present when its weight is not 0
     contact_cost_weight: float = 0.0
     contact_force_range: tuple[float, float] = (-1.0, 1.0)
-    terminate_when_unhealthy: bool = False
+    #: the observation's qvel is clip(qvel, -limit, limit) (Hopper's and Walker2d's 10)
+    observed_qvel_limit: float = math.inf
     #: the servo's kd / kp in seconds (docs/tasks.md, "The motor")
     servo_damping: float = SERVO_DAMPING
     #: the calibration's mean and standard deviation of each observation element
@@ -225,11 +248,16 @@ class _Simulator:
             native.frame_skip, native.dt = self.frame_skip, self.dt
             native.observed_qpos_from = b.observed_qpos_from
             native.init_qpos, native.init_qvel = self.init_qpos, self.init_qvel
-            native.reward = getattr(_core.MujocoReward, b.reward)
+            native.velocity_body = -1 if b.velocity_body is None else b.velocity_body
+            native.velocity_qpos = b.velocity_qpos
             native.ctrl_cost_weight = b.ctrl_cost_weight
             native.torso = 1  # Gymnasium's main_body
+            native.healthy_ranges = [
+                _core.MujocoRange(r.first, r.count, r.low, r.high, r.strict) for r in b.healthy_ranges
+            ]
+            native.healthy_finite = b.healthy_finite
             native.healthy_reward = b.healthy_reward
-            native.healthy_z_low, native.healthy_z_high = b.healthy_z_range
+            native.observed_qvel_limit = b.observed_qvel_limit
             native.contact_cost_weight = b.contact_cost_weight
             native.contact_force_low, native.contact_force_high = b.contact_force_range
             native.terminate_when_unhealthy = b.terminate_when_unhealthy
@@ -400,7 +428,6 @@ CHEETAH_DIR = MujocoTask(
         observations=17,
         actuators=6,
         observed_qpos_from=1,
-        reward="forward_from_qpos",
         ctrl_cost_weight=0.1,
         # scripts/calibrate_tasks.py
         observation_mean=(
@@ -454,10 +481,11 @@ ANT_DIR = MujocoTask(
         observations=27,
         actuators=8,
         observed_qpos_from=2,
-        reward="planar_with_contacts",
         ctrl_cost_weight=0.5,
+        velocity_body=1,  # the torso: Gymnasium's x_velocity and y_velocity
+        healthy_ranges=(Within(2, 1, 0.2, 1.0),),  # z
+        healthy_finite=True,
         healthy_reward=1.0,
-        healthy_z_range=(0.2, 1.0),
         contact_cost_weight=5e-4,
         contact_force_range=(-1.0, 1.0),
         terminate_when_unhealthy=True,
