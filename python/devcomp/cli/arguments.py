@@ -44,9 +44,14 @@ def directory(text: str) -> Path:
     return Path(text)
 
 
+def doc(page: str) -> str:
+    """A page of docs/ as a message names it, with where it is: a wheel does not carry docs/."""
+    return f"docs/{page}, in devcomp's repository and sdist"
+
+
 PLUGIN_HELP = (
     "import MODULE first: a module that registers treatments, selection methods, mutation "
-    "operators or tasks (docs/extending.md); repeatable"
+    f"operators or tasks ({doc('extending.md')}); repeatable"
 )
 
 
@@ -102,7 +107,7 @@ def add_task(p: argparse.ArgumentParser, default: str) -> None:
         "--task",
         choices=tasks.names(),
         help=f"{HELP['--task']} (default: {default}); the MuJoCo bodies need pip install 'devcomp[tasks]' "
-        "(docs/tasks.md)",
+        f"({doc('tasks.md')})",
     )
 
 

@@ -33,6 +33,7 @@ from .arguments import (
     add_task,
     add_threads,
     directory,
+    doc,
     given_task,
     import_plugins,
     integer_argument,
@@ -316,7 +317,7 @@ def _summarise(result, seconds: float) -> None:
         f"its {len(c.fitness)} simulations), worst environment {c.min_fitness:.4f} ({envs})"
     )
     d = result.run_dir
-    print(f"results in {d}/: {', '.join(runio.RESULT_FILES)} (columns and terms: docs/evolution.md)")
+    print(f"results in {d}/: {', '.join(runio.RESULT_FILES)} (columns and terms: {doc('evolution.md')})")
     print(f"load them with devcomp.runio.read_table({str(d)!r}) and devcomp.runio.read_champion({str(d)!r})")
 
 

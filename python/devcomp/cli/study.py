@@ -35,6 +35,7 @@ from .arguments import (
     add_task,
     add_threads,
     directory,
+    doc,
     import_plugins,
     integer_argument as _integer,
     schedule_config,
@@ -126,7 +127,7 @@ def build_parser() -> argparse.ArgumentParser:
     # Slurm through dask-jobqueue (devcomp.cluster.JobQueue; unset: dask's jobqueue.slurm config)
     s = r.add_argument_group(
         "Slurm",
-        "run on Dask workers submitted as Slurm jobs by dask-jobqueue's SLURMCluster (docs/study.md); "
+        f"run on Dask workers submitted as Slurm jobs by dask-jobqueue's SLURMCluster ({doc('study.md')}); "
         "its scheduler runs in this process",
     )
     s.add_argument("--slurm", type=_integer(1), metavar="JOBS", help="batch jobs to keep running")
