@@ -5,7 +5,8 @@ paper's figures and written up as report.md.
 
 Modules, one idea each: `figures` (the figures, byte-reproducible files), `markdown` (report.md's
 text: a template and the parts that depend on the study), `write` (one study's report directory)
-and `compare` (studies side by side). The tables themselves are devcomp.analysis.
+and `compare` (studies side by side). Every statistic they show, in the tables and the figures, is
+computed by devcomp.analysis; this package draws and words them, and sets its axes.
 Colours, labels and order come from the treatment registry; see docs/study.md.
 """
 
