@@ -25,8 +25,11 @@ def run(*argv, cwd=None):
     return subprocess.run([sys.executable, *argv], cwd=cwd, capture_output=True, text=True, timeout=600)
 
 
-def test_devcomp_study_status_is_python_m_devcomp_study_status(tiny_study, tmp_path, capsys):
+def test_devcomp_study_status_is_python_m_devcomp_study_status(tiny_study, monkeypatch, capsys):
     _, study_dir = tiny_study
+    # a command run as a process takes SIGINT and SIGTERM as Ctrl-C: here, not in pytest's process
+    installed = []
+    monkeypatch.setattr(experiment, "interrupt_on_signals", lambda: installed.append("experiment"))
     assert cli.main(["study", "status", str(study_dir)]) == 0
     console = capsys.readouterr()
     module = run("-m", "devcomp.study", "status", str(study_dir))
@@ -35,14 +38,14 @@ def test_devcomp_study_status_is_python_m_devcomp_study_status(tiny_study, tmp_p
     # a subcommand's own errors and exit codes are the command's, word for word
     with pytest.raises(SystemExit) as exit_:
         cli.main(["experiment", "--treatment", "dc", "--envs", "5"])
-    assert exit_.value.code == 2
+    assert exit_.value.code == 2 and installed == ["experiment"]
     err = capsys.readouterr().err.strip().splitlines()[-1]
     module = run("-m", "devcomp.experiment", "--treatment", "dc", "--envs", "5")
     assert module.returncode == 2 and module.stderr.strip().splitlines()[-1] == err
     assert err == "python -m devcomp.experiment: error: argument --envs: must be an integer from 1 to 4, got 5"
 
 
-def test_devcomp_names_its_commands_and_refuses_others(capsys):
+def test_devcomp_names_its_commands_and_refuses_others(monkeypatch, capsys):
     with pytest.raises(SystemExit) as exit_:
         cli.main(["--help"])
     assert exit_.value.code == 0
@@ -54,6 +57,7 @@ def test_devcomp_names_its_commands_and_refuses_others(capsys):
         assert exit_.value.code == 2, argv
         assert capsys.readouterr().err.startswith("usage: devcomp")
     # everything after the command is the command's, --help too
+    monkeypatch.setattr(replay, "interrupt_on_signals", lambda: None)
     with pytest.raises(SystemExit):
         cli.main(["replay", "--help"])
     assert capsys.readouterr().out.startswith("usage: python -m devcomp.replay")
@@ -84,7 +88,9 @@ def test_a_flag_several_commands_take_is_declared_once_with_one_help_text():
     # experiment and study run share these; the rest are one command's (or analyze and compare's)
     assert set(arguments.HELP) <= set(shared), set(arguments.HELP) - set(shared)
     for flag, helps in shared.items():
-        if flag in ("--out", "--seed", "--preset"):  # a different thing on each command, named so in its help
+        # a different thing on each command: a run's, a study's or a report's directory; a run's seed or
+        # the bootstrap's; an evolution preset or a study's
+        if flag in ("--out", "--seed", "--preset"):
             continue
         assert flag in arguments.HELP, f"{flag} is taken by {[c for c, _ in helps]}: declare it in cli/arguments.py"
         for command, text in helps:

@@ -69,12 +69,22 @@ def import_plugins(argv, prog: str) -> None:
         raise SystemExit(2) from None
 
 
+def peek(argv, flag: str) -> str | None:
+    """The value a command line gives `flag`, read before its parser is built (the last one given);
+    None when it is absent or has no value, which the parser proper then reports."""
+    pre = argparse.ArgumentParser(add_help=False, exit_on_error=False)
+    pre.add_argument(flag)
+    try:
+        known, _ = pre.parse_known_args(sys.argv[1:] if argv is None else argv)
+    except argparse.ArgumentError:
+        return None
+    return getattr(known, flag.lstrip("-").replace("-", "_"))
+
+
 def given_task(argv) -> str | None:
     """The registered task a command line names with --task (before its parser is built), or None."""
-    pre = argparse.ArgumentParser(add_help=False)
-    pre.add_argument("--task")
-    known, _ = pre.parse_known_args(sys.argv[1:] if argv is None else argv)
-    return known.task if known.task in tasks.names() else None
+    task = peek(argv, "--task")
+    return task if task in tasks.names() else None
 
 
 #: What each shared flag means: the start of its help on every command that takes it (tests/py/test_cli.py)

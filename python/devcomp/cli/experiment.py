@@ -37,6 +37,7 @@ from .arguments import (
     given_task,
     import_plugins,
     integer_argument,
+    peek,
     schedule_config,
     schedule_flags,
 )
@@ -100,15 +101,10 @@ def _task_of(argv) -> str:
     named = given_task(argv)
     if named is not None:
         return named
-    pre = argparse.ArgumentParser(add_help=False)
-    pre.add_argument("--resume", type=directory)
-    try:
-        resume = pre.parse_known_args(sys.argv[1:] if argv is None else argv)[0].resume
-    except SystemExit:  # an empty --resume: the parser proper says so
-        return tasks.DEFAULT
-    if resume is not None:
+    resume = peek(argv, "--resume")
+    if resume:
         try:
-            saved = runio.read_json(resume / runio.CONFIG).get("task", tasks.DEFAULT)
+            saved = runio.read_json(Path(resume) / runio.CONFIG).get("task", tasks.DEFAULT)
         except (runio.RunDirError, OSError, AttributeError):
             return tasks.DEFAULT  # the resume itself names what is wrong
         if saved in tasks.names():
