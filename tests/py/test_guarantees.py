@@ -15,6 +15,7 @@ import pytest
 
 import devcomp
 from devcomp import evolution, runio, stats, tasks
+from devcomp.study import simcache
 from devcomp.study.simcache import SimCache
 
 # ---------------------------------------------------------------- exact Mann-Whitney p with ties
@@ -152,6 +153,34 @@ def test_the_cache_key_holds_a_timed_schedules_onsets(tmp_path):
     third = Counting()
     SimCache(tmp_path, "c", quadruped, 4, verify_every=10**9).evaluate(third, bases, targets, env, timed, timings=late)
     assert third.asked == 0
+
+
+def test_a_cached_fault_is_believed_only_as_the_simulation_gave_it(tmp_path):
+    """A hit gives the simulation's own bits, its fault flag included: a record whose check holds
+    but whose fault is flipped is caught when verified, and a fault byte that is neither 0 nor 1 is
+    dropped as damage."""
+    rng = np.random.default_rng(4)
+    bases = np.clip(rng.standard_normal((3, 5, 8)), -1, 1)
+    env = np.arange(3, dtype=np.int32)
+    short, quadruped = devcomp.SimConfig(steps=20), tasks.get("quadruped")
+    SimCache(tmp_path, "a", quadruped, 4).evaluate(Counting(), bases, bases, env, short)
+    path = tmp_path / "a.bin"
+    records = np.frombuffer(path.read_bytes(), dtype=simcache.RECORD).copy()
+    assert not records["fault"].any()
+
+    def rewrite(i, fault):
+        key, fitness = bytes(records[i]["key"]), np.float64(records[i]["fitness"])
+        records[i]["fault"], records[i]["check"] = fault, simcache._check(key, fitness, np.uint8(fault))
+        path.write_bytes(records.tobytes())
+
+    rewrite(0, 1)
+    with pytest.raises(simcache.CacheMismatch):
+        SimCache(tmp_path, "b", quadruped, 4, verify_every=1).evaluate(Counting(), bases, bases, env, short)
+    rewrite(0, 0)
+    rewrite(1, 2)
+    cache, inner = SimCache(tmp_path, "c", quadruped, 4, verify_every=10**9), Counting()
+    got = cache.evaluate(inner, bases, bases, env, short)
+    assert cache.dropped == 1 and inner.asked == 1 and not got.faults.any()
 
 
 # ---------------------------------------------------------------- a checkpoint's content

@@ -45,6 +45,21 @@ def test_lexicase_keeps_a_specialist_that_truncation_drops():
     )
 
 
+def test_lexicase_keeps_candidates_within_epsilon_including_ties_at_epsilon_zero():
+    # a population of clones (common late in a run): every epsilon is 0 and every candidate ties
+    # with the best, so each event chooses among all that are left, at random
+    lexicase = selection.get("lexicase")
+    clones = pool([[0.4, 0.2]] * 5)
+    picks = [tuple(lexicase.select(clones, 3, np.random.default_rng(seed))) for seed in range(50)]
+    assert all(len(set(p)) == 3 for p in picks) and len({p[0] for p in picks}) == 5
+    # the epsilons (median absolute deviations, exact in binary) are 0.25 and 0.5: a candidate
+    # exactly epsilon below the best stays, so 0 (0.75 against 1.0 in environment 0) and 1 (0.5
+    # against 1.0 in environment 1) can each be chosen first
+    p = pool([[0.75, 0.0], [0.5, 0.5], [0.25, 1.0], [0.25, 1.0], [1.0, 0.0]])
+    firsts = {int(lexicase.select(p, 1, np.random.default_rng(seed))[0]) for seed in range(100)}
+    assert firsts == {0, 1, 2, 3, 4}
+
+
 def test_afpo_keeps_a_young_individual_only_while_it_is_non_dominated():
     afpo = selection.get("afpo")
     # A old and best, B young and worse, C as old as A and worse: C is dominated by A, B by nobody
