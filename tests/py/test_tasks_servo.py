@@ -7,7 +7,11 @@ from __future__ import annotations
 import importlib.util
 import json
 import math
+import os
+import re
 import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -206,3 +210,57 @@ def test_a_run_made_before_the_servo_reads_as_torque_replays_and_resumes(tmp_pat
         evolution.resume(copy, generations=config.budget + 2)
         assert runio.read_config(copy).raw["sim"] == config.raw["sim"]
         assert len(runio.read_table(copy)) == config.treatment.generations(config.budget + 2) > config.generations
+
+
+def hopper_module(folder: Path) -> Path:
+    """docs/extending.md's my_bodies.py, written into `folder`."""
+    page = (ROOT / "docs" / "extending.md").read_text()
+    (block,) = [b for b in re.findall(r"^```python\n(.*?)^```", page, flags=re.M | re.S) if '"hopper-dir"' in b]
+    (folder / "my_bodies.py").write_text(block)
+    return folder / "my_bodies.py"
+
+
+@pytest.fixture
+def hopper(tmp_path):
+    spec = importlib.util.spec_from_file_location("my_bodies", hopper_module(tmp_path))
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    yield module.HOPPER_DIR
+    tasks.unregister("hopper-dir")
+
+
+def test_a_third_body_of_a_users_module_equals_a_plain_python_loop_to_the_bit(hopper):
+    config = hopper.new_run_config(SimConfig(steps=200))
+    assert (config.motor, config.observations) == ("servo", "raw")  # no calibration in the module
+    rng = np.random.default_rng(50)
+    for env in (0, 1):
+        base, target = np.clip(rng.standard_normal((2,) + hopper.shape(2)), -1, 1) * 0.5
+        replay = hopper.replay(2, base, target, env, config)
+        expected, controls = reference_episode(hopper, 2, env, base, target, config)
+        np.testing.assert_array_equal(replay.arrays["rewards"], expected)
+        np.testing.assert_array_equal(replay.arrays["controls"].reshape(controls.shape), controls)
+    with pytest.raises(ValueError, match="task hopper-dir has no observation calibration"):
+        hopper.check_config(SimConfig(motor="servo", observations="scaled"))
+
+
+def test_a_third_body_runs_through_experiment_study_and_replay(tmp_path):
+    hopper_module(tmp_path)
+    env = {**os.environ, "PYTHONPATH": str(tmp_path)}
+
+    def command(*argv):
+        done = subprocess.run([sys.executable, "-m", *argv], cwd=tmp_path, env=env, capture_output=True, text=True)
+        assert done.returncode == 0, done.stderr[-2000:]
+        return done.stdout
+
+    small = ["--population", "4", "--generations", "2", "--steps", "60"]
+    command("devcomp.experiment", "--plugin", "my_bodies", "--task", "hopper-dir", "--treatment", "dc", "--envs", "2",
+            *small, "--out", "runs/hopper")  # fmt: skip
+    config = json.loads((tmp_path / "runs" / "hopper" / "config.json").read_text())
+    assert config["task"] == "hopper-dir" and config["plugins"] == ["my_bodies"]
+    assert config["sim"] == {"steps": 60, "tau": 0.3, "motor": "servo", "observations": "raw"}
+    command("devcomp.replay", "runs/hopper", "--no-animation")  # exits 1 unless it reproduces the record
+    assert sorted(p.name for p in (tmp_path / "runs" / "hopper" / "replay").glob("*.png"))
+    command("devcomp.study", "run", "--plugin", "my_bodies", "--task", "hopper-dir", "--preset", "tiny",
+            "--steps", "20", "--out", "studies/hopper")  # fmt: skip
+    study = json.loads((tmp_path / "studies" / "hopper" / "study.json").read_text())
+    assert study["task"] == "hopper-dir" and study["sim"]["motor"] == "servo"

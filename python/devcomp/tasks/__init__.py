@@ -16,7 +16,14 @@ from .quadruped import QUADRUPED
 
 DEFAULT = "quadruped"
 
-_REGISTRY: Registry[Task] = Registry("task", Task)
+
+def _defined_by(task: Task):
+    """What defines a task: its class, or for a task that is an instance of a general class (a
+    MujocoTask) the `definition` it names, so that it comes from the module that made it."""
+    return getattr(task, "definition", None) or type(task)
+
+
+_REGISTRY: Registry[Task] = Registry("task", Task, defined_by=_defined_by)
 
 
 def register(task: Task) -> Task:

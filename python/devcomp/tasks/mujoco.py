@@ -20,6 +20,7 @@ import ctypes
 import glob
 import math
 import os
+import sys
 import threading
 from dataclasses import dataclass, replace
 from typing import Any
@@ -57,6 +58,14 @@ def settings(config: SimConfig) -> tuple[str, str]:
     motor = UNSTATED["motor"] if config.motor is None else config.motor
     observations = UNSTATED["observations"] if config.observations is None else config.observations
     return motor, observations
+
+
+@dataclass(frozen=True)
+class TaskDefinition:
+    """Where a MujocoTask is defined, as the registry reads a definition."""
+
+    __module__: str
+    __qualname__: str
 
 
 @dataclass(frozen=True)
@@ -288,8 +297,12 @@ class MujocoTask(Task):
 
     accepts = frozenset({"steps", "tau", "schedule", "onset", "steepness", "exponent", "motor", "observations"})
 
-    def __init__(self, name: str, label: str, body: Body, directions: tuple[Direction, ...]):
+    def __init__(self, name: str, label: str, body: Body, directions: tuple[Direction, ...], module: str | None = None):
         self.name, self.label, self.body, self.directions = name, label, body, tuple(directions)
+        # The module that defines the task (by default the one that made it, as namedtuple finds
+        # its own): a run of a task from a user's module records that module for its readers.
+        module = sys._getframe(1).f_globals.get("__name__", "__main__") if module is None else module
+        self.definition = TaskDefinition(module, f"MujocoTask[{name}]")
         self.env_names = tuple(d.name for d in self.directions)
         self._simulator: _Simulator | None = None
         self._lock = threading.Lock()  # one call at a time uses the MjData
@@ -316,16 +329,31 @@ class MujocoTask(Task):
 
     def new_run_config(self, config: SimConfig) -> SimConfig:
         """`config` with an unstated motor and observations set to what a new run takes: the
-        servo and scaled observations (NEW_RUN)."""
+        servo and scaled observations (NEW_RUN), raw ones for a body without a calibration."""
         motor = NEW_RUN["motor"] if config.motor is None else config.motor
-        observations = NEW_RUN["observations"] if config.observations is None else config.observations
+        scaled = NEW_RUN["observations"] if self.calibrated else "raw"
+        observations = scaled if config.observations is None else config.observations
         return replace(config, motor=motor, observations=observations)
+
+    @property
+    def calibrated(self) -> bool:
+        """Whether the body holds an observation calibration (one mean and sd an element)."""
+        n = self.body.observations
+        return len(self.body.observation_mean) == n and len(self.body.observation_sd) == n
+
+    def check_config(self, config: SimConfig, named=()) -> None:
+        super().check_config(config, named)
+        if config.observations == "scaled" and not self.calibrated:
+            raise ValueError(
+                f"task {self.name} has no observation calibration for observations='scaled' "
+                "(scripts/calibrate_tasks.py computes one); take observations='raw'"
+            )
 
     def observation_scaling(self) -> tuple[list[float], list[float]]:
         """(centre, scale) of each observation element: the calibration's mean, and SCALE_SDS
         times its standard deviation floored at SD_FLOOR."""
         body = self.body
-        if len(body.observation_mean) != body.observations or len(body.observation_sd) != body.observations:
+        if not self.calibrated:
             raise ValueError(f"task {self.name} has no observation calibration: observations='raw' runs it unscaled")
         return list(body.observation_mean), [SCALE_SDS * max(sd, SD_FLOOR) for sd in body.observation_sd]
 
