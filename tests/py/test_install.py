@@ -61,6 +61,17 @@ def test_the_citation_names_the_software_its_version_and_the_paper():
     assert "MIT License" in (REPO / "LICENSE").read_text()
 
 
+def test_ci_runs_exactly_the_readme_test_command():
+    readme = (REPO / "README.md").read_text()
+    first_block = re.search(r"^```bash\n(.*?)^```", readme, flags=re.M | re.S)
+    assert first_block, "README.md has no bash block"
+    (command,) = [c.split("#")[0].strip() for c in first_block.group(1).splitlines() if "test" in c.split("#")[0]]
+    # .ci/run's commands, past its shell options and the cd to the checkout
+    ci = [line.strip() for line in (REPO / ".ci" / "run").read_text().splitlines()]
+    ci = [line for line in ci if line and not line.startswith(("#", "set ", "cd "))]
+    assert ci == [command], (ci, command)
+
+
 @pytest.fixture(scope="module")
 def built(tmp_path_factory):
     """(sdist, wheel, work dir): what `python -m build` made of a clone of this repository."""
