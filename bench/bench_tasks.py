@@ -144,7 +144,7 @@ def random_genomes(name, n, steps):
             saturated.append((m > 0.95).mean())
             pooled.append(m.ravel() > 0.95)
         print(
-            f"{name} E = {envs}, {motor}: zero controller {', '.join(f'{x!r}' for x in zero)}; {n} genomes: "
+            f"{name} E = {envs}, {motor}: zero controller {', '.join(repr(float(x)) for x in zero)}; {n} genomes: "
             f"{np.mean(full):.3f} run all {steps} steps, median mean |m| {np.median(mean_abs):.3f}, "
             f"median share of steps |m| > 0.95 {np.median(saturated):.3f} "
             f"(over all steps {np.concatenate(pooled).mean():.3f})",
