@@ -36,7 +36,8 @@ def test_local_pool_runs_every_cell_in_the_experiments_format(tiny_study, tmp_pa
 
 def test_pool_runs_share_the_cores_and_take_up_those_a_finished_run_frees(monkeypatch):
     clock = iter(float(t) for t in range(100)).__next__
-    monkeypatch.setattr(worker, "_pool_cores", (4, multiprocessing.get_context("spawn").Value("i", 0)))
+    going = worker.RunsGoing(multiprocessing.get_context("spawn").Array("i", 2), 0)
+    monkeypatch.setattr(worker, "_pool_cores", (4, going))
     a, b = worker.Cores(None, clock), worker.Cores(None, clock)
     with a:  # t = 0: alone, all 4 cores
         assert a.threads == 4 and a() == 4  # t = 1

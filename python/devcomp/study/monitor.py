@@ -85,6 +85,14 @@ class Monitor:
         self.failed_cells.add(cell)
         self._say(f"{cell.name}: FAILED: {error}")
 
+    def lost(self, name: str, text: str) -> None:
+        """A run's worker died and the run goes on in a fresh one: said on stderr, also when quiet."""
+        line = f"{name}: {text}"
+        if self.bar is not None:
+            self.bar.write(line, file=sys.stderr)
+        else:
+            print(line, file=sys.stderr, flush=True)
+
     def update(self, running: int, left: int) -> None:
         if self.mode is None:
             return

@@ -177,7 +177,7 @@ def run_study(
         try:
             if dask is None:
                 workers = workers or max(1, min(cores, len(todo)))
-                runner: PoolRunner | DaskRunner = PoolRunner(workers, cores)
+                runner: PoolRunner | DaskRunner = PoolRunner(workers, cores, on_lost=monitor.lost)
             else:
                 workers = workers or cores
                 threads = threads or 1
@@ -299,18 +299,8 @@ def adopt(study: Study, study_dir: Path, sources) -> list[Cell]:
     from the start, as `evolution.resume` guarantees). Its log lines come along, marked
     `adopted_from`, so the cost tables still count what it took. Call under the lock."""
     adopted = []
-    for source in map(Path, sources):
-        if source.resolve() == Path(study_dir).resolve():
-            raise ValueError(f"{source}: a study cannot adopt runs from itself")
-        theirs = load_study(source)  # a study directory, or a RunDirError naming it
-        there, here = theirs.settings(), study.settings()
-        differ = unextendable(there, here)
-        if differ:
-            raise RunDirError(
-                f"{source}: its runs are not this study's ("
-                + "; ".join(f"{k} {there[k]!r} there, {here[k]!r} here" for k in differ)
-                + "), so none can be adopted"
-            )
+    studies = [(source, _adoptable(study, study_dir, source)) for source in map(Path, sources)]  # all, first
+    for source, theirs in studies:
         records = read_log(source)
         for cell in study.cells():
             if cell in adopted or run_status(study, study_dir, cell).state != "new":
@@ -330,6 +320,27 @@ def adopt(study: Study, study_dir: Path, sources) -> list[Cell]:
                     append_log(study_dir, {**r, "adopted_from": str(source)})
             adopted.append(cell)
     return adopted
+
+
+def _adoptable(study: Study, study_dir: Path, source: Path) -> Study:
+    """The study at `source`, if its runs can be this study's: the same task and settings but for a
+    shorter budget; a RunDirError naming what differs otherwise."""
+    if source.resolve() == Path(study_dir).resolve():
+        raise ValueError(f"{source}: a study cannot adopt runs from itself")
+    theirs = load_study(source)  # a study directory, or a RunDirError naming it
+    if theirs.task != study.task:
+        raise RunDirError(
+            f"{source}: its runs are of task {theirs.task}, this study's of task {study.task}, so none can be adopted"
+        )
+    there, here = theirs.settings(), study.settings()
+    differ = unextendable(there, here)
+    if differ:
+        raise RunDirError(
+            f"{source}: its runs are not this study's ("
+            + "; ".join(f"{k} {there[k]!r} there, {here[k]!r} here" for k in differ)
+            + "), so none can be adopted"
+        )
+    return theirs
 
 
 def _status_or_retry(study: Study, study_dir: Path, cell: Cell) -> RunStatus:

@@ -23,7 +23,27 @@ from ..runio import RunDirError
 from . import simcache
 from .model import Cell, RunStatus, Study, append_log, keeps_cache, run_dir, run_status
 
-_pool_cores: tuple[int, Any] | None = None  # in a pool worker: (the pool's cores, a shared count of its runs going)
+_pool_cores: tuple[int, Any] | None = None  # in a pool worker: (the pool's cores, its RunsGoing)
+
+
+class RunsGoing:
+    """The runs going in a local pool, shared by its workers: one count per worker slot, so that a
+    run whose worker was killed stops counting when its slot gets a fresh worker (`clear`)."""
+
+    def __init__(self, counts, slot: int):
+        self.counts, self.slot = counts, slot  # counts: a multiprocessing Array("i", workers)
+
+    @property
+    def value(self) -> int:
+        return sum(self.counts[:])
+
+    def add(self, step: int) -> None:
+        with self.counts.get_lock():
+            self.counts[self.slot] += step
+
+    def clear(self) -> None:
+        with self.counts.get_lock():
+            self.counts[self.slot] = 0
 
 
 class Cores:
@@ -72,8 +92,7 @@ class Cores:
 
     def _count(self, step: int):
         if self.running is not None:
-            with self.running.get_lock():
-                self.running.value += step
+            self.running.add(step)
 
     def _charge(self):
         now = self.clock()
@@ -186,6 +205,36 @@ class RunFailed(Exception):
     travel back from a local pool's worker."""
 
 
+class WorkerLost(RunFailed):
+    """A run whose local pool worker died under it (a signal, as the kernel's OOM killer sends) in
+    every attempt it was given."""
+
+
+def serve_pool(conn, parent: int, cores: int, going: RunsGoing) -> None:
+    """A local pool worker: runs handed over `conn` one at a time (`run_in_pool`'s arguments), each
+    answered with ("done", record) or ("failed", exception); None or a closed pipe ends it.
+
+    A worker of its own per slot, so that one worker's death is its own run's alone: the study
+    process sees the pipe close with no answer and hands the run to a fresh worker.
+    """
+    init_pool_worker(parent, cores, going)
+    while True:
+        try:
+            args = conn.recv()
+        except (EOFError, OSError, KeyboardInterrupt):  # the study process is gone, or stops us idle
+            return
+        if args is None:
+            return
+        try:
+            answer: tuple[str, Any] = ("done", run_in_pool(*args))
+        except BaseException as exc:  # KeyboardInterrupt too: the study process re-raises it
+            answer = ("failed", exc)
+        try:
+            conn.send(answer)
+        except (EOFError, OSError, KeyboardInterrupt):
+            return
+
+
 def run_in_pool(*args) -> dict:
     """`run_one` in a local pool's worker, its failure made fit to send back.
 
@@ -257,8 +306,8 @@ def _run_or_resume(
     )
 
 
-def init_pool_worker(parent: int, cores: int, running) -> None:
-    """Pool worker initializer: share the pool's `cores` among its `running` runs (a shared
+def init_pool_worker(parent: int, cores: int, running: RunsGoing) -> None:
+    """Pool worker setup: share the pool's `cores` among its `running` runs (a shared
     count), and stop (saving the last generation) if the study process dies.
 
     An orphaned worker would go on writing a run that the next `study run` also
