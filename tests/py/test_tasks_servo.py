@@ -142,8 +142,17 @@ def test_the_servo_episode_equals_a_plain_python_loop_to_the_bit(task, envs, env
 def test_the_zero_controller_stands_in_every_direction_under_the_servo():
     config = SimConfig(motor="servo", observations="scaled")
     zero = np.zeros((4,) + ANT_DIR.shape(4))
+    model = ANT_DIR._simulate().model
+    joints = model.actuator_trnid[:, 0]
+    # the pose it starts in, each joint put inside its range (the ankles start outside theirs)
+    rest = np.array(ANT_DIR._simulate().init_qpos)[model.jnt_qposadr[joints]]
+    rest = np.clip(rest, model.jnt_range[joints, 0], model.jnt_range[joints, 1])
     for e in range(4):
-        assert ANT_DIR.replay(4, zero[e], None, e, config).steps == 1000  # healthy all the way
+        replay = ANT_DIR.replay(4, zero[e], None, e, config)
+        assert replay.steps == 1000  # healthy all the way
+        # and it holds that pose once the ankles have reached their ranges (the torque model: 0.4 off)
+        angles = replay.arrays["qpos"][50:, model.jnt_qposadr[joints]]
+        assert np.abs(angles - rest).max() < 1e-3
     baseline = ANT_DIR.baseline(4, config)
     assert (baseline > 900).all()
     # the cheetah holds its pose: it barely moves either way
