@@ -3,6 +3,7 @@
 
     python bench/bench_tasks.py [--rounds 20] [--sims 8] [--steps 1000]
     python bench/bench_tasks.py --genomes 200      # random genomes: standing, motor values
+    python bench/bench_tasks.py --rate 40 --tasks cheetah-dir   # ms a simulation of DC generation 0
 
 Timing. For each task and each motor model (the servo with scaled observations, and the torque
 model with raw ones), one devcomp simulation (one C++ episode: reset, network, observation
@@ -152,6 +153,25 @@ def random_genomes(name, n, steps):
         )
 
 
+def rate(name, n, steps):
+    """ms per simulation of n DC generation-0 genomes (base and target sheets, genome g in
+    environment g mod 2) on one thread, each motor model three times in turn: what a study pays."""
+    task = tasks.get(name)
+    envs = min(2, task.max_envs)
+    genomes = initial_genomes(np.random.default_rng(1), n, 2, task.shape(envs))
+    env = np.arange(n) % envs
+    times: dict[str, list] = {motor: [] for motor in MODELS}
+    for _ in range(3):
+        for motor, settings in MODELS.items():
+            config = SimConfig(steps=steps, **settings)
+            wall, cpu = time.perf_counter(), time.process_time()
+            task.evaluate_batch(envs, genomes[:, 0], genomes[:, 1], env, config, threads=1)
+            times[motor].append((1e3 * (time.perf_counter() - wall) / n, 1e3 * (time.process_time() - cpu) / n))
+    for motor, t in times.items():
+        walls, cpus = (", ".join(f"{x:.1f}" for x in column) for column in zip(*t))
+        print(f"{name} E = {envs}, {motor}: ms a simulation, wall {walls}; process CPU {cpus}")
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--rounds", type=int, default=20, help="paired rounds per task")
@@ -159,8 +179,13 @@ def main():
     parser.add_argument("--repeats", type=int, default=3, help="batches timed per thread count (best kept)")
     parser.add_argument("--steps", type=int, default=1000)
     parser.add_argument("--genomes", type=int, metavar="N", help="the random-genome figures instead of timing")
+    parser.add_argument("--rate", type=int, metavar="N", help="ms a simulation of N DC generation-0 genomes")
     parser.add_argument("--tasks", nargs="+", default=["cheetah-dir", "ant-dir"])
     args = parser.parse_args()
+    if args.rate:
+        for name in args.tasks:
+            rate(name, args.rate, args.steps)
+        return
     if args.genomes:
         for name in args.tasks:
             random_genomes(name, args.genomes, args.steps)
