@@ -273,3 +273,19 @@ def test_a_third_body_runs_through_experiment_study_and_replay(tmp_path):
             "--steps", "20", "--out", "studies/hopper")  # fmt: skip
     study = json.loads((tmp_path / "studies" / "hopper" / "study.json").read_text())
     assert study["task"] == "hopper-dir" and study["sim"]["motor"] == "servo"
+
+
+@pytest.mark.parametrize("study", ["cheetah-dir-e2", "ant-dir-e4", "ant-dir-full-e4"])
+def test_a_study_made_before_the_servo_reads_as_it_was_written(study):
+    """What its report is made of reads as when it was written (study analyze on copies of the
+    three studies regenerates every report file byte for byte: docs/tasks.md)."""
+    from devcomp.study.model import load_study
+
+    written = json.loads((STUDIES / study / "study.json").read_text())
+    loaded = load_study(STUDIES / study)
+    assert loaded.sim.to_dict() == written["sim"] and "motor" not in written["sim"]
+    assert tasks.mujoco.settings(loaded.sim) == ("torque", "raw")
+    task = tasks.get(loaded.task)
+    envs = max(loaded.envs)
+    zero = ", ".join(f"{e} {x:.4f}" for e, x in zip(task.env_names, task.baseline(envs, loaded.sim)))
+    assert zero in (STUDIES / study / "report" / "report.md").read_text()  # its standing-still line
