@@ -16,12 +16,13 @@ tests/py/test_layers.py, which holds this list as its table):
 
 0. the simulator and what everything shares: `_core` (the native core), `checks` (the input checks
    every simulator call shares), `sim`, `registry`
-   (named plug-ins), `stats` (bootstrap intervals and tests), `_version`.
+   (named plug-ins), `stats` (bootstrap intervals and tests), `_version`, `interrupt` (SIGINT and
+   SIGTERM as Ctrl-C, landing only where it is safe; the engine answers it by saving its last
+   generation).
 1. the plug-ins a researcher adds to: `tasks` (the body: the quadruped, MuJoCo bodies), `selection`,
    `mutation`, `treatments`.
 2. the run files: `runio` (every file of a run directory, its names, the writer's lock).
-3. the evolution engine: `evolution` (one run: evolve, checkpoint, resume), and `interrupt`
-   (SIGINT and SIGTERM as Ctrl-C, which the engine answers by saving its last generation).
+3. the evolution engine: `evolution` (one run: evolve, checkpoint, resume).
 4. studies and analysis: `study.model`, `study.status`, `study.run`, `study.worker`,
    `study.runners`, `study.lock`, `study.monitor` (many runs, on a pool or Dask), `cluster`
    (where Dask puts them), `analysis` (a study's runs read into tables and tests),

@@ -42,6 +42,10 @@ class Mutation(NamedTuple):
     traits: dict[str, np.ndarray]  # the operator's per-individual traits of the children
 
 
+class StepError(ValueError):
+    """An operator's `_step` returned values a genome cannot hold (a one-line message naming it)."""
+
+
 @dataclass(frozen=True)
 class Operator:
     """Base: the published operator, on the sheets `sheet_probabilities` allows."""
@@ -59,6 +63,19 @@ class Operator:
 
     def _sheets(self, rng: np.random.Generator, sheets: int, count: int) -> np.ndarray:
         return rng.integers(sheets, size=count)
+
+    def _checked_step(self, new, count: int) -> np.ndarray:
+        """`_step`'s new weights, checked before they are written into the genome: `count` real
+        numbers (writing would cast complex values and parse strings). Their range is checked
+        with the children (devcomp.evolution.contract)."""
+        kind = new.dtype.kind if isinstance(new, np.ndarray) else None
+        if kind not in ("f", "i", "u") or new.shape != (count,):
+            what = f"an array of dtype {new.dtype} and shape {new.shape}" if kind else f"a {type(new).__name__}"
+            raise StepError(
+                f"mutation {self.name!r} stepped its weights to {what}; _step must return {count} "
+                f"real numbers (float64), one per child"
+            )
+        return new
 
     def _step(self, old: np.ndarray, traits, parent, rng, weights: int) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         """New values of the chosen weights and the children's traits (`weights`: genome size)."""
@@ -85,7 +102,7 @@ class Operator:
         child = np.arange(count)
         old = children[child, sheet, row, col]
         new, child_traits = self._step(old, traits, parent, rng, parents[0].size)
-        children[child, sheet, row, col] = new
+        children[child, sheet, row, col] = self._checked_step(new, count)
         changed = np.zeros((count, sheets), dtype=bool)
         changed[child, sheet] = new != old
         return Mutation(children, parent, sheet, row, col, changed, child_traits)

@@ -14,6 +14,7 @@
 
 #include "devcomp/config.hpp"
 #include "devcomp/mujoco_episode.hpp"
+#include "devcomp/parallel.hpp"
 #include "devcomp/robot.hpp"
 #include "devcomp/simulate.hpp"
 
@@ -66,6 +67,31 @@ py::dict recording_to_dict(Recording&& r) {
   return arrays;
 }
 
+// A native batch's stop check: runs Python's signal handlers (the main thread's; elsewhere none
+// run). A handler that raised (KeyboardInterrupt, or devcomp.interrupt's SIGTERM) stops the batch
+// between simulations, its exception left set for the caller to raise.
+bool python_signal_arrived() {
+  py::gil_scoped_acquire hold;
+  return PyErr_CheckSignals() != 0;
+}
+
+// Runs a native batch (with the GIL released) so that a signal stops it between simulations:
+// its results are then dropped and the signal handler's exception is raised here.
+template <typename Batch>
+void run_stoppable(Batch&& batch) {
+  bool stopped = false;
+  {
+    py::gil_scoped_release release;
+    const StopCheckScope scope(&python_signal_arrived);
+    try {
+      batch();
+    } catch (const BatchStopped&) {
+      stopped = true;
+    }
+  }
+  if (stopped) throw py::error_already_set();
+}
+
 // The data of an optional array, nullptr for None.
 const double* data_or_null(const std::optional<DoubleArray>& array) {
   return array ? array->data() : nullptr;
@@ -100,13 +126,12 @@ py::tuple evaluate_batch(const DoubleArray& bases, const DoubleArray& targets, c
   py::array_t<bool> faults(n);
   double* fitness_out = fitness.mutable_data();
   bool* faults_out = faults.mutable_data();
-  {
-    // Inputs are validated inside simulate_batch before any thread starts; its
-    // exceptions become ValueError once the GIL is back.
-    py::gil_scoped_release release;
+  // Inputs are validated inside simulate_batch before any thread starts; its
+  // exceptions become ValueError once the GIL is back.
+  run_stoppable([&] {
     simulate_batch(static_cast<std::size_t>(n), bases.data(), targets.data(), envs.data(), config, threads,
                    fitness_out, faults_out, data_or_null(timings));
-  }
+  });
   return py::make_tuple(fitness, faults);
 }
 
@@ -203,13 +228,12 @@ py::tuple mujoco_evaluate_batch(const MujocoBody& body, const std::vector<Mujoco
   py::array_t<bool> faults(n);
   double* fitness_out = fitness.mutable_data();
   bool* faults_out = faults.mutable_data();
-  {
-    // As in mujoco_evaluate; one thread per MjData, all sharing the const mjModel.
-    // MuJoCo's warning callback (set by devcomp.tasks.mujoco) takes the GIL itself.
-    py::gil_scoped_release release;
+  // As in mujoco_evaluate; one thread per MjData, all sharing the const mjModel.
+  // MuJoCo's warning callback (set by devcomp.tasks.mujoco) takes the GIL itself.
+  run_stoppable([&] {
     simulate_mujoco_batch(body, data, static_cast<std::size_t>(n), bases.data(), targets.data(), envs.data(),
                           config, fitness_out, faults_out, data_or_null(timings));
-  }
+  });
   return py::make_tuple(fitness, faults);
 }
 

@@ -49,6 +49,7 @@ LAYERS = {
     "devcomp.sim": 0,
     "devcomp.registry": 0,
     "devcomp.stats": 0,
+    "devcomp.interrupt": 0,
     # 1: the plug-ins
     "devcomp.tasks": 1,
     "devcomp.tasks.*": 1,
@@ -62,7 +63,6 @@ LAYERS = {
     "devcomp": 3,
     "devcomp.evolution": 3,
     "devcomp.evolution.*": 3,
-    "devcomp.interrupt": 3,
     # 4: studies and analysis
     "devcomp.study": 4,
     "devcomp.study.model": 4,

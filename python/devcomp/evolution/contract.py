@@ -1,5 +1,9 @@
-"""What the engine demands of its plug-ins: the checks of a selection method's and a mutation
-operator's output.
+"""What the engine demands of its plug-ins: the checks of a task's, a selection method's and a
+mutation operator's output.
+
+A task's answers are checked where they enter the engine: its controller shape (two positive
+integers), `check_available` (TaskUnavailable or nothing), and every batch of simulations it
+evaluates (one real, finite fitness and one bool fault per simulation).
 
 A selection method and a mutation operator may come from outside devcomp, so what they return is
 checked every generation before the engine uses it: a wrong answer is a one-line ValueError naming
@@ -15,6 +19,7 @@ import reprlib
 import numpy as np
 
 from .. import mutation as mutation_mod
+from ..tasks import TaskUnavailable
 
 
 def _show(value) -> str:
@@ -46,11 +51,82 @@ def call_plugin(plugin, kind: str, method: str, *args):
     is chained, for whoever debugs it). Running out of memory stays a MemoryError."""
     try:
         return getattr(plugin, method)(*args)
+    except (MemoryError, mutation_mod.StepError):
+        raise
+    except Exception as exc:
+        raise plugin_raised(kind, repr(plugin.name), method, exc) from exc
+
+
+def _task_name(task) -> str:
+    return repr(getattr(task, "name", type(task).__name__))
+
+
+def checked_available(task) -> None:
+    """`task.check_available()`: its TaskUnavailable (naming the install) as it is, anything else
+    it raises as a one-line ValueError naming the task."""
+    try:
+        task.check_available()
+    except (TaskUnavailable, MemoryError):
+        raise
+    except Exception as exc:
+        raise plugin_raised("task", _task_name(task), "check_available", exc) from exc
+
+
+def checked_shape(task, envs: int) -> tuple[int, int]:
+    """The task's controller shape at E = `envs`, if it is two positive integers; else a ValueError."""
+    try:
+        shape = task.shape(envs)
     except MemoryError:
         raise
     except Exception as exc:
-        message = " ".join(str(exc).split())
-        raise ValueError(f"{kind} {plugin.name!r} raised {type(exc).__name__} in {method}(): {message}") from exc
+        raise plugin_raised("task", _task_name(task), "shape", exc) from exc
+    integers = (
+        isinstance(shape, tuple)
+        and len(shape) == 2
+        and all(isinstance(n, (int, np.integer)) and not isinstance(n, (bool, np.bool_)) for n in shape)
+    )
+    if not integers or min(shape) < 1:
+        raise ValueError(
+            f"task {_task_name(task)} declares a controller shape {_show(shape)} at E={envs}; it must be "
+            f"(inputs, outputs), two positive integers"
+        )
+    return int(shape[0]), int(shape[1])
+
+
+def checked_batch(task, result, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """A task's `evaluate_batch` answer for `n` simulations as (fitness, faults), if it is a pair of
+    n real finite fitnesses and n bool faults; else a one-line ValueError naming the task and what
+    it returned. A run never holds a fitness its own checkpoint check would refuse."""
+    said = f"task {_task_name(task)} returned"
+    must = f"it must return a devcomp.sim.BatchResult of {n} real, finite fitnesses and {n} bool faults"
+    if result is None or isinstance(result, (str, bytes)):
+        raise ValueError(f"{said} {_show(result)} from evaluate_batch(); {must}")
+    try:
+        fitness, faults = result
+    except (TypeError, ValueError):
+        raise ValueError(f"{said} {_show(result)} from evaluate_batch(); {must}") from None
+    fitness, faults = np.asarray(fitness), np.asarray(faults)
+    if fitness.dtype.kind not in "fiu":
+        raise ValueError(f"{said} fitness of dtype {fitness.dtype}; it must be real numbers (float64)")
+    if fitness.shape != (n,):
+        raise ValueError(f"{said} fitness of shape {fitness.shape} for {n} simulations; {must}")
+    bad = np.flatnonzero(~np.isfinite(fitness))
+    if len(bad):
+        raise ValueError(
+            f"{said} fitness {fitness[bad[0]]} (simulation {bad[0]} of {n}); a fitness must be finite "
+            f"(a faulted simulation scores the task's fault fitness and reports its fault)"
+        )
+    if faults.dtype != bool:
+        raise ValueError(f"{said} faults of dtype {faults.dtype}; they must be bool, one per simulation")
+    if faults.shape != (n,):
+        raise ValueError(f"{said} faults of shape {faults.shape} for {n} simulations; {must}")
+    return fitness, faults
+
+
+def plugin_raised(kind: str, name: str, method: str, exc: BaseException) -> ValueError:
+    """What a plug-in's exception in `method` becomes: one line naming the plug-in (`name`, quoted)."""
+    message = " ".join(str(exc).split())
+    return ValueError(f"{kind} {name} raised {type(exc).__name__} in {method}(): {message}")
 
 
 def checked_survivors(selection, keep, mu: int, pool: int) -> np.ndarray:

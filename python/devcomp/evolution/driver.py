@@ -15,6 +15,7 @@ from .. import runio, tasks
 from ..runio import DEFAULT_CHECKPOINT_EVERY, Champion, RunDirError, provenance
 from ..sim import SimConfig
 from ..treatments import Treatment, make_treatment
+from .contract import checked_available
 from .engine import Evaluator, Evolution, Threads, positive_integer, target_generations
 from .memory import check_memory
 from .progress import Progress
@@ -157,7 +158,7 @@ def run(
     """
     checkpoint_every = DEFAULT_CHECKPOINT_EVERY if checkpoint_every is None else checkpoint_every
     _check_driving(checkpoint_every, progress, stop_after)
-    tasks.get(task).check_available()
+    checked_available(tasks.get(task))
     t = make_treatment(treatment, envs, task)
     population = PRESETS["quick"].population if population is None else population
     budget = PRESETS["quick"].generations if generations is None else generations

@@ -21,7 +21,17 @@ from .. import mutation as mutation_mod, runio, selection as selection_mod
 from ..runio import Champion, RunState
 from ..sim import WEIGHT_SHAPE, SimConfig
 from ..treatments import Treatment, static_config
-from .contract import call_plugin, checked_champion, checked_mutation, checked_survivors, checked_traits, readonly
+from .contract import (
+    call_plugin,
+    checked_batch,
+    checked_champion,
+    checked_mutation,
+    checked_shape,
+    checked_survivors,
+    checked_traits,
+    plugin_raised,
+    readonly,
+)
 
 Evaluator = Callable[..., tuple]
 Threads = int | Callable[[], int] | None  # a count, every core, or asked before each batch
@@ -151,6 +161,7 @@ class Evolution:
         mutation: str | None = None,
     ):
         self.treatment = treatment
+        checked_shape(treatment.task, treatment.envs)
         self.population = positive_integer("population", population)
         self.seed = seed
         config = SimConfig() if config is None else config
@@ -325,19 +336,20 @@ class Evolution:
                 continue
             k, j = individual[chosen], sim[chosen]
             extra = {"timings": t.onsets(genomes, k, j)} if config.schedule == "timed" else {}
-            result = self.evaluator(
-                genomes[k, spec["base"][j]],
-                genomes[k, spec["target"][j]],
-                spec["env"][j].astype(np.int32),
-                config=config,
-                threads=self.threads() if callable(self.threads) else self.threads,
-                **extra,
-            )
-            got_fitness, got_faults = (np.asarray(a) for a in result)
-            if got_fitness.shape != k.shape or got_faults.shape != k.shape:
-                raise ValueError(
-                    f"evaluator returned shapes {got_fitness.shape} and {got_faults.shape}, expected ({len(k)},)"
+            try:
+                result = self.evaluator(
+                    genomes[k, spec["base"][j]],
+                    genomes[k, spec["target"][j]],
+                    spec["env"][j].astype(np.int32),
+                    config=config,
+                    threads=self.threads() if callable(self.threads) else self.threads,
+                    **extra,
                 )
+            except (ValueError, MemoryError):  # a refusal in one line already
+                raise
+            except Exception as exc:  # a plug-in task's own failure, named
+                raise plugin_raised("task", repr(t.task.name), "evaluate_batch", exc) from exc
+            got_fitness, got_faults = checked_batch(t.task, result, len(k))
             fitness[k, j] = got_fitness
             faults[k, j] = got_faults
         return len(individual)

@@ -3,7 +3,8 @@ JSON encodings whose bytes depend only on their contents.
 
 Every file is written to a temporary name in the same directory, fsynced and
 renamed over the old one, so an interrupted run never leaves a half-written
-file. NPZ archives are written with fixed zip timestamps and JSON with a fixed
+file; a SIGINT or SIGTERM that arrives during a write or an archive's encoding is raised when it
+ends (devcomp.interrupt.writing). NPZ archives are written with fixed zip timestamps and JSON with a fixed
 key order, so the same run gives the same bytes. Reads check what they read and
 fail as a `RunDirError` naming the file.
 """
@@ -20,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..interrupt import writing
 from .errors import RunDirError, WriteError
 
 CONFIG = "config.json"
@@ -44,7 +46,11 @@ def _temporary(path: Path) -> Path:
 
 
 def atomic_write(path: Path, data: bytes) -> None:
-    path = Path(path)
+    with writing():
+        _atomic_write(Path(path), data)
+
+
+def _atomic_write(path: Path, data: bytes) -> None:
     tmp = _temporary(path)
     try:
         fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_CLOEXEC, 0o666)
@@ -73,7 +79,8 @@ def atomic_write(path: Path, data: bytes) -> None:
 def npz_bytes(arrays: dict[str, np.ndarray]) -> bytes:
     """An .npz archive (readable by numpy.load) whose bytes depend only on the arrays."""
     buffer = io.BytesIO()
-    with zipfile.ZipFile(buffer, "w", zipfile.ZIP_STORED) as archive:
+    # a signal inside zipfile's writer would leave it open, and its close then fails
+    with writing(), zipfile.ZipFile(buffer, "w", zipfile.ZIP_STORED) as archive:
         for name, value in arrays.items():
             member = io.BytesIO()
             np.lib.format.write_array(member, np.asanyarray(value), allow_pickle=False)
