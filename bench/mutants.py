@@ -190,8 +190,8 @@ MUTANTS = [
     Mutant(
         "driver: no save on Ctrl-C",
         DRIVER_PY,
-        "            _save(run_dir, evo, on_save)\n        raise",
-        "            pass\n        raise",
+        "if run_dir is not None and evo.state is not None and saved != evo.completed:",
+        "if False:",
         DRIVER,
     ),
     Mutant(
@@ -204,8 +204,8 @@ MUTANTS = [
     Mutant(
         "driver: no final save",
         DRIVER_PY,
-        "    if run_dir is not None and saved != evo.completed:\n        _save(run_dir, evo, on_save)\n    s = ",
-        "    s = ",
+        "    if run_dir is not None and saved != evo.completed:\n        _save(run_dir, evo, on_save)\n",
+        "",
         DRIVER,
     ),
     Mutant(
@@ -621,7 +621,7 @@ def main(argv=None) -> int:
                 fate, why = "no-build", "does not compile"
             else:
                 try:
-                    passed, why = run_tests(copy, m.tests, timeout=max(120.0, 10 * baseline[m.tests]))
+                    passed, why = run_tests(copy, m.tests, timeout=max(60.0, 4 * baseline[m.tests]))
                     fate = "survived" if passed else "killed"
                 except subprocess.TimeoutExpired:
                     fate, why = "killed", "timed out"
