@@ -130,8 +130,18 @@ def _modules(task: str):
         import mujoco
     except ImportError as error:
         raise TaskUnavailable(f"task {task} needs Gymnasium with MuJoCo ({error.name} is missing): {INSTALL}") from None
+    except RuntimeError as error:  # mujoco checks MUJOCO_GL as it is imported
+        raise TaskUnavailable(bad_gl(error)) from None
     _capture_warnings(mujoco)
     return gymnasium, mujoco
+
+
+def bad_gl(error: BaseException) -> str:
+    """What an invalid MUJOCO_GL, refused by `import mujoco`, is told as: the value and what to do."""
+    return (
+        f"MUJOCO_GL={os.environ.get('MUJOCO_GL', '')!r} is not a value MuJoCo takes ({error}): unset it "
+        "(simulating needs no renderer; replay renders with egl), or give egl, osmesa or glfw"
+    )
 
 
 _captured = False
@@ -293,7 +303,11 @@ class _Simulator:
 
 
 class MujocoTask(Task):
-    """A Gymnasium MuJoCo body that must go in one of its `directions`, one controller for all."""
+    """A Gymnasium MuJoCo body that must go in one of its `directions`, one controller for all.
+
+    `module` is the module that defines the task, which a run records for its readers to import
+    (default: the module that makes it, as `collections.namedtuple` finds its own).
+    """
 
     accepts = frozenset({"steps", "tau", "schedule", "onset", "steepness", "exponent", "motor", "observations"})
 
