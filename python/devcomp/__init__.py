@@ -21,7 +21,8 @@ tests/py/test_layers.py, which holds this list as its table):
    generation).
 1. the plug-ins a researcher adds to: `tasks` (the body: the quadruped, MuJoCo bodies), `selection`,
    `mutation`, `treatments`.
-2. the run files: `runio` (every file of a run directory, its names, the writer's lock).
+2. the run files: `runio` (every file of a run directory, its names, the writer's lock), and
+   `loggers` (the experiment trackers a run is sent to, `mlflow`; their file beside the run's).
 3. the evolution engine: `evolution` (one run: evolve, checkpoint, resume).
 4. studies and analysis: `study.model`, `study.status`, `study.run`, `study.worker`,
    `study.runners`, `study.lock`, `study.monitor` (many runs, on a pool or Dask), `cluster`

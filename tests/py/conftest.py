@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 import devcomp
-from devcomp import evolution, mutation, runio, selection, tasks, treatments
+from devcomp import evolution, loggers, mutation, runio, selection, tasks, treatments
 from devcomp.study import Study, run_study
 
 #: E, the number of environments a treatment is built for
@@ -97,11 +97,12 @@ def tiny_run(tmp_path_factory):
 
 def _tree(root) -> dict[str, bytes]:
     """{relative path: bytes} of every file below root but the runs' provenance.json (when and where
-    each attempt ran: two equal runs differ there; tests/py/test_provenance.py reads it)."""
+    each attempt ran: two equal runs differ there; tests/py/test_provenance.py reads it) and a
+    logger's tracking.json (the tracker's run id; tests/py/test_loggers.py reads it)."""
     return {
         str(p.relative_to(root)): p.read_bytes()
         for p in sorted(Path(root).rglob("*"))
-        if p.is_file() and p.name != runio.PROVENANCE
+        if p.is_file() and p.name not in (runio.PROVENANCE, loggers.TRACKING)
     }
 
 

@@ -59,6 +59,9 @@ LAYERS = {
     # 2: the run files
     "devcomp.runio": 2,
     "devcomp.runio.*": 2,
+    # 2: the trackers a run is sent to (its files beside the run's)
+    "devcomp.loggers": 2,
+    "devcomp.loggers.*": 2,
     # 3: the evolution engine; `import devcomp` loads nothing above it
     "devcomp": 3,
     "devcomp.evolution": 3,

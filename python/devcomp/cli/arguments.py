@@ -9,9 +9,10 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
 from pathlib import Path
 
-from .. import mutation, registry, selection, tasks
+from .. import loggers, mutation, registry, selection, tasks, treatments
 from ..sim import SCHEDULES, SimConfig
 
 INT_MAX = 2**31 - 1  # the simulator's integers are C ints
@@ -105,6 +106,9 @@ HELP = {
     "--onset": "step and sigmoid: where in the run, 0-1",
     "--steepness": "sigmoid: steepness",
     "--exponent": "power: exponent (k < 1 early, k > 1 late)",
+    "--log": "send the run to an experiment tracker as it goes (a study: its runs grouped); the run's files "
+    "are the same with and without it, and a tracker that fails is one warning",
+    "--log-uri": "where the tracker is",
 }
 
 
@@ -198,6 +202,51 @@ def add_quiet(p: argparse.ArgumentParser) -> None:
     p.add_argument("--quiet", action="store_true", help=HELP["--quiet"])
 
 
+def add_log(p: argparse.ArgumentParser) -> None:
+    """--log LOGGER and --log-uri URI (the logger's own default without it)."""
+    p.add_argument(
+        "--log",
+        choices=loggers.names(),
+        help=f"{HELP['--log']}; mlflow needs pip install 'devcomp[track]' ({doc('study.md')})",
+    )
+    p.add_argument(
+        "--log-uri",
+        metavar="URI",
+        help=f"{HELP['--log-uri']}: mlflow's tracking URI, a server (http://HOST:PORT) or a local store "
+        "(a directory; default: ./mlruns)",
+    )
+
+
+def log_of(parser: argparse.ArgumentParser, args: argparse.Namespace) -> tuple[str, str | None] | None:
+    """The (logger, uri) of --log and --log-uri, its client checked; --log-uri alone is an error."""
+    if args.log is None:
+        if args.log_uri is not None:
+            parser.error("--log-uri needs --log")
+        return None
+    if args.log_uri is not None and not args.log_uri.strip():
+        parser.error("argument --log-uri: must not be empty")
+    logger = loggers.get(args.log)
+    try:
+        logger.check()
+    except ValueError as exc:
+        parser.error(str(exc))
+    _show_tracking_warnings(parser.prog)
+    return (args.log, logger.resolve(args.log_uri))
+
+
+def _show_tracking_warnings(prog: str) -> None:
+    """A tracker's warning on a command line: one line, as the command's other messages."""
+    shown = warnings.showwarning
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        if issubclass(category, loggers.TrackingWarning):
+            print(f"{prog}: warning: {message}", file=sys.stderr, flush=True)
+        else:
+            shown(message, category, filename, lineno, file, line)
+
+    warnings.showwarning = show
+
+
 def add_schedule_arguments(p: argparse.ArgumentParser) -> None:
     """--schedule and its parameters: how developing weights move from base to target (SimConfig)."""
     p.add_argument("--schedule", choices=tuple(SCHEDULES), help=HELP["--schedule"])
@@ -215,6 +264,26 @@ def schedule_flags(args) -> dict:
     return {k: getattr(args, k) for k in SCHEDULE_FLAGS if getattr(args, k) is not None}
 
 
-def schedule_config(config: SimConfig, args) -> SimConfig:
+def schedule_config(config: SimConfig, args, treatment_names=()) -> SimConfig:
+    """`config` with the schedule flags given. A flag for a schedule field one of the
+    `treatment_names` fixes is refused naming that treatment (`dc-step --onset 0.3`), before the
+    flags meet a schedule the user did not choose."""
     given = schedule_flags(args)
-    return SimConfig(**{**config.to_dict(), **given}) if given else config
+    for name in treatment_names:
+        own = treatments.spec(name).sim
+        for field, value in given.items():
+            if field in own and value != own[field]:
+                raise ValueError(
+                    f"treatment {name} fixes SimConfig.{field} = {own[field]!r}, got {value!r}; "
+                    "leave it out, or choose a treatment that takes it"
+                )
+            if field in own and len(treatment_names) == 1:  # in a grid it may be for another treatment
+                raise ValueError(f"treatment {name} fixes SimConfig.{field} = {value!r} already: leave --{field} out")
+    if not given:
+        return config
+    try:
+        return SimConfig(**{**config.to_dict(), **given})
+    except ValueError as exc:
+        if "schedule" in given:
+            raise
+        raise ValueError(f"{exc} (no --schedule was given, so the schedule is {config.schedule!r})") from None

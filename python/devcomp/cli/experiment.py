@@ -23,6 +23,7 @@ from .arguments import (
     add_checkpoint_every,
     add_envs,
     add_generations,
+    add_log,
     add_mutation,
     add_plugin,
     add_population,
@@ -37,6 +38,7 @@ from .arguments import (
     given_task,
     import_plugins,
     integer_argument,
+    log_of,
     peek,
     schedule_config,
     schedule_flags,
@@ -93,6 +95,7 @@ def build_parser(task: str = tasks.DEFAULT) -> argparse.ArgumentParser:
         "(identical results, slower; for checking)",
     )
     add_quiet(p)
+    add_log(p)
     return p
 
 
@@ -158,6 +161,7 @@ def main(argv=None) -> int:
     threads = args.threads or default_threads()
     started = time.monotonic()
     out = args.resume or args.out
+    log = log_of(parser, args)
     try:
         if args.resume is not None:
             _resume_arguments(parser, args)
@@ -171,6 +175,7 @@ def main(argv=None) -> int:
                 progress=progress,
                 selection=args.selection,
                 mutation=args.mutation,
+                log=log,
             )
         else:
             if args.treatment is None:
@@ -195,7 +200,7 @@ def main(argv=None) -> int:
             out = args.out or (Path("runs") / name if task == tasks.DEFAULT else Path("runs") / task / name)
             # a new run states its task's settings (a MuJoCo task's motor and observations)
             config = treatment.task.new_run_config(SimConfig() if args.steps is None else SimConfig(steps=args.steps))
-            config = schedule_config(config, args)
+            config = schedule_config(config, args, (args.treatment,))
             treatment.check_config(config, schedule_flags(args))
             _describe(treatment, population, budget, generations, seed, threads, out, preset_name, args.steps)
             result = evolution.run(
@@ -213,6 +218,7 @@ def main(argv=None) -> int:
                 selection=args.selection,
                 mutation=args.mutation,
                 task=task,
+                log=log,
             )
     except KeyboardInterrupt:
         print(f"\ninterrupted: {_kept(out)}", file=sys.stderr, flush=True)

@@ -25,6 +25,7 @@ from .arguments import (
     add_checkpoint_every,
     add_envs,
     add_generations,
+    add_log,
     add_mutation,
     add_plugin,
     add_population,
@@ -38,6 +39,7 @@ from .arguments import (
     doc,
     import_plugins,
     integer_argument as _integer,
+    log_of,
     schedule_config,
     schedule_flags,
 )
@@ -144,6 +146,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--slurm-log-directory", type=directory, metavar="DIR", help="jobs' output (default STUDY_DIR/jobs)")
     add_checkpoint_every(r, default=str(runio.DEFAULT_CHECKPOINT_EVERY))
     add_quiet(r)
+    add_log(r)
     a = sub.add_parser("analyze", help="the paper's table, tests and figures into STUDY_DIR/report/")
     a.add_argument("study_dir", type=directory, metavar="STUDY_DIR")
     a.add_argument("--out", type=directory, metavar="DIR", help="default: STUDY_DIR/report")
@@ -205,7 +208,7 @@ def _study_from_args(parser: argparse.ArgumentParser, args: argparse.Namespace) 
         sim, mutations = SimConfig(**preset.sim), (None,)
     if args.steps is not None:
         sim = SimConfig(**{**sim.to_dict(), "steps": args.steps})
-    sim = schedule_config(sim, args)
+    sim = schedule_config(sim, args, tuple(args.treatments or preset.treatments))
     try:
         if given_preset or not existing:  # a new study states its task's settings (motor, observations)
             sim = tasks.get(args.task or preset.task).new_run_config(sim)
@@ -318,6 +321,7 @@ def main(argv=None) -> int:
             progress=mode,
             adopt_from=tuple(args.adopt_from or ()),
             connect_timeout=args.connect_timeout or cluster.CONNECT_TIMEOUT,
+            log=log_of(parser, args),
         )
     except OSError as exc:
         print(f"{PROG}: error: {runio.describe_os_error(exc)}", file=sys.stderr)

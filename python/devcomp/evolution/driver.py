@@ -11,7 +11,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .. import runio, tasks
+from .. import loggers, runio, tasks
 from ..runio import DEFAULT_CHECKPOINT_EVERY, Champion, RunDirError, provenance
 from ..sim import SimConfig
 from ..treatments import Treatment, make_treatment
@@ -45,6 +45,9 @@ class RunResult:
 #: on_save(generation, genomes): told of each checkpoint written (`run`, `resume`).
 OnSave = Callable[[int, np.ndarray], None]
 
+#: log: (logger name, uri or None for the logger's default), a tracker the run is sent to (devcomp.loggers)
+Log = tuple[str, str | None] | None
+
 
 def _save(run_dir: Path, evo: Evolution, on_save: OnSave | None = None) -> None:
     # the checkpoint first: it is the truth the other files are derived from
@@ -57,8 +60,10 @@ def _save(run_dir: Path, evo: Evolution, on_save: OnSave | None = None) -> None:
         on_save(evo.current.generation, evo.current.genomes)
 
 
-def _check_driving(checkpoint_every, progress, stop_after) -> None:
+def _check_driving(checkpoint_every, progress, stop_after, log: Log = None) -> None:
     """Checked before anything is written, so a bad argument leaves no trace."""
+    if log is not None:
+        loggers.get(log[0]).check()
     positive_integer("checkpoint_every", checkpoint_every)
     if stop_after is not None:
         positive_integer("stop_after", stop_after)
@@ -85,6 +90,9 @@ def run(
     mutation: str | None = None,
     on_save: OnSave | None = None,
     task: str = tasks.DEFAULT,
+    log: Log = None,
+    log_group: str | None = None,
+    log_name: str | None = None,
 ) -> RunResult:
     """Run one experiment from generation 0.
 
@@ -136,6 +144,12 @@ def run(
         population's distinct genomes with it); it sees the state, never changes it.
     task : str
         The body (devcomp.tasks): the published quadruped unless given.
+    log : (str, str or None) or None
+        A tracker the run is sent to (devcomp.loggers): (logger name, uri or None for the logger's
+        default), e.g. ("mlflow", "http://127.0.0.1:5000"). It is told, never asked: the run and its
+        files are the same with and without it; a tracker that fails is one warning.
+    log_group, log_name : str or None
+        The group the run belongs to in the tracker (a study's) and its name there.
 
     Returns
     -------
@@ -157,7 +171,7 @@ def run(
         On Ctrl-C (or SIGTERM through devcomp.interrupt), after saving the last completed generation.
     """
     checkpoint_every = DEFAULT_CHECKPOINT_EVERY if checkpoint_every is None else checkpoint_every
-    _check_driving(checkpoint_every, progress, stop_after)
+    _check_driving(checkpoint_every, progress, stop_after, log)
     checked_available(tasks.get(task))
     t = make_treatment(treatment, envs, task)
     population = PRESETS["quick"].population if population is None else population
@@ -171,7 +185,8 @@ def run(
     check_memory(evo.population, t.sheets, len(t.simulations), target)
     config_bytes = runio.config_bytes(evo.identity(), t, budget, checkpoint_every)
     if out is None:
-        return _drive(evo, target, json.loads(config_bytes), None, checkpoint_every, progress, stop_after, on_save)
+        drive = (checkpoint_every, progress, stop_after, on_save, (log, log_group, log_name))
+        return _drive(evo, target, json.loads(config_bytes), None, *drive)
     run_dir = Path(out)
     if run_dir.exists() and not run_dir.is_dir():
         raise RunDirError(f"{run_dir}: exists and is not a directory")
@@ -184,7 +199,8 @@ def run(
             )
         runio.atomic_write(run_dir / runio.CONFIG, config_bytes)
         runio.append_attempt(run_dir, provenance.attempt("started"))
-        return _drive(evo, target, json.loads(config_bytes), run_dir, checkpoint_every, progress, stop_after, on_save)
+        drive = (checkpoint_every, progress, stop_after, on_save, (log, log_group, log_name))
+        return _drive(evo, target, json.loads(config_bytes), run_dir, *drive)
 
 
 def resume(
@@ -199,6 +215,9 @@ def resume(
     selection: str | None = None,
     mutation: str | None = None,
     on_save: OnSave | None = None,
+    log: Log = None,
+    log_group: str | None = None,
+    log_name: str | None = None,
 ) -> RunResult:
     """Continue the run in `run_dir` from its checkpoint; the result equals an uninterrupted run.
 
@@ -228,6 +247,9 @@ def resume(
         If given, must be the run's mutation operator (a different one is refused, naming both).
     on_save : callable or None
         As in `run`.
+    log, log_group, log_name
+        As in `run`; the tracker's run that an earlier attempt started is continued (its id is
+        kept in the run directory's `loggers.TRACKING`).
 
     Returns
     -------
@@ -245,7 +267,9 @@ def resume(
     KeyboardInterrupt
         On Ctrl-C (or SIGTERM through devcomp.interrupt), after saving the last completed generation.
     """
-    _check_driving(DEFAULT_CHECKPOINT_EVERY if checkpoint_every is None else checkpoint_every, progress, stop_after)
+    _check_driving(
+        DEFAULT_CHECKPOINT_EVERY if checkpoint_every is None else checkpoint_every, progress, stop_after, log
+    )
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
         raise RunDirError(f"{run_dir / runio.CONFIG}: no such file")
@@ -283,7 +307,8 @@ def resume(
         config_bytes = runio.config_bytes(evo.identity(), t, budget, checkpoint_every)
         runio.atomic_write(run_dir / runio.CONFIG, config_bytes)
         runio.append_attempt(run_dir, provenance.attempt("resumed"))
-        return _drive(evo, target, json.loads(config_bytes), run_dir, checkpoint_every, progress, stop_after, on_save)
+        drive = (checkpoint_every, progress, stop_after, on_save, (log, log_group, log_name))
+        return _drive(evo, target, json.loads(config_bytes), run_dir, *drive)
 
 
 def _past_budget(t: Treatment, completed: int, budget: int) -> str:
@@ -310,14 +335,19 @@ def _drive(
     progress: str | None,
     stop_after: int | None,
     on_save: OnSave | None = None,
+    log: tuple[Log, str | None, str | None] = (None, None, None),
 ) -> RunResult:
     stop = target if stop_after is None else min(target, stop_after)
     report = Progress(progress, evo, target)
+    # the tracker is told each row and the end, off the engine's path; it never changes the run
+    tracking = loggers.track(log[0], run_config, run_dir, log[1], log[2])
     saved = None  # the generation last written to run_dir in this call
     try:
         while evo.completed < stop:
             evo.step()
             report.update(evo)
+            if tracking is not None:
+                tracking.generation(evo.current.table[-1])
             if run_dir is not None and evo.current.generation % checkpoint_every == 0:
                 _save(run_dir, evo, on_save)
                 saved = evo.completed
@@ -325,11 +355,13 @@ def _drive(
         # keep the last completed generation, so --resume loses nothing
         if run_dir is not None and evo.state is not None and saved != evo.completed:
             _save(run_dir, evo, on_save)
+        _end_tracking(tracking, evo, target)
         raise
     finally:
         report.close()
     if run_dir is not None and saved != evo.completed:
         _save(run_dir, evo, on_save)
+    _end_tracking(tracking, evo, target)
     s = evo.current
     return RunResult(
         treatment=evo.treatment,
@@ -341,3 +373,9 @@ def _drive(
         run_dir=run_dir,
         complete=evo.completed >= target,
     )
+
+
+def _end_tracking(tracking: loggers.Tracking | None, evo: Evolution, target: int) -> None:
+    """The tracker's end of the run: the champion and the files just saved."""
+    if tracking is not None:
+        tracking.close(evo.champion() if evo.state is not None else None, evo.completed >= target)

@@ -86,6 +86,7 @@ def run_study(
     progress: str | None = None,
     adopt_from: tuple = (),
     connect_timeout: float = cluster.CONNECT_TIMEOUT,
+    log: tuple[str, str | None] | None = None,
 ) -> Summary:
     """Run every unfinished cell of `study` into `study_dir`, in `run_order`, as many at once as
     the runner has slots; a run the simulation cache covers starts once the run covering it is done
@@ -121,6 +122,9 @@ def run_study(
         (`adopt`) rather than run again.
     connect_timeout : float
         Seconds to wait for a Dask scheduler (`cluster.connect`).
+    log : (str, str or None) or None
+        A tracker every run is sent to, as `evolution.run`'s `log`: (logger name, uri), the runs
+        grouped under the study directory's name.
 
     Returns
     -------
@@ -205,7 +209,7 @@ def run_study(
                     if cell is None:
                         return
                     waiting.remove(cell)
-                    args = (study.to_dict(), str(study_dir), tuple(cell), threads, study.checkpoint_every)
+                    args = (study.to_dict(), str(study_dir), tuple(cell), threads, study.checkpoint_every, log)
                     pending[runner.submit(*args)] = cell
 
             hand_out()

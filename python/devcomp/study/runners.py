@@ -169,7 +169,7 @@ class DaskRunner:
     def slots(self) -> int:
         return self.deployment.slots()
 
-    def submit(self, study_dict, study_dir, cell, threads, checkpoint_every):
+    def submit(self, study_dict, study_dir, cell, threads, checkpoint_every, log=None):
         # pure=False: a rerun of the same cell is new work (it may resume further on);
         # absolute: a worker's working directory is its own
         return self.client.submit(
@@ -179,6 +179,7 @@ class DaskRunner:
             cell,
             threads,
             checkpoint_every,
+            log,
             pure=False,
             key=f"devcomp-{Cell(*cell).name}-{time.time_ns()}",
         )

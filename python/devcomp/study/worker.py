@@ -100,12 +100,15 @@ class Cores:
         self.since = now
 
 
-def run_one(study_dict: dict, study_dir: str, cell: tuple, threads: int | None, checkpoint_every: int) -> dict:
+def run_one(
+    study_dict: dict, study_dir: str, cell: tuple, threads: int | None, checkpoint_every: int, log=None
+) -> dict:
     """Bring one run to completion: start it, resume it, or see that it is done.
 
     The unit of work of both the local pool and Dask (a top-level function of
     plain arguments, so it pickles). Returns what the study log records.
-    `threads`: a count, or None in a local pool worker: a share of the pool's cores.
+    `threads`: a count, or None in a local pool worker: a share of the pool's cores. `log`: a
+    tracker (logger, uri) the run is sent to, grouped under the study directory's name.
     """
     if stopping():
         # an interrupted pool worker may still be handed the call queued behind its run
@@ -147,7 +150,8 @@ def run_one(study_dict: dict, study_dir: str, cell: tuple, threads: int | None, 
 
     try:
         with cores:
-            result = _run_or_resume(study, d, cell, status, cores, checkpoint_every, saved, evaluator)
+            tracked = (log, Path(study_dir).name, cell.name)
+            result = _run_or_resume(study, d, cell, status, cores, checkpoint_every, saved, evaluator, tracked)
     except KeyboardInterrupt:
         record["threads"] = cores.mean
         _record_provenance(record, d, known)
@@ -277,7 +281,9 @@ def _run_or_resume(
     checkpoint_every,
     on_save,
     evaluator=None,
+    tracked=(None, None, None),
 ):
+    log = dict(zip(("log", "log_group", "log_name"), tracked))
     if status.state == "new":
         return evolution.run(
             cell.treatment,
@@ -295,6 +301,7 @@ def _run_or_resume(
             on_save=on_save,
             task=study.task,
             evaluator=evaluator,
+            **log,
         )
     return evolution.resume(
         d,
@@ -303,6 +310,7 @@ def _run_or_resume(
         checkpoint_every=checkpoint_every,
         on_save=on_save,
         evaluator=evaluator,
+        **log,
     )
 
 
