@@ -194,15 +194,22 @@ def connect(target: str | JobQueue, workers: int = 1, timeout: float = CONNECT_T
                 f"--{target.system} submits its jobs with {submit}, which is not on PATH here: run the study "
                 f"where {name} is installed (a login node of the cluster: `{submit} --version` works there)"
             )
-        cluster = target.make_cluster()
+        # dask-jobqueue creates the jobs' log directory: a refused connection takes it back
+        logs = Path(target.log_directory) if target.log_directory else None
+        made = [] if logs is None else [p for p in [logs, *logs.parents] if not p.exists()]
         try:
-            if target.system == "slurm":
-                _test_submission(cluster, timeout)
-            # adapt, not scale: a job that ends (walltime, pre-emption) is replaced
-            cluster.adapt(minimum_jobs=target.jobs, maximum_jobs=target.jobs)
-            client = _client(distributed, cluster, timeout, f"--{target.system}: its scheduler, in this process")
+            cluster = target.make_cluster()
+            try:
+                if target.system == "slurm":
+                    _test_submission(cluster, timeout)
+                # adapt, not scale: a job that ends (walltime, pre-emption) is replaced
+                cluster.adapt(minimum_jobs=target.jobs, maximum_jobs=target.jobs)
+                client = _client(distributed, cluster, timeout, f"--{target.system}: its scheduler, in this process")
+            except BaseException:
+                cluster.close()
+                raise
         except BaseException:
-            cluster.close()
+            _remove_empty(made)
             raise
         return Deployment(
             client, cluster, target.slots(), f"{target.jobs} {target.system} job(s) of {target.processes()} worker(s)"
@@ -242,6 +249,15 @@ def connect(target: str | JobQueue, workers: int = 1, timeout: float = CONNECT_T
         return Deployment(_client(distributed, address, timeout, tried), description=f"the scheduler of {target}")
     client = _client(distributed, target, timeout, f"--dask {target}")
     return Deployment(client, description=f"the scheduler at {target}")
+
+
+def _remove_empty(made: list[Path]) -> None:
+    """The directories a refused connection made (deepest first), each only if empty."""
+    for p in made:
+        try:
+            p.rmdir()
+        except OSError:
+            return
 
 
 def _test_submission(cluster, timeout: float) -> None:

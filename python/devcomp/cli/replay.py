@@ -134,6 +134,21 @@ def _make_out(out: Path) -> list[Path]:
     return made
 
 
+def _entries(out: Path) -> set[str]:
+    try:
+        return set(os.listdir(out))
+    except OSError:  # not there yet, or not a directory (refused later, in one line)
+        return set()
+
+
+def _take_back(out: Path, before: set[str], made: Sequence[Path]) -> None:
+    """A failed replay's output is absent: the files it added to `out` and the directories it made."""
+    if out.is_dir():
+        runio.files.take_back(out, before, made)
+    else:
+        _remove_empty(made)
+
+
 def _remove_empty(made: Sequence[Path]) -> None:
     """Undo `_make_out` where nothing was written, so a failed replay leaves no trace."""
     for p in made:
@@ -150,7 +165,8 @@ def main(argv=None) -> int:
         twice = sorted({e for e in args.env if args.env.count(e) > 1})
         parser.error(f"argument --env: {', '.join(map(str, twice))} given more than once")
     out = args.out or args.run_dir / ("replay" if args.generation is None else f"replay-generation-{args.generation}")
-    made: list[Path] = []  # directories this command created, removed again if it fails before writing
+    made: list[Path] = []  # directories this command created, removed again if it fails
+    before = _entries(out)  # what a failure leaves in out
     try:
         return _replay(args, out, made)
     except KeyboardInterrupt:
@@ -162,11 +178,11 @@ def main(argv=None) -> int:
         )
         return 130
     except ReplayMismatch as exc:
-        _remove_empty(made)
+        _take_back(out, before, made)
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 1
     except runio.WriteError as exc:
-        _remove_empty(made)
+        _take_back(out, before, made)
         print(
             f"{PROG}: error: {exc}; the run directory is only read, nothing of it is lost; "
             f"{runio.remedy(exc.errno)} and run the command again",
@@ -174,11 +190,11 @@ def main(argv=None) -> int:
         )
         return 2
     except OSError as exc:
-        _remove_empty(made)
+        _take_back(out, before, made)
         print(f"{PROG}: error: {runio.describe_os_error(exc)}", file=sys.stderr)
         return 2
     except (RunDirError, ValueError, RuntimeError) as exc:
-        _remove_empty(made)
+        _take_back(out, before, made)
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2
 

@@ -9,6 +9,7 @@ the MuJoCo body rendered headless (`devcomp.replay.render`; a task without a bod
 
 from __future__ import annotations
 
+import io
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -21,10 +22,9 @@ def _saver(out: Path, written: list[Path]):
 
     def save(fig, name):
         path = out / name
-        try:
-            fig.savefig(path, dpi=100)
-        except OSError as exc:
-            raise runio.WriteError(path, exc) from exc
+        buffer = io.BytesIO()
+        fig.savefig(buffer, format=Path(name).suffix[1:], dpi=100)
+        runio.atomic_write(path, buffer.getvalue())  # whole or absent, as the run files
         written.append(path)
 
     return save
@@ -60,12 +60,12 @@ def write_pictures(
         r = _animated(replayed, animate_env)
         label = f"{r.env_name}, {r.label}: fitness {r.fitness:.6f}"
         suffixes = [".gif"] + ([".mp4"] if viz.can_write_mp4() else [])
+
+        def animation(tmp: Path) -> None:
+            viz.animate(r.evaluation, tmp, every=every, fps=fps, title=label)
+
         for suffix in suffixes:
-            path = out / f"walk-{r.env_name}{suffix}"
-            try:
-                written.append(viz.animate(r.evaluation, path, every=every, fps=fps, title=label))
-            except OSError as exc:
-                raise runio.WriteError(path, exc) from exc
+            written.append(runio.atomic_write_with(out / f"walk-{r.env_name}{suffix}", animation))
     return written
 
 

@@ -12,7 +12,7 @@ import numpy as np
 
 from .. import tasks
 from ..analysis import Results, Table, collect, fitness_table, specialisation_table, tests_table
-from ..runio import atomic_write
+from ..runio import atomic_write, output_dir
 from .figures import fitness_log, pyplot, save_figure, set_limits
 from .markdown import paper_table, tests_text
 from .write import rngs
@@ -47,9 +47,11 @@ def compare(
             "the studies are of different tasks, whose fitness and baselines differ, so their rows would not "
             "compare: " + "; ".join(f"{name}: task {task}" for name, task in on.items())
         )
-    task = studies[0].task
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    with output_dir(out) as written:  # a comparison that fails half-way is taken back
+        return _write_comparison(studies, studies[0].task, written, resamples, seed)
+
+
+def _write_comparison(studies: Sequence[Results], task, out: Path, resamples: int, seed: int) -> Path:
     combined: dict[str, Table] = {}
     for r in studies:
         label = [r.study_dir.name, r.study.describe()]

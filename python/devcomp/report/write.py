@@ -18,7 +18,7 @@ from ..analysis import (
     specialisation_table,
     tests_table,
 )
-from ..runio import atomic_write
+from ..runio import atomic_write, output_dir
 from ..study import model
 from .figures import Figures
 from .markdown import report_markdown
@@ -86,8 +86,11 @@ def rngs(seed: int) -> tuple[np.random.Generator, np.random.Generator]:
 
 def write_report(results: Results, out: Path, resamples: int = 10000, seed: int = 0) -> Path:
     """Tables, figures and report.md of `results` into `out`; the same results give the same bytes."""
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    with output_dir(out) as out:  # a report that fails half-way is taken back
+        return _write_report(results, out, resamples, seed)
+
+
+def _write_report(results: Results, out: Path, resamples: int, seed: int) -> Path:
     # one stream per purpose, so adding a figure does not move the table's intervals
     table_rng, figure_rng = rngs(seed)
     figures = Figures(results, out, figure_rng, resamples)

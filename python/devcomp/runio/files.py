@@ -15,8 +15,10 @@ import io
 import json
 import os
 import secrets
+import shutil
 import zipfile
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -74,6 +76,68 @@ def _atomic_write(path: Path, data: bytes) -> None:
             # the old file, if any, is still whole: only the temporary is gone
             raise WriteError(path, exc) from exc
         raise
+
+
+def atomic_write_with(path: Path, write: Callable[[Path], object]) -> Path:
+    """`write(temporary)` for a writer that takes a file name (an animation's), then renamed over
+    `path` as `atomic_write` does: `path` is whole or absent. The temporary keeps `path`'s suffix,
+    which such writers read the format from; a failure, or a signal, removes it."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.stem}.{os.getpid()}-{secrets.token_hex(4)}{path.suffix}")
+    try:
+        write(tmp)
+        with writing():
+            os.replace(tmp, path)
+    except BaseException as exc:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        if isinstance(exc, OSError):
+            raise WriteError(path, exc) from exc
+        raise
+    return path
+
+
+@contextmanager
+def output_dir(out: Path) -> Iterator[Path]:
+    """A command's output directory, whole or absent: `out` (and its missing parents) created on
+    entry; if the body raises, every entry it added to `out` and every directory it created are
+    removed again, so a failed or refused command leaves nothing (files it replaced stay, whole)."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise RunDirError(f"{out}: exists and is not a directory")
+    made = [p for p in [out, *out.parents] if not p.exists()]
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise WriteError(Path(exc.filename or out), exc, "create") from None
+    before = set(os.listdir(out))
+    try:
+        yield out
+    except BaseException:
+        take_back(out, before, made)
+        raise
+
+
+def take_back(out: Path, before: set[str], made: Iterable[Path]) -> None:
+    """Remove what a failed command added to `out` (entries not in `before`) and the directories
+    it created (`made`, deepest first, each only if empty)."""
+    try:
+        added = set(os.listdir(out)) - before
+    except OSError:
+        added = set()
+    for name in added:
+        path = Path(out) / name
+        try:
+            shutil.rmtree(path) if path.is_dir() and not path.is_symlink() else path.unlink()
+        except OSError:
+            pass
+    for p in made:
+        try:
+            p.rmdir()
+        except OSError:
+            return
 
 
 def npz_bytes(arrays: dict[str, np.ndarray]) -> bytes:
