@@ -277,6 +277,7 @@ def schedule_config(config: SimConfig, args, treatment_names=()) -> SimConfig:
                     f"treatment {name} fixes SimConfig.{field} = {own[field]!r}, got {value!r}; "
                     "leave it out, or choose a treatment that takes it"
                 )
+        for field, value in given.items():
             if field in own and len(treatment_names) == 1:  # in a grid it may be for another treatment
                 raise ValueError(f"treatment {name} fixes SimConfig.{field} = {value!r} already: leave --{field} out")
     if not given:

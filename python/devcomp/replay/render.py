@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import collections
 import os
+import sys
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -23,6 +25,7 @@ import numpy as np
 
 from .. import runio
 from ..tasks import Task, TaskUnavailable
+from ..tasks.mujoco import bad_gl
 
 INSTALL = "pip install 'devcomp[tasks]'"
 EGL_PACKAGES = "libegl1 libegl-mesa0 libgl1-mesa-dri libgbm1"
@@ -71,12 +74,17 @@ def frames(
         raise TaskUnavailable(
             f"rendering {env_id} needs Gymnasium with MuJoCo ({error.name} is missing): {INSTALL}"
         ) from None
+    except RuntimeError as error:  # mujoco checks MUJOCO_GL as it is imported
+        raise TaskUnavailable(bad_gl(error)) from None
     if mujoco.get_mju_user_warning() is None:  # the MuJoCo tasks may have installed theirs
         mujoco.set_mju_user_warning(WARNINGS.append)
     # the model's own tracking camera: Gymnasium's default free camera stays where the body
     # started, which a running body leaves in a few hundred steps
     env = gymnasium.make(env_id, render_mode="rgb_array", width=width, height=height, camera_name=camera, **kwargs)
     try:
+        quiet = warnings.catch_warnings()  # GLFW warns of a display it has not, before the error that says so
+        quiet.__enter__()
+        warnings.filterwarnings("ignore", module="glfw")
         env.reset(seed=0)
         unwrapped: Any = env.unwrapped  # a MujocoEnv: its model and data
         model, data = unwrapped.model, unwrapped.data
@@ -91,14 +99,46 @@ def frames(
             try:
                 pictures.append(np.array(env.render(), dtype=np.uint8))
             except Exception as error:  # mujoco.FatalError, or an OpenGL error from the context
+                _quiet_teardown()
+                backend = os.environ.get("MUJOCO_GL", "")
                 raise RuntimeError(
-                    f"cannot render {env_id} headless with MUJOCO_GL={os.environ.get('MUJOCO_GL')}: "
+                    f"cannot render {env_id} headless with MUJOCO_GL={backend!r}: "
                     f"{str(error).splitlines()[0] if str(error) else type(error).__name__} "
-                    f"(EGL needs the Debian packages {EGL_PACKAGES}); --no-animation skips the animation"
+                    f"({_needs(backend)}); --no-animation skips the animation"
                 ) from None
         return pictures
     finally:
         env.close()
+        quiet.__exit__(None, None, None)
+
+
+def _needs(backend: str) -> str:
+    """What the renderer `backend` (MUJOCO_GL) needs, for the message of one that could not start."""
+    backend = backend.lower().strip()
+    if backend == "egl":
+        return f"EGL needs the Debian packages {EGL_PACKAGES}"
+    if backend == "osmesa":
+        return "OSMesa needs the Debian package libosmesa6; or unset MUJOCO_GL to render with EGL"
+    if not backend:
+        return "an empty MUJOCO_GL names no renderer; unset it to render headless with EGL"
+    return f"{backend} renders through a display; unset MUJOCO_GL to render headless with EGL"
+
+
+def _quiet_teardown() -> None:
+    """After a renderer failed to start: its half-made GL context and viewer raise again as they are
+    collected ("Exception ignored in ... __del__"), which says nothing the error does not. Drop
+    those, from mujoco's and Gymnasium's objects only; anything else still reaches the hook."""
+    previous = sys.unraisablehook
+
+    def hook(unraisable) -> None:
+        thing = unraisable.object  # the __del__ function, or the object
+        owners = (getattr(thing, "__module__", None), getattr(type(thing), "__module__", None))
+        if any(str(owner).split(".")[0] in ("mujoco", "gymnasium") for owner in owners):
+            return
+        previous(unraisable)
+
+    if getattr(previous, "__name__", "") != "hook" or previous.__module__ != __name__:
+        sys.unraisablehook = hook
 
 
 def write_gif(pictures: Sequence[np.ndarray], path, fps: int = 10, title: str = "", every: int | None = None) -> Path:

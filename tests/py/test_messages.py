@@ -1,0 +1,70 @@
+"""Messages say what the user did: a flag against a treatment's own schedule names the treatment,
+not a schedule the user never chose; an unusable MUJOCO_GL is one line on every command, with the
+hint of the renderer it names, and no third-party tracebacks after it."""
+
+import os
+import subprocess
+import sys
+
+import pytest
+
+from devcomp.cli import experiment, study as study_cli
+
+STUDIES = os.path.join(os.path.dirname(__file__), "..", "..", "docs", "results", "studies")
+
+
+def test_a_flag_against_a_treatments_own_schedule_names_the_treatment(tmp_path, capsys):
+    small = ["--population", "4", "--generations", "2", "--steps", "10", "--quiet"]
+    cases = [
+        (experiment.main, ["--treatment", "dc-step", "--onset", "0.3", "--out", str(tmp_path / "a"), *small]),
+        (study_cli.main, ["run", "--treatments", "dc-step", "--onset", "0.3", "--envs", "1", "--seeds", "1"]),
+    ]
+    cases[1][1].extend([*small, "--out", str(tmp_path / "b")])
+    for main, argv in cases:
+        assert main(argv) == 2
+        error = capsys.readouterr().err.strip()
+        assert "\n" not in error and "treatment dc-step fixes SimConfig.onset = 0.5, got 0.3" in error, error
+        assert "linear" not in error, error
+    assert not os.listdir(tmp_path)
+    # the treatment's own value again: leave the flag out (no linear schedule the user never chose)
+    assert experiment.main(["--treatment", "dc-step", "--onset", "0.5", "--out", str(tmp_path / "c"), *small]) == 2
+    error = capsys.readouterr().err.strip()
+    assert error.endswith("treatment dc-step fixes SimConfig.onset = 0.5 already: leave --onset out"), error
+
+
+def _run(argv, gl, cwd):
+    env = {**os.environ, "MUJOCO_GL": gl}
+    return subprocess.run([sys.executable, "-m", *argv], capture_output=True, text=True, timeout=120, env=env, cwd=cwd)
+
+
+def test_an_invalid_mujoco_gl_is_one_line_on_every_command(tmp_path):
+    pytest.importorskip("mujoco")
+    small = ["--population", "4", "--generations", "2", "--steps", "10", "--quiet", "--task", "cheetah-dir"]
+    commands = {
+        "experiment": ["devcomp.experiment", "--treatment", "dc", "--out", "e", *small],
+        "study run": ["devcomp.study", "run", "--treatments", "dc", "--envs", "1", "--seeds", "1", "--out", "s", *small],
+        "analyze": ["devcomp.study", "analyze", os.path.join(STUDIES, "cheetah-dir-e2"), "--out", "a"],
+    }
+    for what, argv in commands.items():
+        done = _run(argv, "bogus", tmp_path)
+        assert done.returncode == 2, (what, done.stderr)
+        error = done.stderr.strip()
+        assert "\n" not in error, (what, error)
+        assert "MUJOCO_GL='bogus' is not a value MuJoCo takes" in error and "unset it" in error, (what, error)
+    assert not os.listdir(tmp_path)
+
+
+def test_a_renderer_that_cannot_start_is_one_line_with_its_own_hint(tmp_path):
+    pytest.importorskip("mujoco")
+    run = tmp_path / "run"
+    made = _run(["devcomp.experiment", "--task", "cheetah-dir", "--treatment", "dc", "--population", "2",
+                 "--generations", "2", "--steps", "5", "--quiet", "--out", str(run)], "egl", tmp_path)
+    assert made.returncode == 0, made.stderr
+    for gl, hint in (("osmesa", "OSMesa needs the Debian package libosmesa6"), ("", "an empty MUJOCO_GL names no renderer")):
+        done = _run(["devcomp.replay", str(run), "--env", "0", "--out", str(tmp_path / f"replay-{gl}")], gl, tmp_path)
+        if done.returncode == 0:
+            continue  # this machine has that renderer
+        error = done.stderr.strip()
+        assert done.returncode == 2 and "\n" not in error, (gl, error)
+        assert f"cannot render HalfCheetah-v5 headless with MUJOCO_GL={gl!r}" in error and hint in error, (gl, error)
+        assert "libegl1" not in error, error
