@@ -182,7 +182,7 @@ def run(
     if isinstance(config, SimConfig):  # (Evolution names any other type)
         t.check_config(config)  # when a run is made, never on resume
     evo = Evolution(t, population, seed, config, evaluator, threads, reuse, selection=selection, mutation=mutation)
-    check_memory(evo.population, t.sheets, len(t.simulations), target)
+    check_memory(evo.population, t.genome_shape, len(t.simulations), target)
     config_bytes = runio.config_bytes(evo.identity(), t, budget, checkpoint_every)
     if out is None:
         drive = (checkpoint_every, progress, stop_after, on_save, (log, log_group, log_name))
@@ -297,7 +297,7 @@ def resume(
         )
         budget = saved.budget if generations is None else generations
         target = target_generations(t, budget)
-        check_memory(evo.population, t.sheets, len(t.simulations), target)
+        check_memory(evo.population, t.genome_shape, len(t.simulations), target)
         checkpoint = run_dir / runio.CHECKPOINT
         if checkpoint.exists():
             evo.restore(checkpoint)

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import NamedTuple
 
 from .. import cluster, evolution, runio, tasks
+from ..evolution.contract import checked_shape
 from ..runio import RunDirError
 from ..sim import default_threads
 from .lock import StudyLock
@@ -45,6 +46,7 @@ from .worker import RunFailed
 def prepare(study: Study, study_dir) -> Study:
     """Write study.json and return the study as written; an existing study must pass `check_growth`.
 
+    A study.json holding a setting its task does not take (`Task.check_config`) is refused.
     The grid may grow (more seeds, treatments, methods, E, a larger G): the new cells are added
     and the existing runs stay valid. A study that recorded its checkpoint_every keeps it. Every
     check comes before the write, and only the new cells' settings are checked (`check_cells`):
@@ -56,6 +58,9 @@ def prepare(study: Study, study_dir) -> Study:
     if path.exists():
         old = load_study(study_dir)
         try:
+            # a setting its task does not take (say a hand-edited gravity in a cheetah study) would
+            # fail every run, as the task checks its config at every simulation: refused here
+            tasks.get(old.task).check_config(old.sim)
             check_growth(old, study)
         except ValueError as exc:
             raise RunDirError(f"{path}: {exc}") from None
@@ -153,7 +158,8 @@ def run_study(
     for v in study.variants():
         for e in study.envs:
             t = study.treatment(v.treatment, e)
-            evolution.check_memory(study.population, t.sheets, len(t.simulations), t.generations(study.generations))
+            genome = (t.sheets, *checked_shape(t.task, e))  # the task's controller shape, checked
+            evolution.check_memory(study.population, genome, len(t.simulations), t.generations(study.generations))
     # nothing is written before the lock is held, and what is written before the first run starts
     # is taken back if the command fails by then: a refused `study run` leaves no trace
     had = (study_dir.is_dir(), (study_dir / LOCK).exists())
