@@ -2,9 +2,11 @@
 `toy-line`, a point on a line that scores 0 when it does not move. The study's task gives the
 baseline, the environment names and the titles; the paper's numbers stay beside the quadruped."""
 
+import dataclasses
 import json
 import math
 import shutil
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,11 +14,14 @@ import pytest
 from devcomp import SimConfig, analysis, replay, report, tasks
 from devcomp.analysis import PAPER_CLAIM
 from devcomp.cli import replay as replay_cli
+from devcomp.report import markdown
 from devcomp.report.figures import Figures, fitness_log, pyplot, set_limits
 from devcomp.study import Study, run_study
+from devcomp.study.model import load_study
 from toy_task import TOY
 
 SIM = SimConfig(steps=20)
+STUDIES = Path(__file__).resolve().parents[2] / "docs" / "results" / "studies"
 
 
 @pytest.fixture(scope="module")
@@ -52,7 +57,14 @@ def test_a_toy_study_analyzes_with_its_own_baseline_and_names_and_no_paper_numbe
     assert "A zero controller (every weight 0: the body makes no move) scores 0.0000 here" in text
     assert "right 0.0000, left 0.0000" in text
     # nothing of the paper's beside a toy: no columns, no claim, no power
-    for paper in ("paper: median min", "runs below the paper's median", PAPER_CLAIM, "| power |", "A robot that"):
+    for paper in (
+        "paper: median min",
+        "runs below the paper's median",
+        PAPER_CLAIM,
+        "| power |",
+        "A robot that",
+        "Departures from the paper's network",
+    ):
         assert paper not in text, paper
     table = analysis.fitness_table(results, np.random.default_rng(0), 50)
     i = table.columns.index("paper_median_min")
@@ -138,3 +150,25 @@ def test_replay_of_a_toy_run_checks_its_fitness_and_writes_its_plots(toy_study, 
     assert replay_cli.main([str(run_dir), "--html", "--out", str(tmp_path / "html")]) == 2
     assert "the 3-D page draws the published quadruped only" in capsys.readouterr().err
     assert not (tmp_path / "html").exists()
+
+
+@pytest.mark.parametrize(
+    ("study", "cue", "ends"),
+    [("cheetah-dir-e2", "1 input,", False), ("ant-dir-e4", "2 inputs,", True), ("ant-dir-full-e4", "2 inputs,", False)],
+)
+def test_a_mujoco_report_names_the_departures_from_the_papers_network_its_runs_have(study, cue, ends):
+    """Every report of a MuJoCo study says which departures remain, read from its config: the
+    committed studies, made before the servo, say the torque model and raw observations."""
+    loaded = load_study(STUDIES / study)
+    task, envs = tasks.get(loaded.task), max(loaded.envs)
+    said = markdown._departures_text(task, loaded.sim, envs)
+    assert said.strip() in (STUDIES / study / "report" / "report.md").read_text().split("\n")
+    assert "motor `torque`, observations `raw`" in said and "the torque model" in said
+    assert "raw, as Gymnasium returns them" in said and "four touch sensors and a light" in said and cue in said
+    assert ("an episode ends when the body is unhealthy" in said) == ends
+    servo = markdown._departures_text(task, dataclasses.replace(loaded.sim, motor="servo", observations="scaled"), envs)
+    assert "motor `servo`, observations `scaled`" in servo and "a servo to a joint-angle target" in servo
+    assert "centred and scaled into [-1, 1]" in servo and "torque" not in servo and "raw" not in servo
+    assert ("an episode ends when the body is unhealthy" in servo) == ends
+    # the quadruped's network is the paper's: its reports say nothing of the kind
+    assert markdown._departures_text(tasks.get(tasks.DEFAULT), SimConfig(), 2) == ""

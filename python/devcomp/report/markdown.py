@@ -27,6 +27,7 @@ from ..analysis.format import missing, number, p_value
 from ..sim import SimConfig
 from ..study import model
 from ..study.model import Variant
+from ..tasks.mujoco import MujocoTask, settings as mujoco_settings
 
 # A backslash at a line's end joins it to the next: each paragraph is one line of Markdown.
 REPORT = Template("""\
@@ -44,7 +45,7 @@ study's budget per run is ${budget_share} of the paper's.
 - Runs: **${finished} of ${total} finished** (${partial} partial, ${new} not started). Only finished runs \
 are analysed.
 
-${problems}## ${table_heading}
+${departures}${problems}## ${table_heading}
 
 Median over runs of the run champion's non-developmental fitness in its worst environment, with a \
 95% percentile-bootstrap interval (${resamples} resamples, seed ${seed}); `std` is the standard \
@@ -164,6 +165,7 @@ def report_markdown(
         if quadruped
         else f"- Task: `{task.name}`, {task.label}; environments {', '.join(task.env_names[: max(s.envs)])}.\n",
         baseline_detail="" if quadruped else _baseline_text(results),
+        departures=_departures_text(task, s.sim, max(s.envs)),
         name=results.study_dir.name,
         # a variant's label has commas of its own ("DC, lexicase"): semicolons between labels
         treatments="; ".join(v.label for v in results.variants),
@@ -222,6 +224,48 @@ def _power_text(envs: Sequence[int]) -> str:
     effects = "; ".join(f"at E = {e}: " + ", ".join(pair(e, a, b) for a, b in PAPER_PAIRS) for e in at)
     return POWER_TEXT.substitute(
         paper_claim=PAPER_CLAIM, power_trials=POWER_TRIALS, effects=effects or "the paper gives none at this E"
+    )
+
+
+def _departures_text(task: tasks.Task, config: SimConfig, envs: int) -> str:
+    """On a MuJoCo task, the departures from the paper's network that remain in this study's runs
+    (docs/tasks.md): its motor model and observations as its config reads, the body's sensors and
+    cue for the paper's touch and light, Gymnasium's reward, and termination where the body has it."""
+    if not isinstance(task, MujocoTask):
+        return ""
+    motor, observations = mujoco_settings(config)
+    body = task.body
+    if motor == "torque":
+        motor_text = (
+            "the torque model (each motor value m is the actuator's control itself), not the joint-angle "
+            "target that the paper's motor neuron sets and a servo reaches"
+        )
+    else:
+        motor_text = (
+            f"a servo to a joint-angle target on each joint's own range at a rate of {1 / body.servo_damping:.1f}/s "
+            "with a finite gain, capped at the actuator's control range, not ODE's velocity motor at 1.0/s on "
+            "+-45 degrees"
+        )
+    if observations == "raw":
+        observations_text = "raw, as Gymnasium returns them, not in the paper's [0, 1]"
+    else:
+        observations_text = (
+            "centred and scaled into [-1, 1] by the task's fixed calibration (the width of the paper's [0, 1], "
+            "not its range)"
+        )
+    cue = len(task.cue(envs, 0))
+    termination = (
+        "; an episode ends when the body is unhealthy (fallen), where every published simulation runs all its steps"
+        if body.terminate_when_unhealthy
+        else ""
+    )
+    return (
+        f"**Departures from the paper's network** in these runs (motor `{motor}`, observations `{observations}`; "
+        f"docs/tasks.md): the motor is {motor_text}; the sensors are the body's {body.observations} observations, "
+        f"{observations_text}, and a direction cue of {cue} input{'s' if cue > 1 else ''}, not the paper's four "
+        f"touch sensors and a light; fitness is Gymnasium's reward, not the mean 1/d^2 of the light{termination}. "
+        "The network itself (no hidden layer, no bias, tau, the initial weights, the developmental schedule) is "
+        "the paper's.\n\n"
     )
 
 
