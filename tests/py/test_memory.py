@@ -28,7 +28,10 @@ def test_the_estimate_bounds_a_mujoco_runs_measured_peak(tmp_path):
     task, envs, small, large = "cheetah-dir", 2, 50, 1600
     done = subprocess.run(
         [sys.executable, "-c", MEASURE, task, str(envs), str(small), str(large)],
-        capture_output=True, text=True, timeout=120, cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=tmp_path,
     )
     assert done.returncode == 0, done.stderr
     low, high = json.loads(done.stdout)

@@ -3,6 +3,7 @@ not a schedule the user never chose; an unusable MUJOCO_GL is one line on every 
 hint of the renderer it names, and no third-party tracebacks after it."""
 
 import os
+import shutil
 import subprocess
 import sys
 
@@ -42,7 +43,19 @@ def test_an_invalid_mujoco_gl_is_one_line_on_every_command(tmp_path):
     small = ["--population", "4", "--generations", "2", "--steps", "10", "--quiet", "--task", "cheetah-dir"]
     commands = {
         "experiment": ["devcomp.experiment", "--treatment", "dc", "--out", "e", *small],
-        "study run": ["devcomp.study", "run", "--treatments", "dc", "--envs", "1", "--seeds", "1", "--out", "s", *small],
+        "study run": [
+            "devcomp.study",
+            "run",
+            "--treatments",
+            "dc",
+            "--envs",
+            "1",
+            "--seeds",
+            "1",
+            "--out",
+            "s",
+            *small,
+        ],
         "analyze": ["devcomp.study", "analyze", os.path.join(STUDIES, "cheetah-dir-e2"), "--out", "a"],
     }
     for what, argv in commands.items():
@@ -57,10 +70,31 @@ def test_an_invalid_mujoco_gl_is_one_line_on_every_command(tmp_path):
 def test_a_renderer_that_cannot_start_is_one_line_with_its_own_hint(tmp_path):
     pytest.importorskip("mujoco")
     run = tmp_path / "run"
-    made = _run(["devcomp.experiment", "--task", "cheetah-dir", "--treatment", "dc", "--population", "2",
-                 "--generations", "2", "--steps", "5", "--quiet", "--out", str(run)], "egl", tmp_path)
+    made = _run(
+        [
+            "devcomp.experiment",
+            "--task",
+            "cheetah-dir",
+            "--treatment",
+            "dc",
+            "--population",
+            "2",
+            "--generations",
+            "2",
+            "--steps",
+            "5",
+            "--quiet",
+            "--out",
+            str(run),
+        ],
+        "egl",
+        tmp_path,
+    )
     assert made.returncode == 0, made.stderr
-    for gl, hint in (("osmesa", "OSMesa needs the Debian package libosmesa6"), ("", "an empty MUJOCO_GL names no renderer")):
+    for gl, hint in (
+        ("osmesa", "OSMesa needs the Debian package libosmesa6"),
+        ("", "an empty MUJOCO_GL names no renderer"),
+    ):
         done = _run(["devcomp.replay", str(run), "--env", "0", "--out", str(tmp_path / f"replay-{gl}")], gl, tmp_path)
         if done.returncode == 0:
             continue  # this machine has that renderer
@@ -68,3 +102,26 @@ def test_a_renderer_that_cannot_start_is_one_line_with_its_own_hint(tmp_path):
         assert done.returncode == 2 and "\n" not in error, (gl, error)
         assert f"cannot render HalfCheetah-v5 headless with MUJOCO_GL={gl!r}" in error and hint in error, (gl, error)
         assert "libegl1" not in error, error
+
+
+def test_analyze_names_another_tasks_runs_as_such_not_as_partial(tmp_path, capsys):
+    import toy_task
+    from devcomp import SimConfig, evolution
+    from devcomp.study import model, run
+
+    out, short = tmp_path / "s", SimConfig(steps=10)
+    grid = model.Study(("dc",), (1,), (0, 1), 4, 2, sim=short, task=toy_task.TOY.name)
+    run.prepare(grid, out)
+    theirs, ours = grid.cells()
+    evolution.run("dc", 1, 1, 4, 2, config=short, out=model.run_dir(out, ours), threads=1, task=grid.task)
+    evolution.run("dc", 1, 0, 4, 2, config=short, out=model.run_dir(out, theirs), threads=1)  # the quadruped's
+    argv = ["analyze", str(out), "--out", str(tmp_path / "report"), "--resamples", "100"]
+    assert study_cli.main(argv) == 0
+    text = (tmp_path / "report" / "report.md").read_text()
+    assert "**1 of 2 finished** (0 partial, 0 not started, 1 of another task)" in text
+    assert f"a run of other settings (task 'quadruped', the study's '{grid.task}')" in capsys.readouterr().err
+    # with no finished run of its own: no "partial", and no rerun offered as what finishes them
+    shutil.rmtree(model.run_dir(out, ours))
+    assert study_cli.main(argv) == 1
+    error = capsys.readouterr().err.strip().splitlines()[-1]
+    assert "no finished run to analyze (1 new, 1 of another task); take the runs of another task" in error, error

@@ -7,7 +7,7 @@ import os
 import pytest
 
 import toy_task
-from devcomp import SimConfig, evolution, runio
+from devcomp import SimConfig, evolution
 from devcomp.cli import study as study_cli
 from devcomp.study import model, run
 
@@ -54,7 +54,9 @@ def test_a_setting_its_task_does_not_take_hand_edited_into_study_json_is_refused
     written["sim"]["gravity"] = -3.0
     (out / model.STUDY_FILE).write_text(json.dumps(written))
     before = sorted(os.listdir(out)), (out / model.STUDY_FILE).read_bytes()
-    assert study_cli.main(["run", "--out", str(out), "--quiet"] + (["--plugin", "toy_task"] if task == TOY else [])) == 2
+    assert (
+        study_cli.main(["run", "--out", str(out), "--quiet"] + (["--plugin", "toy_task"] if task == TOY else [])) == 2
+    )
     error = capsys.readouterr().err.strip()
     assert "\n" not in error and "Traceback" not in error, error
     assert f"{out / model.STUDY_FILE}: task {task} does not take SimConfig.gravity" in error, error

@@ -70,7 +70,7 @@ class Results:
     study: Study
     study_dir: Path
     groups: dict[tuple[Variant, int], Group]
-    states: dict[str, int]  # finished / partial / new: counts over the grid
+    states: dict[str, int]  # finished / partial / new (and OTHER_TASK, when there are any): counts over the grid
     log: list[dict]
     problems: list[str] = field(default_factory=list)  # runs that could not be read, and why
     left_out_seeds: tuple = ()  # the study's seeds that `collect(seeds=...)` did not read
@@ -142,6 +142,17 @@ def _shade(colour: str, k: int) -> str:
     return to_hex(tuple(np.clip(mixed, 0, 1)))
 
 
+OTHER_TASK = "of another task"  # the state of a run in a study's place that another task's run holds
+
+
+def _task_of(run_dir: Path) -> str | None:
+    """The task a run directory's config.json names, if it can be read."""
+    try:
+        return runio.read_config(run_dir).treatment.task.name
+    except Exception:  # unreadable or damaged: the run's own error says so
+        return None
+
+
 class NoFinishedRun(ValueError):
     """A study with no finished run to analyze (`collect(..., require_finished=True)`)."""
 
@@ -186,8 +197,10 @@ def collect(
                 developmental = s.treatment(cell.treatment, cell.envs).developmental
                 lineage = drift.lineage_counts(runio.read_champions(d)) if developmental else None
         except RunDirError as exc:
-            # one damaged run must not hide the others; the report names it
-            states["partial"] += 1
+            # one damaged run must not hide the others; the report names it (a run of another
+            # task as such: it is no partial run of this study, and no rerun finishes it)
+            key = OTHER_TASK if _task_of(d) not in (None, s.task) else "partial"
+            states[key] = states.get(key, 0) + 1
             problems.append(str(exc))
             continue
         states[status.state] += 1

@@ -371,7 +371,13 @@ def _analyze(args) -> int:
             written = report.compare(args.study_dirs, args.out, **how, require_finished=True)
     except analysis.NoFinishedRun as exc:
         again = f"{PROG} run --out {runio.quote(exc.study_dir)}"
-        print(f"{PROG}: error: {exc}; finish them with {again}", file=sys.stderr)
+        if exc.states.get(analysis.results.OTHER_TASK):  # no rerun finishes them: they are not this study's
+            print(
+                f"{PROG}: error: {exc}; take the runs of another task (named above) out of its runs/, then {again}",
+                file=sys.stderr,
+            )
+        else:
+            print(f"{PROG}: error: {exc}; finish them with {again}", file=sys.stderr)
         return 1
     print(f"report in {written}/: report.md, tables (CSV and Markdown), figures (PNG and SVG)")
     return 0

@@ -24,6 +24,7 @@ from ..analysis import (
 from ..analysis.columns import listed
 from ..analysis.cost import paper_envs
 from ..analysis.format import missing, number, p_value
+from ..analysis.results import OTHER_TASK as RUN_OF_OTHER_TASK
 from ..sim import SimConfig
 from ..study import model
 from ..study.model import Variant
@@ -42,7 +43,7 @@ ${task_line}- Treatments: ${treatments}.
 - Simulations of ${steps} steps${simulator}
 - The paper: P = ${paper_population}, G = ${paper_generations}, ${paper_seeds} runs per cell. This \
 study's budget per run is ${budget_share} of the paper's.
-- Runs: **${finished} of ${total} finished** (${partial} partial, ${new} not started). Only finished runs \
+- Runs: **${finished} of ${total} finished** (${partial} partial, ${new} not started${other_task}). Only finished runs \
 are analysed.
 
 ${departures}${problems}## ${table_heading}
@@ -187,6 +188,7 @@ def report_markdown(
         total=sum(results.states.values()),
         partial=results.states["partial"],
         new=results.states["new"],
+        other_task=f", {n} {RUN_OF_OTHER_TASK}" if (n := results.states.get(RUN_OF_OTHER_TASK, 0)) else "",
         problems=_problems_text(results.problems),
         resamples=resamples,
         seed=seed,
@@ -196,7 +198,7 @@ def report_markdown(
         specialisation_words=listed(SPECIALISATION.phrases()),
         runs_words=listed(RUNS.phrases()),
         specialisation_table=tables["specialisation"].markdown(),
-        faults_table=tables["faults"].markdown(),
+        faults_table=tables["faults"].markdown() + faulted_champions_text(results),
         figures=_figures_text(figures, notes, linear),
         best_runs=_best_runs_text(best_runs, quadruped),
         simulations=f"{cost['measured_simulations']:,}",
@@ -286,7 +288,11 @@ def _left_out_text(left_out: Sequence[int]) -> str:
 def _problems_text(problems: Sequence[str]) -> str:
     if not problems:
         return ""
-    return "Runs that could not be read (counted as partial):\n\n" + "".join(f"- {p}\n" for p in problems) + "\n"
+    return (
+        "Runs that could not be read (counted as partial, or as runs of another task):\n\n"
+        + "".join(f"- {p}\n" for p in problems)
+        + "\n"
+    )
 
 
 def _caption(name: str, linear: Collection[str]) -> str:
@@ -448,3 +454,20 @@ def tests_text(t: Table, labels: dict[str, str], published: bool = True) -> str:
             ]
         )
     return _markdown(header, rows, () if published else ("power",))
+
+
+def faulted_champions_text(results: Results) -> str:
+    """The runs whose champion has a faulted simulation, named after the faults table; nothing when
+    there are none (a faulted simulation's score and rank: docs/tasks.md, "Faults")."""
+    named = [
+        f"`{v.name}` E={e} seed {seed}"
+        for (v, e), g in sorted(results.groups.items(), key=lambda item: (item[0][1], item[0][0].sort_key()))
+        for seed, faulted in zip(g.seeds, g.champion_faulted)
+        if faulted
+    ]
+    if not named:
+        return ""
+    return (
+        f"\n\nRun champions with a faulted simulation ({len(named)}): {', '.join(named)} (what a faulted "
+        'simulation scores, and how its genome ranks: docs/tasks.md, "Faults").'
+    )
