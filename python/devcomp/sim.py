@@ -46,8 +46,8 @@ SCHEDULES = dict(_core.SCHEDULES)
 SCHEDULE_DEFAULTS = {"onset": 0.5, "steepness": 10.0, "exponent": 2.0}
 _SCHEDULE_FIELDS = ("schedule", "onset", "steepness", "exponent")
 #: The settings only a task other than the quadruped takes, and their values; None: unstated,
-#: which a MuJoCo task reads as "torque" and "raw" (docs/tasks.md, "Settings").
-_TASK_SETTINGS = {"motor": ("servo", "torque"), "observations": ("scaled", "raw")}
+#: which a MuJoCo task reads as "torque", "raw" and "scored" (docs/tasks.md, "Settings").
+_TASK_SETTINGS = {"motor": ("servo", "torque"), "observations": ("scaled", "raw"), "faults": ("rank-last", "scored")}
 #: The quadruped's body: the SimConfig fields that no other task reads.
 BODY_FIELDS = (
     "dt",
@@ -93,6 +93,11 @@ class SimConfig:
     SCHEDULE_DEFAULTS value when the config is made; one it does not take must
     stay None. `to_dict()` leaves the schedule out when it is linear.
 
+    `faults` ("rank-last" or "scored") is how the engine ranks a genome with a faulted
+    simulation: below every genome without one ("rank-last", what a new MuJoCo run states), or
+    by its score like any other ("scored", what an unstated one means); the quadruped refuses it
+    (its faulted simulation scores fault_fitness, the least a simulation can).
+
     `motor` ("servo" or "torque") and `observations` ("scaled" or "raw") are a MuJoCo task's
     settings (docs/tasks.md); the quadruped refuses them. None leaves them unstated, which a
     MuJoCo task reads as "torque" and "raw", what every config written before them meant; a new
@@ -119,6 +124,7 @@ class SimConfig:
     exponent: float | None = None
     motor: str | None = None
     observations: str | None = None
+    faults: str | None = None
 
     def __post_init__(self):
         for name, values in _TASK_SETTINGS.items():

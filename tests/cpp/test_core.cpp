@@ -2,11 +2,15 @@
 // schedule, determinism. The golden case and the batch API are tested from Python.
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <chrono>
 #include <cmath>
 #include <random>
+#include <thread>
 #include <vector>
 
 #include "devcomp/network.hpp"
+#include "devcomp/parallel.hpp"
 #include "devcomp/robot.hpp"
 #include "devcomp/simulate.hpp"
 
@@ -183,4 +187,32 @@ TEST(Faults, ABlownUpSimulationIsFlaggedAndScoredWithTheFaultFitness) {
   const Outcome outcome = simulate(w.data(), w.data(), 0, config);
   EXPECT_NE(outcome.fault.find("step 0"), std::string::npos) << outcome.fault;
   EXPECT_EQ(outcome.fitness, -7.0);
+}
+
+namespace {
+
+std::atomic<int> stop_asked{0};
+bool stop_on_second_ask() { return ++stop_asked >= 2; }
+
+}  // namespace
+
+TEST(Batch, AStopCheckThatSaysStopEndsTheBatchBetweenJobs) {
+  // 400 jobs of 5 ms on 2 workers take about a second; the check says stop at its second ask (20-40 ms)
+  stop_asked = 0;
+  std::atomic<int> ran{0};
+  const StopCheckScope scope(&stop_on_second_ask);
+  EXPECT_THROW(parallel_for(400, 2,
+                            [&](std::size_t, std::size_t) {
+                              std::this_thread::sleep_for(std::chrono::milliseconds(5));
+                              ++ran;
+                            }),
+               BatchStopped);
+  EXPECT_LT(ran.load(), 300) << "the workers went on after the stop";
+  EXPECT_GE(stop_asked.load(), 2);
+}
+
+TEST(Batch, WithoutAStopCheckEveryJobRuns) {
+  std::atomic<int> ran{0};
+  parallel_for(50, 3, [&](std::size_t, std::size_t) { ++ran; });
+  EXPECT_EQ(ran.load(), 50);
 }

@@ -292,7 +292,17 @@ def test_the_tasks_are_registered_with_what_they_take():
     assert CHEETAH_DIR.env_names == ("forward", "backward")
     assert ANT_DIR.env_names == ("+x", "-x", "+y", "-y")
     for task in (CHEETAH_DIR, ANT_DIR, ANT_DIR_FULL):
-        assert task.accepts == {"steps", "tau", "schedule", "onset", "steepness", "exponent", "motor", "observations"}
+        assert task.accepts == {
+            "steps",
+            "tau",
+            "schedule",
+            "onset",
+            "steepness",
+            "exponent",
+            "motor",
+            "observations",
+            "faults",
+        }
         task.check_config(SimConfig(steps=50, tau=0.2, schedule="power", exponent=3.0))
 
 

@@ -318,6 +318,15 @@ def _summarise(result, seconds: float) -> None:
         f"run champion (born in generation {c.generation}): score {c.score:.4f} (the mean fitness of "
         f"its {len(c.fitness)} simulations), worst environment {c.min_fitness:.4f} ({envs})"
     )
+    if c.faults.any():
+        names = result.treatment.env_names
+        faulted = [
+            f"{names[s['env']]} {'developing' if s['developmental'] else 'static'}" for s in c.simulations[c.faults]
+        ]
+        print(
+            f"the run champion's faulted simulations: {', '.join(faulted)} (a fault's score and rank: "
+            f"{doc('tasks.md')}, 'Faults')"
+        )
     d = result.run_dir
     print(f"results in {d}/: {', '.join(runio.RESULT_FILES)} (columns and terms: {doc('evolution.md')})")
     print(f"load them with devcomp.runio.read_table({str(d)!r}) and devcomp.runio.read_champion({str(d)!r})")

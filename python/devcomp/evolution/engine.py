@@ -107,6 +107,18 @@ def check_population(population, selection: selection_mod.Selection) -> int:
 # ---------------------------------------------------------------- the per-generation table
 
 
+def ranked_last(values: np.ndarray, faulted: np.ndarray) -> np.ndarray:
+    """`values` ((P,) or (P, E)) as selection sees them under SimConfig(faults="rank-last"): those of
+    a faulted genome moved below every genome's (by the column's range and 1), so that a genome with
+    a faulted simulation ranks below every genome without one, in every column, and keeps its order
+    among the faulted. Unchanged when no genome, or every genome, faulted."""
+    if not faulted.any() or faulted.all():
+        return values
+    span = values.max(axis=0) - values.min(axis=0) + 1.0
+    shift = np.where(faulted.reshape((-1,) + (1,) * (values.ndim - 1)), span, 0.0)
+    return values - shift
+
+
 def table_dtype(treatment: Treatment) -> np.dtype:
     """One row per generation, about the generational champion (the best of the population).
 
@@ -251,10 +263,10 @@ class Evolution:
                 )
             )
             traits = {k: np.concatenate([previous.traits[k], v]) for k, v in traits.items()}
-        keep = self._select(self._pool(fitness, scores, traits, generation))
+        keep = self._select(self._pool(fitness, faults, scores, traits, generation))
         genomes, fitness, faults, scores, birth = genomes[keep], fitness[keep], faults[keep], scores[keep], birth[keep]
         traits = {k: v[keep] for k, v in traits.items()}
-        best = self._champion(self._pool(fitness, scores, traits, generation))
+        best = self._champion(self._pool(fitness, faults, scores, traits, generation))
 
         evaluations = (0 if previous is None else previous.evaluations) + p * n
         simulations = (0 if previous is None else previous.simulations) + ran
@@ -292,9 +304,12 @@ class Evolution:
             traits=traits,
         )
 
-    def _pool(self, fitness, scores, traits, generation) -> selection_mod.Pool:
+    def _pool(self, fitness, faults, scores, traits, generation) -> selection_mod.Pool:
         origin = traits.get("origin", np.zeros(len(scores), dtype=np.int64))
         env_scores = fitness @ self.treatment.env_weights
+        if self.config.faults == "rank-last":
+            faulted = faults.any(axis=1)
+            scores, env_scores = ranked_last(scores, faulted), ranked_last(env_scores, faulted)
         return selection_mod.Pool(readonly(scores), readonly(env_scores), readonly(origin), generation)
 
     # the plug-ins, called and their answers checked (above)
@@ -366,7 +381,7 @@ class Evolution:
     def champion(self) -> Champion:
         """The generational champion of the last completed generation, by the run's selection."""
         s = self.current
-        k = self._champion(self._pool(s.fitness, s.scores, s.traits, s.generation))
+        k = self._champion(self._pool(s.fitness, s.faults, s.scores, s.traits, s.generation))
         return _champion(self.treatment, s.genomes[k], s.fitness[k], s.faults[k], s.birth[k])
 
     def identity(self) -> dict:

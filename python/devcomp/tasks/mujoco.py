@@ -49,7 +49,7 @@ SCALE_SDS = 3.0
 SD_FLOOR = 0.01
 OBSERVATION_CLIP = 1.0
 #: what a new run states (Task.new_run_config); an unstated setting is the one before it existed
-NEW_RUN = {"motor": "servo", "observations": "scaled"}
+NEW_RUN = {"motor": "servo", "observations": "scaled", "faults": "rank-last"}
 UNSTATED = {"motor": "torque", "observations": "raw"}
 
 
@@ -309,7 +309,9 @@ class MujocoTask(Task):
     (default: the module that makes it, as `collections.namedtuple` finds its own).
     """
 
-    accepts = frozenset({"steps", "tau", "schedule", "onset", "steepness", "exponent", "motor", "observations"})
+    accepts = frozenset(
+        {"steps", "tau", "schedule", "onset", "steepness", "exponent", "motor", "observations", "faults"}
+    )
 
     def __init__(self, name: str, label: str, body: Body, directions: tuple[Direction, ...], module: str | None = None):
         self.name, self.label, self.body, self.directions = name, label, body, tuple(directions)
@@ -347,7 +349,8 @@ class MujocoTask(Task):
         motor = NEW_RUN["motor"] if config.motor is None else config.motor
         scaled = NEW_RUN["observations"] if self.calibrated else "raw"
         observations = scaled if config.observations is None else config.observations
-        return replace(config, motor=motor, observations=observations)
+        faults = NEW_RUN["faults"] if config.faults is None else config.faults  # a faulted genome ranks last
+        return replace(config, motor=motor, observations=observations, faults=faults)
 
     @property
     def calibrated(self) -> bool:

@@ -14,7 +14,8 @@ class Quadruped(Task):
     name = "quadruped"
     label = "the published quadruped (ODE)"
     env_names = tuple(e.name for e in sim.ENVIRONMENTS)
-    accepts = frozenset(SimConfig.__dataclass_fields__) - {"motor", "observations"}  # its motor is the published servo
+    # its motor is the published servo; a faulted simulation scores fault_fitness, the least there is
+    accepts = frozenset(SimConfig.__dataclass_fields__) - {"motor", "observations", "faults"}
     published = True
 
     def shape(self, envs: int) -> tuple[int, int]:
