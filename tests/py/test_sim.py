@@ -185,16 +185,23 @@ def test_config_defaults_are_the_published_robot():
 
 
 def test_light_clip_caps_every_light_value():
+    # a cap below the light at t = 0 (0.11105, 1/d^2 at 3 m): the first reading is the cap itself
     w = random_genomes(1, seed=5)[0]
-    clipped = evaluate(w, config=SimConfig(steps=100, light_clip=0.1111), record=True)
-    assert clipped.light.max() <= 0.1111
-    assert clipped.light.min() < 0.1111  # it did not just fill the trace with the cap
+    assert evaluate(w, config=SimConfig(steps=2), record=True).light[0] > 0.111
+    clipped = evaluate(w, config=SimConfig(steps=100, light_clip=0.111), record=True)
+    assert clipped.light[0] == 0.111 and clipped.light.max() == 0.111
+    assert clipped.light.min() < 0.111  # it did not just fill the trace with the cap
+    assert clipped.fitness == pytest.approx(clipped.light.mean(), rel=1e-15)
 
 
 def test_variants_change_the_behaviour():
     w = random_genomes(1, seed=6)[0]
     published = evaluate(w, config=SimConfig(steps=200)).fitness
-    assert evaluate(w, config=SimConfig(steps=200, touch="signed")).fitness != published
+    signed = evaluate(w, config=SimConfig(steps=200, touch="signed"), record=True)
+    assert signed.fitness != published
+    # a touch sensor reads +1 on contact and -1 off it (0 off it when binary)
+    assert set(np.unique(signed.touch)) == {-1.0, 1.0}
+    assert set(np.unique(evaluate(w, config=SimConfig(steps=200), record=True).touch)) == {0.0, 1.0}
     assert evaluate(w, config=SimConfig(steps=200, joint_range=math.pi / 2)).fitness != published
 
 
