@@ -64,7 +64,11 @@ DRIVER = (
     "tests/py/test_runio.py",
 )
 CONTRACT = ("tests/py/test_plugin_checks.py",)
-SIMCACHE = ("tests/py/test_simcache.py", G + "test_the_cache_key_holds_a_timed_schedules_onsets")
+SIMCACHE = (
+    "tests/py/test_simcache.py",
+    G + "test_the_cache_key_holds_a_timed_schedules_onsets",
+    G + "test_a_cached_fault_is_believed_only_as_the_simulation_gave_it",
+)
 MUTATION = (
     "tests/py/test_mutation.py",
     "tests/py/test_evolution.py::test_mutation_changes_exactly_one_weight_and_stays_in_range",
