@@ -19,13 +19,14 @@ from .. import cluster
 from .model import Cell
 from .worker import RunsGoing, WorkerLost, run_one, serve_pool
 
-
 ALLOWED_FAILURES = 3  # retries of a run whose worker died, as Dask's distributed.scheduler.allowed-failures
 
 
 class _Job:
     def __init__(self, args: tuple):
-        self.args, self.future, self.deaths = args, Future(), []  # deaths: "pid N killed by SIGKILL"
+        self.args = args
+        self.future: Future = Future()
+        self.deaths: list[str] = []  # "pid N killed by SIGKILL", one per attempt lost
 
     @property
     def name(self) -> str:
