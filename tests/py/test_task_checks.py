@@ -135,3 +135,14 @@ def test_a_mutation_step_of_complex_or_text_is_refused_before_it_is_written(kind
 def _fake(base, target, env, config=None, threads=None, **extra):
     fitness = np.tanh(base.reshape(len(base), -1).sum(axis=1) + 0.5 * target.reshape(len(target), -1).sum(axis=1))
     return fitness, np.zeros(len(base), dtype=bool)
+
+
+def test_a_study_of_a_task_whose_check_available_raises_is_one_line(tmp_path, capsys):
+    from devcomp.cli import study as study_cli
+
+    argv = ["run", "--task", "bad-task-unavailable", "--preset", "tiny", "--steps", "20", "--quiet"]
+    assert study_cli.main([*argv, "--out", str(tmp_path / "s")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "Traceback" not in err, err
+    assert "task 'bad-task-unavailable' raised ImportError in check_available()" in err
+    assert not (tmp_path / "s").exists()

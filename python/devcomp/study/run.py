@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import NamedTuple
 
 from .. import cluster, evolution, runio, tasks
-from ..evolution.contract import checked_shape
+from ..evolution.contract import checked_available, checked_shape
 from ..runio import RunDirError
 from ..sim import default_threads
 from .lock import StudyLock
@@ -150,7 +150,7 @@ def run_study(
         be read, or the directory cannot be written (`runio.WriteError`).
     """
     study_dir = Path(study_dir)
-    tasks.get(study.task).check_available()  # a MuJoCo task without Gymnasium: the install, before anything
+    checked_available(tasks.get(study.task))  # a MuJoCo task without Gymnasium: the install, before anything
     if checkpoint_every is not None:
         if study.checkpoint_every not in (None, checkpoint_every):
             raise ValueError(f"checkpoint_every {checkpoint_every} contradicts the study's {study.checkpoint_every}")
