@@ -54,6 +54,7 @@ STATS = (
     "tests/py/test_stats.py",
     G + "test_ties_only_across_the_samples_take_the_exact_conditional_test",
     G + "test_the_exact_p_equals_the_enumeration_on_random_small_tied_samples",
+    G + "test_the_permutation_fallback_never_reports_p_zero",
 )
 RUNIO = ("tests/py/test_runio.py", G + "test_a_checkpoint_of_the_right_shapes_but_wrong_content_is_refused")
 DRIVER = (
