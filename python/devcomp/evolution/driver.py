@@ -12,6 +12,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .. import loggers, runio, tasks
+from ..interrupt import writing
 from ..runio import DEFAULT_CHECKPOINT_EVERY, Champion, RunDirError, provenance
 from ..sim import SimConfig
 from ..treatments import Treatment, make_treatment
@@ -349,8 +350,9 @@ def _drive(
             if tracking is not None:
                 tracking.generation(evo.current.table[-1])
             if run_dir is not None and evo.current.generation % checkpoint_every == 0:
-                _save(run_dir, evo, on_save)
-                saved = evo.completed
+                with writing():  # a generation's files are written as one: a stop waits for them
+                    _save(run_dir, evo, on_save)
+                    saved = evo.completed
     except KeyboardInterrupt:
         # keep the last completed generation, so --resume loses nothing
         if run_dir is not None and evo.state is not None and saved != evo.completed:
