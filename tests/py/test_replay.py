@@ -214,3 +214,22 @@ def test_bad_places_and_environments_are_refused_before_simulating(runs, no_simu
         assert len(err) == 1 and message in err[0], (argv, err)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["file"]  # no trace
     assert (tmp_path / "file").read_text() == "mine"
+
+
+def test_the_frame_stride_gives_a_short_episode_its_frames():
+    from devcomp.replay.pictures import MIN_FRAMES, animation_note, frame_stride
+
+    assert frame_stride(1000) == 10  # 100 frames, the default of a whole episode
+    assert frame_stride(8) == 1 and frame_stride(60) == 2 and frame_stride(200) == 6
+    for steps in range(1, 1200, 7):
+        assert len(range(0, steps, frame_stride(steps))) >= min(MIN_FRAMES, steps), steps
+    assert frame_stride(8, every=10) == 10  # given, it is kept
+    assert animation_note(8, 1) == "8 frames of the episode's 8 steps (every step)"
+
+
+def test_a_short_episode_is_animated_with_its_frames_and_says_so(runs, tmp_path, capsys):
+    out = tmp_path / "pictures"
+    assert replay_cli.main([str(runs["dc"]), "--out", str(out), "--animate", "1"]) == 0
+    with Image.open(out / "walk-back.gif") as gif:
+        assert gif.n_frames == 30  # every 2nd step of 60: at least 30 frames, not the 6 of every 10th
+    assert "walk-back.gif: 30 frames of the episode's 60 steps (every 2nd step)" in capsys.readouterr().out

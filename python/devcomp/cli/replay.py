@@ -33,7 +33,7 @@ from pathlib import Path
 from .. import runio, tasks
 from ..interrupt import interrupt_on_signals
 from ..replay.champion import Replayed, ReplayMismatch, RunChampion, check_envs, load_run, replay_champion, run_champion
-from ..replay.pictures import write_pictures
+from ..replay.pictures import animated_steps, animation_note, frame_stride, write_pictures
 from ..runio import RunDirError
 from .arguments import INT_MAX, directory, integer_argument
 
@@ -99,9 +99,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--every",
         type=integer_argument(1, INT_MAX),
-        default=10,
         metavar="N",
-        help="animate every N-th step (default: 10, so 100 frames for 1000 steps)",
+        help="animate every N-th step (default: 10, so 100 frames for 1000 steps; smaller for an episode "
+        "under 300 steps, so that an animation has 30 frames, or one a step where it has fewer)",
     )
     p.add_argument(
         "--fps",
@@ -223,7 +223,14 @@ def _replay(args, out: Path, made: list[Path]) -> int:
     who = "run champion" if champion.generation is None else f"generation {champion.generation} champion"
     on = "" if treatment.task.name == tasks.DEFAULT else f" on {treatment.task.name}"
     title = f"{champion.treatment.name} E={champion.treatment.envs}{on}, {who}"
-    files = write_pictures(replayed, out, animate_env, args.every, args.fps, title)
+    every = args.every
+    if animate_env is not None:
+        steps = animated_steps(replayed, animate_env)
+        every = frame_stride(steps, args.every)
+    files = write_pictures(replayed, out, animate_env, every, args.fps, title)
+    for path in files:
+        if path.name.startswith("walk-") and path.suffix == ".gif":
+            print(f"{path.name}: {animation_note(steps, every)}")
     if animate_env is not None and treatment.task.name != tasks.DEFAULT:
         from ..replay import render
 
@@ -232,7 +239,9 @@ def _replay(args, out: Path, made: list[Path]) -> int:
     if args.html:
         from .. import web  # plotly, only for the page
 
-        files.append(web.write_replay_page(replayed, out, args.animate, args.every, title))
+        shown = replayed[0].env if args.animate is None else args.animate
+        page_every = frame_stride(animated_steps(replayed, shown), args.every)
+        files.append(web.write_replay_page(replayed, out, args.animate, page_every, title))
     summary = _summary(champion, replayed, files, out)
     runio.atomic_write(out / SUMMARY, (json.dumps(summary, indent=2) + "\n").encode())
     print(

@@ -16,6 +16,36 @@ from pathlib import Path
 from .. import runio, viz
 from .champion import Replayed
 
+#: the frame stride of an episode long enough (100 frames of a 1000-step episode)
+DEFAULT_EVERY = 10
+#: an animation has at least this many frames where its episode has that many steps
+MIN_FRAMES = 30
+
+
+def frame_stride(steps: int, every: int | None = None) -> int:
+    """The steps between an animation's frames: `every` if given, else DEFAULT_EVERY, made
+    smaller for a short episode so that it has MIN_FRAMES frames (or, when the episode is
+    shorter, one frame per step)."""
+    if every is not None:
+        return every
+    return max(1, min(DEFAULT_EVERY, steps // MIN_FRAMES))
+
+
+def animated_steps(replayed: Sequence[Replayed], env: int) -> int:
+    """The steps of the episode an animation of `env` shows (a MuJoCo episode may end early)."""
+    r = _animated(replayed, env)
+    if r.evaluation is not None:
+        return len(r.evaluation.recording().light)
+    arrays = r.record.arrays if r.record is not None else {}
+    return len(arrays["qpos"]) if "qpos" in arrays else 0
+
+
+def animation_note(steps: int, every: int) -> str:
+    """What an animation drew: its frames and the episode's steps."""
+    frames = len(range(0, steps, every))
+    stride = "every step" if every == 1 else f"every {_ordinal(every)} step"
+    return f"{frames} frame{'s' if frames != 1 else ''} of the episode's {steps} steps ({stride})"
+
 
 def _saver(out: Path, written: list[Path]):
     """save(fig, name): the figure as out/name, listed in `written`; a failed write is a WriteError."""
@@ -31,9 +61,15 @@ def _saver(out: Path, written: list[Path]):
 
 
 def write_pictures(
-    replayed: Sequence[Replayed], out, animate_env: int | None = None, every: int = 10, fps: int = 10, title: str = ""
+    replayed: Sequence[Replayed],
+    out,
+    animate_env: int | None = None,
+    every: int | None = None,
+    fps: int = 10,
+    title: str = "",
 ) -> list[Path]:
-    """trajectories.png, timeseries-ENV-KIND.png per simulation, walk-ENV.gif/.mp4 of one static one."""
+    """trajectories.png, timeseries-ENV-KIND.png per simulation, walk-ENV.gif/.mp4 of one static one
+    (a frame every `every` steps; None: `frame_stride` of the episode)."""
     if replayed and replayed[0].evaluation is None:
         return write_task_pictures(replayed, out, animate_env, every, fps, title)
     out = _out_dir(out)
@@ -62,7 +98,8 @@ def write_pictures(
         suffixes = [".gif"] + ([".mp4"] if viz.can_write_mp4() else [])
 
         def animation(tmp: Path) -> None:
-            viz.animate(r.evaluation, tmp, every=every, fps=fps, title=label)
+            stride = frame_stride(len(r.evaluation.recording().light), every)
+            viz.animate(r.evaluation, tmp, every=stride, fps=fps, title=label)
 
         for suffix in suffixes:
             written.append(runio.atomic_write_with(out / f"walk-{r.env_name}{suffix}", animation))
@@ -87,7 +124,12 @@ def _animated(replayed: Sequence[Replayed], env: int) -> Replayed:
 
 
 def write_task_pictures(
-    replayed: Sequence[Replayed], out, animate_env: int | None = None, every: int = 10, fps: int = 10, title: str = ""
+    replayed: Sequence[Replayed],
+    out,
+    animate_env: int | None = None,
+    every: int | None = None,
+    fps: int = 10,
+    title: str = "",
 ) -> list[Path]:
     """The pictures of a task other than the quadruped, from its replays' per-step arrays:
     trajectories.png (every simulation), timeseries-ENV-KIND.png (each), and for a MuJoCo body
@@ -121,6 +163,7 @@ def write_task_pictures(
         if "qpos" not in arrays or "qvel" not in arrays:
             raise ValueError(f"task {r.task.name}'s replay records no qpos and qvel to render; --no-animation")
         path = out / f"walk-{r.env_name}.gif"
+        every = frame_stride(len(arrays["qpos"]), every)
         pictures = render.frames(*environment, arrays["qpos"], arrays["qvel"], every=every)
         label = f"{r.env_name}, {r.label}: fitness {r.fitness:.3f}"
         try:
@@ -128,3 +171,9 @@ def write_task_pictures(
         except OSError as exc:
             raise runio.WriteError(path, exc) from exc
     return written
+
+
+def _ordinal(n: int) -> str:
+    """2nd, 3rd, 11th, 21st."""
+    suffix = "th" if 10 <= n % 100 <= 20 else {1: "st", 2: "nd", 3: "rd"}.get(n % 10, "th")
+    return f"{n}{suffix}"
