@@ -37,6 +37,8 @@ _REACH_TIMEOUT = 5.0
 
 
 def _client(uri: str):
+    # a server's client prints the run's address to stdout at its end: the run's console is devcomp's
+    os.environ.setdefault("MLFLOW_SUPPRESS_PRINTING_URL_TO_STDOUT", "true")
     if uri.startswith("file:"):
         # MLflow keeps its file store (in maintenance) behind this switch; the user chose the store
         os.environ.setdefault("MLFLOW_ALLOW_FILE_STORE", "true")

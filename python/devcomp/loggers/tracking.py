@@ -163,4 +163,6 @@ def track(
     if log is None:
         return None
     logger = get(log[0])
+    if name is None and run_dir is not None:
+        name = run_dir.resolve().name  # a lone run is named as its directory
     return Tracking(logger, logger.resolve(log[1]), config, run_dir, group, name)
