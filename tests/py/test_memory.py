@@ -11,15 +11,27 @@ import pytest
 from devcomp import evolution, treatments
 
 MEASURE = """
-import json, resource, sys, tempfile
+import json, sys, tempfile
 from devcomp import SimConfig, evolution
 task, envs, small, large = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4])
-peaks = []
-for population in (small, large):  # the small run first: what any run holds (imports, the model)
+
+
+def status(field):  # bytes, from /proc/self/status (Linux: kB)
+    with open("/proc/self/status") as f:
+        return next(int(line.split()[1]) * 1024 for line in f if line.startswith(field + ":"))
+
+
+def run(population):
     with tempfile.TemporaryDirectory() as d:
         evolution.run("dc", envs, 0, population, 2, config=SimConfig(steps=5), out=d + "/r", threads=1, task=task)
-    peaks.append(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024)  # Linux: KiB
-print(json.dumps(peaks))
+
+
+run(small)  # first: what any run holds (imports, the model, the simulator)
+base = status("VmRSS")
+with open("/proc/self/clear_refs", "w") as f:
+    f.write("5")  # the peak (VmHWM) starts again from here
+run(large)
+print(json.dumps([base, status("VmHWM")]))
 """
 
 
@@ -33,9 +45,11 @@ def test_the_estimate_bounds_a_mujoco_runs_measured_peak(tmp_path):
         timeout=120,
         cwd=tmp_path,
     )
+    if done.returncode != 0 and "clear_refs" in done.stderr:
+        pytest.skip("this kernel does not let a process reset its peak memory (/proc/self/clear_refs)")
     assert done.returncode == 0, done.stderr
     low, high = json.loads(done.stdout)
-    measured = high - low  # what the population adds
+    measured = high - low  # what the large population adds at its peak
     t = treatments.make_treatment("dc", envs, task)
     assert t.genome_shape == (3, 18, 6)
 
