@@ -186,6 +186,7 @@ class Evolution:
         self.mutation = mutation_mod.get(treatment.spec.mutation if mutation is None else mutation)
         check_population(self.population, self.selection)
         self.evaluator = treatment.evaluate_batch if evaluator is None else evaluator
+        self._task_evaluates = evaluator is None  # its exceptions are then the task's, named
         self.threads = threads
         self.reuse = bool(reuse)
         self.rng = make_rng(seed)
@@ -362,7 +363,9 @@ class Evolution:
                 )
             except (ValueError, MemoryError):  # a refusal in one line already
                 raise
-            except Exception as exc:  # a plug-in task's own failure, named
+            except Exception as exc:  # a plug-in task's own failure, named; a caller's evaluator's is its own
+                if not self._task_evaluates:
+                    raise
                 raise plugin_raised("task", repr(t.task.name), "evaluate_batch", exc) from exc
             got_fitness, got_faults = checked_batch(t.task, result, len(k))
             fitness[k, j] = got_fitness
