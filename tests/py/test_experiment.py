@@ -303,3 +303,40 @@ def test_interrupted_command_saves_and_resumes_to_the_same_files(tmp_path, unint
     assert f"--resume {out}" in stderr and "Traceback" not in stderr
     assert evolution.resume(out, checkpoint_every=3).complete
     assert tree(out) == uninterrupted
+
+
+def test_an_odd_budget_for_dc_states_its_rounding_and_what_the_run_spends(tmp_path, capsys):
+    args = ["--treatment", "dc", "--envs", "2", "--population", "6", "--generations", "3", "--steps", "10"]
+    assert main([*args, "--threads", "1", "--quiet", "--out", str(tmp_path / "odd")]) == 0
+    out = capsys.readouterr().out
+    header = out.splitlines()[0]
+    # 2 floor(G/2) P E = 2 * 1 * 6 * 2: the header promises what the table's last row counts
+    assert "1 generation of 6 (--generations 3 rounded down to 2" in header, header
+    assert "24 nominal simulations, 1 thread" in header, header
+    assert int(runio.read_table(tmp_path / "odd")["evaluations"][-1]) == 24
+    assert "done: 1 generation in" in out
+    assert main([*args[:-4], "--generations", "4", "--steps", "10", "--threads", "1", "--quiet", "--out",
+                 str(tmp_path / "even")]) == 0  # fmt: skip
+    header = capsys.readouterr().out.splitlines()[0]
+    assert "2 generations of 6 (half of the 4-generation control-equivalent budget), 48 nominal" in header, header
+
+
+def test_the_result_is_read_against_standing_still(tmp_path, capsys, monkeypatch):
+    from devcomp import analysis
+
+    args = ["--treatment", "control", "--envs", "2", "--population", "3", "--generations", "2", "--steps", "50"]
+    assert main([*args, "--threads", "1", "--quiet", "--out", str(tmp_path / "run")]) == 0
+    out = capsys.readouterr().out
+    champion = runio.read_champion(tmp_path / "run")
+    still = analysis.stand_still_fitness(runio.read_config(tmp_path / "run").sim, 2)
+    line = next(line for line in out.splitlines() if line.startswith("standing still"))
+    assert f"standing still (the zero controller) scores {still:.4f}" in line
+    kind = "specialist" if champion.min_fitness < still else "generalist"
+    assert f"the run champion is a {kind}" in line, line
+    # a standing still that scores more than the champion's worst environment makes it a specialist
+    monkeypatch.setattr(analysis, "stand_still_fitness", lambda *a: champion.min_fitness + 0.01)
+    assert main([*args, "--threads", "1", "--quiet", "--out", str(tmp_path / "second")]) == 0
+    assert "the run champion is a specialist: worse than standing still in" in capsys.readouterr().out
+    monkeypatch.setattr(analysis, "stand_still_fitness", lambda *a: champion.min_fitness - 0.01)
+    assert main([*args, "--threads", "1", "--quiet", "--out", str(tmp_path / "third")]) == 0
+    assert "the run champion is a generalist" in capsys.readouterr().out

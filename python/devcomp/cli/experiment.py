@@ -15,6 +15,8 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
+
 from .. import evolution, runio, tasks, treatments
 from ..interrupt import interrupt_on_signals
 from ..sim import SimConfig, default_threads
@@ -283,12 +285,21 @@ def _way_on(out, remedy: str) -> str:
 def _describe(treatment, population, budget, generations, seed, threads, out, preset_name, steps):
     paper = evolution.PRESETS["paper"]
     per = len(treatment.simulations) // treatment.envs
+    spent = generations * per  # the control-equivalent generations the run spends: budget rounded down
+    if per == 1:
+        share = ""
+    elif spent == budget:
+        share = f" (half of the {budget}-generation control-equivalent budget)"
+    else:
+        share = (
+            f" (--generations {budget} rounded down to {spent}: each {treatment.name} generation spends "
+            f"{per} of the control-equivalent budget)"
+        )
     print(
         ("" if treatment.task.published else f"task {treatment.task.name}: ")
         + f"{treatment.name}, E={treatment.envs} ({', '.join(treatment.env_names)}), seed {seed}: "
-        f"{generations} generations of {population}"
-        + (f" (half of the {budget}-generation control-equivalent budget)" if per == 2 else "")
-        + f", {budget * population * treatment.envs:,} nominal simulations, {threads} threads",
+        f"{_count(generations, 'generation')} of {population}{share}"
+        + f", {spent * population * treatment.envs:,} nominal simulations, {_count(threads, 'thread')}",
         flush=True,
     )
     if (population, budget) != (paper.population, paper.generations):
@@ -304,12 +315,17 @@ def _describe(treatment, population, budget, generations, seed, threads, out, pr
     print(f"writing to {out}", flush=True)
 
 
+def _count(n: int, noun: str) -> str:
+    """'1 generation', '3 generations'."""
+    return f"{n} {noun}{'' if n == 1 else 's'}"
+
+
 def _summarise(result, seconds: float) -> None:
     last = result.table[-1]
     c = result.champion
     envs = ", ".join(f"{n} {f:.4f}" for n, f in zip(result.treatment.env_names, c.env_fitness))
     print(
-        f"done: {len(result.table)} generations in {seconds:.0f} s; {last['evaluations']:,} nominal "
+        f"done: {_count(len(result.table), 'generation')} in {seconds:.0f} s; {last['evaluations']:,} nominal "
         f"simulations (the paper's budget count), {last['simulations']:,} actually simulated "
         f"({last['simulations'] / last['evaluations']:.0%}: a child re-runs only the simulations its "
         f"mutation can change)"
@@ -318,6 +334,7 @@ def _summarise(result, seconds: float) -> None:
         f"run champion (born in generation {c.generation}): score {c.score:.4f} (the mean fitness of "
         f"its {len(c.fitness)} simulations), worst environment {c.min_fitness:.4f} ({envs})"
     )
+    print(_against_standing_still(result))
     if c.faults.any():
         names = result.treatment.env_names
         faulted = [
@@ -330,6 +347,24 @@ def _summarise(result, seconds: float) -> None:
     d = result.run_dir
     print(f"results in {d}/: {', '.join(runio.RESULT_FILES)} (columns and terms: {doc('evolution.md')})")
     print(f"load them with devcomp.runio.read_table({str(d)!r}) and devcomp.runio.read_champion({str(d)!r})")
+
+
+def _against_standing_still(result) -> str:
+    """The run champion against its task's zero controller (every weight 0: the quadruped stands
+    still), as the reports read it: a specialist while its worst environment is below standing still."""
+    from .. import analysis  # here: the analysis loads scipy, seconds of start-up
+
+    t, c = result.treatment, result.champion
+    config = runio.read_config(result.run_dir).sim
+    zero = analysis.zero_controller_fitness(config, t.envs, t.task.name)
+    still = analysis.stand_still_fitness(config, t.envs, t.task.name)
+    each = ", ".join(f"{n} {f:.4f}" for n, f in zip(t.env_names, zero))
+    worst = int(np.argmin(c.env_fitness))
+    if c.min_fitness < still:
+        verdict = f"a specialist: worse than standing still in {t.env_names[worst]} ({c.min_fitness:.4f} < {still:.4f})"
+    else:
+        verdict = f"a generalist: at least standing still in every environment (worst {c.min_fitness:.4f})"
+    return f"standing still (the zero controller) scores {still:.4f} ({each}); the run champion is {verdict}"
 
 
 def entry(argv=None) -> int:
