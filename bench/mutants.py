@@ -578,7 +578,9 @@ def main(argv=None) -> int:
     where.add_argument("--worktree", action="store_true", help="mutate the working tree's files instead")
     parser.add_argument("--tests-from", metavar="REF", help="run the tests of this commit instead")
     parser.add_argument("--python", action="store_true", help="only the Python mutants (no C++ build)")
-    parser.add_argument("--only", metavar="TEXT", help="only mutants whose name or file contains TEXT")
+    parser.add_argument(
+        "--only", metavar="TEXT", action="append", help="only mutants whose name or file contains TEXT (repeatable)"
+    )
     parser.add_argument("--copy", type=Path, default=Path(tempfile.gettempdir()) / "devcomp-mutants")
     parser.add_argument("--json", type=Path, help="also write the results here")
     parser.add_argument("--list", action="store_true", help="list the mutants and stop")
@@ -586,7 +588,7 @@ def main(argv=None) -> int:
 
     mutants = [m for m in MUTANTS if not (args.python and m.tests[:1] == (CPP,))]
     if args.only:
-        mutants = [m for m in mutants if args.only in m.name or args.only in m.path]
+        mutants = [m for m in mutants if any(text in m.name or text in m.path for text in args.only)]
     if args.list:
         for m in mutants:
             print(f"{m.name}  ({m.path})")
