@@ -161,8 +161,16 @@ class _View(NamedTuple):
     eye: np.ndarray
 
 
+#: the camera's half-angle (degrees) the page frames the robot and its path within: plotly's
+#: perspective camera shows about 22 degrees either side of its axis on the scene's height
+FRAMED_HALF_ANGLE = 16.0
+#: metres around the torso a view holds (the robot's legs, about 0.3 m each way)
+ROBOT_REACH = 0.35
+
+
 def _view(r: Recording) -> _View:
-    """A box holding the whole path and the light box at true scale, and a camera behind the robot."""
+    """A box holding the whole path and the light box at true scale, and a camera behind the robot
+    that frames, at load, the robot at step 0 and its whole path (within FRAMED_HALF_ANGLE)."""
     path, light = r.position, r.body_positions[:, 9]
     lo = np.minimum(path.min(axis=0), light.min(axis=0)) - 0.3
     hi = np.maximum(path.max(axis=0), light.max(axis=0)) + 0.3
@@ -178,11 +186,39 @@ def _view(r: Recording) -> _View:
     towards[2] = 0
     towards /= max(float(np.linalg.norm(towards)), 1e-12)
     side = np.array([-towards[1], towards[0], 0.0])
-    # look a little past the robot toward the light, from behind it, to one side and above,
-    # so that the robot fills the view and the light box stands at the back
-    centre = (focus + 0.25 * towards - mid) / scale
-    eye = centre + (-0.95 * towards + 0.4 * side + np.array([0, 0, 0.35])) / scale
+    # look at the middle of the path from behind it (away from the light), to one side and above,
+    # as far back as it takes for the path and the robot at either end of it to stand in the view
+    direction = -0.95 * towards + 0.4 * side + np.array([0, 0, 0.35])
+    direction /= float(np.linalg.norm(direction))
+    distance = 1.1  # metres: a robot that does not move fills the view
+    points = _framed_points(path)
+    while not _all_framed(points, focus, focus + distance * direction) and distance < 100:
+        distance *= 1.1
+    centre = (focus - mid) / scale
+    eye = centre + distance * direction / scale
     return _View(lo, hi, aspect, centre, eye)
+
+
+#: the corners of a box around the torso, as directions (x, y, z)
+_CORNERS = [(x, y, z) for x in (-1, 1) for y in (-1, 1) for z in (-0.5, 1)]
+
+
+def _framed_points(path: np.ndarray) -> list:
+    """The points a view must hold: the robot's reach around the torso at the start and the end
+    of its path, and the path itself (thinned)."""
+    points = [p + ROBOT_REACH * np.array(d) for p in (path[0], path[-1]) for d in _CORNERS]
+    return points + list(path[:: max(1, len(path) // 50)])
+
+
+def _all_framed(points, centre: np.ndarray, eye: np.ndarray) -> bool:
+    """Whether every point is within FRAMED_HALF_ANGLE of the line from `eye` to `centre`."""
+    axis = (centre - eye) / float(np.linalg.norm(centre - eye))
+    limit = np.cos(np.radians(FRAMED_HALF_ANGLE))
+    for p in points:
+        ray = p - eye
+        if float(ray @ axis) < limit * float(np.linalg.norm(ray)):
+            return False
+    return True
 
 
 def _add_scene(fig, r: Recording, bodies, view: _View, first: int) -> list:

@@ -186,3 +186,42 @@ def test_the_error_checks_catch_a_broken_page(page, tmp_path):
     dom, log = chromium(tmp_path, broken.resolve().as_uri(), "--dump-dom", budget=5000)
     assert re.search(r'<pre id="errors"[^>]*>[^<]*notAFunction is not defined', dom)
     assert any("notAFunction" in line for line in console_errors(log)), log[-2000:]
+
+
+def _framed(view, points, half_angle: float) -> bool:
+    """Whether every world point lies within `half_angle` degrees of the page camera's axis."""
+    mid, scale = (view.lo + view.hi) / 2, float((view.hi - view.lo).max())
+    eye, centre = view.eye * scale + mid, view.centre * scale + mid  # plotly's normalised box to metres
+    axis = (centre - eye) / np.linalg.norm(centre - eye)
+    rays = np.asarray(points) - eye
+    cosines = rays @ axis / np.linalg.norm(rays, axis=1)
+    return bool(np.all(cosines >= np.cos(np.radians(half_angle))))
+
+
+class _Walk:
+    """A recording's torso path and bodies, for `web._view`: a straight walk of `metres`."""
+
+    def __init__(self, metres: float, steps: int = 1000):
+        self.position = np.zeros((steps, 3))
+        self.position[:, 0] = np.linspace(0, metres, steps)
+        self.position[:, 2] = 0.1
+        self.body_positions = np.repeat(self.position[:, None, :], 10, axis=1)
+        self.body_positions[:, 9] = [0.0, 5.0, 0.2]  # the light box
+
+
+@pytest.mark.parametrize("metres", [0.0, 0.5, 3.0, 12.0])
+def test_the_page_frames_the_robot_and_its_whole_path_at_load(metres):
+    walk = _Walk(metres)
+    view = web._view(walk)
+    start = walk.position[0]
+    reach = [start + web.ROBOT_REACH * np.array(c) for c in web._CORNERS]  # the robot at step 0
+    # plotly's camera shows about 22 degrees either side; the page keeps everything within 20
+    assert _framed(view, reach + list(walk.position), 20.0), metres
+
+
+def test_the_replay_page_frames_the_recorded_run(run_dir):
+    champion = replay.run_champion(run_dir)
+    r = replay.replay_champion(champion, [0])[0].evaluation.recording()
+    view = web._view(r)
+    legs = r.body_positions[0, :9]  # torso and the eight leg segments at step 0
+    assert _framed(view, list(legs) + list(r.position), 20.0)
