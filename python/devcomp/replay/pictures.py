@@ -97,9 +97,12 @@ def write_pictures(
         label = f"{r.env_name}, {r.label}: fitness {r.fitness:.6f}"
         suffixes = [".gif"] + ([".mp4"] if viz.can_write_mp4() else [])
 
+        evaluation = r.evaluation
+        assert evaluation is not None  # the quadruped's replays all record one (write_pictures' first line)
+
         def animation(tmp: Path) -> None:
-            stride = frame_stride(len(r.evaluation.recording().light), every)
-            viz.animate(r.evaluation, tmp, every=stride, fps=fps, title=label)
+            stride = frame_stride(len(evaluation.recording().light), every)
+            viz.animate(evaluation, tmp, every=stride, fps=fps, title=label)
 
         for suffix in suffixes:
             written.append(runio.atomic_write_with(out / f"walk-{r.env_name}{suffix}", animation))
