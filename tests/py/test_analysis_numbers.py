@@ -39,11 +39,11 @@ def test_the_report_computes_no_statistic_and_simulates_nothing_but_its_replays(
     assert not called & computing, called & computing
 
 
-def test_the_tables_take_standing_still_from_the_results(tmp_path):
+def test_the_tables_take_the_specialist_line_from_the_results(tmp_path):
     r = synthetic(tmp_path)
 
     class Line(Results):
-        stand_still = 0.1
+        specialist_line = 0.1
 
     lined = Line(r.study, r.study_dir, r.groups, r.states, r.log)
     assert analysis.specialisation_table(lined).csv() == analysis.specialisation_table(r, 0.1).csv()
@@ -56,6 +56,7 @@ def test_standing_still_is_the_median_of_the_zero_controller_in_each_environment
     each = r.zero_controller
     assert list(each) == ["front", "back"]
     assert r.stand_still == float(np.median(list(each.values())))
+    assert r.specialist_line == min(each.values())  # below it: worse somewhere than the zero controller anywhere
     assert analysis.zero_controller_fitness(SHORT, 2) == tuple(each.values())
 
 

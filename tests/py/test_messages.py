@@ -2,6 +2,8 @@
 not a schedule the user never chose; an unusable MUJOCO_GL is one line on every command, with the
 hint of the renderer it names, and no third-party tracebacks after it."""
 
+import dataclasses
+import inspect
 import os
 import shutil
 import subprocess
@@ -125,3 +127,26 @@ def test_analyze_names_another_tasks_runs_as_such_not_as_partial(tmp_path, capsy
     assert study_cli.main(argv) == 1
     error = capsys.readouterr().err.strip().splitlines()[-1]
     assert "no finished run to analyze (1 new, 1 of another task); take the runs of another task" in error, error
+
+
+def test_the_zero_controller_itself_is_no_specialist():
+    """A specialist does worse in some world than not moving at all: below the zero controller's score
+    in its worst world, not below the median over worlds (cheetah-dir's forward and backward are
+    -x and +x, so the median, 0, would make the zero controller a specialist itself)."""
+    pytest.importorskip("mujoco")
+    from devcomp.analysis import forgetting
+    from devcomp.analysis.results import Results
+    from devcomp.report import markdown
+    from devcomp.study import model
+
+    where = os.path.join(STUDIES, "cheetah-dir-e2")
+    s = model.load_study(where)
+    s = dataclasses.replace(s, sim=dataclasses.replace(s.sim, steps=100))  # its worlds as they are, briefly
+    results = Results(s, where, {}, {"finished": 0, "partial": 0, "new": 0}, [], [], ())
+    zero = results.zero_controller
+    assert results.specialist_line == min(zero.values()) < results.stand_still, (zero, results.stand_still)
+    # the tables read the line by default, and the report says what it is
+    assert "line = results.specialist_line if stand_still is None" in inspect.getsource(forgetting.runs_table)
+    shown = markdown._specialist_line(results.specialist_line, results.stand_still)
+    assert shown == f"{min(zero.values()):.4f}, the zero controller's score in its worst environment"
+    assert markdown._specialist_line(0.1110507, 0.1110783) == "0.1111"  # the quadruped's at E = 4: as it was

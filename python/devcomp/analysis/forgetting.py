@@ -1,6 +1,7 @@
 """When generational champions forget, per variant (`specialisation_table`) and per run
 (`runs_table`): a champion is a specialist while its worst-environment static fitness is below
-standing still (`Results.stand_still`), doing worse somewhere than not moving at all. Each column is
+the zero controller's score in its own worst environment (`Results.specialist_line`): it then does
+worse somewhere than not moving at all, and the zero controller itself is none. Each column is
 declared once (`analysis.columns`)."""
 
 from __future__ import annotations
@@ -106,11 +107,11 @@ SPECIALISATION = Columns(
 def specialisation_table(results: Results, stand_still: float | None = None) -> Table:
     """When generational champions forget: per variant and E, how many runs' champions were ever, and
     are at the end, specialists (worst-environment static fitness below `stand_still`, by default
-    `results.stand_still`), from which generation, for what share of the run, and how low their
+    `results.specialist_line`), from which generation, for what share of the run, and how low their
     worst environment went; and whether the search is still going: how many runs end with a
     collapsed population (P copies of one genome) and the median of distinct genomes at the end.
     Generations are the variant's own (DC runs half as many)."""
-    line = results.stand_still if stand_still is None else stand_still
+    line = results.specialist_line if stand_still is None else stand_still
     rows = []
     for e in results.study.envs:
         for v in results.variants:
@@ -227,11 +228,11 @@ RUNS = Columns(
 def runs_table(results: Results, stand_still: float | None = None) -> Table:
     """Every finished run, one row: its generation-0 and final champions' worst and best environment,
     the lowest worst environment its champions reached and when, how many of its generations had a
-    specialist champion (below `stand_still`, by default `results.stand_still`), whether it ends as
+    specialist champion (below `stand_still`, by default `results.specialist_line`), whether it ends as
     one and since which generation that has held without a break (when it settled), its compression
     at the start and the end, and how many distinct genomes its final population holds (1: P copies
     of one genome, which one-weight mutations of it have stopped improving)."""
-    line = results.stand_still if stand_still is None else stand_still
+    line = results.specialist_line if stand_still is None else stand_still
     rows = []
     for e in results.study.envs:
         for v in results.variants:

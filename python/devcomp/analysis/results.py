@@ -92,8 +92,16 @@ class Results:
     @property
     def stand_still(self) -> float:
         """The median over the largest E's environments of the task's zero controller (the quadruped
-        standing still): the line below which a champion is a specialist."""
+        standing still): the baseline the reports name (specialists: `specialist_line`)."""
         return stand_still_fitness(self.study.sim, max(self.study.envs), self.study.task)
+
+    @property
+    def specialist_line(self) -> float:
+        """The zero controller's score in its worst environment of the largest E: a champion whose
+        worst environment is below it does worse there than not moving at all does anywhere, so it
+        is a specialist, and the zero controller itself never is one. Where the zero controller
+        scores alike in every environment (the quadruped at E <= 2) it is `stand_still`."""
+        return float(min(self.zero_controller.values()))
 
     @property
     def zero_controller(self) -> dict[str, float]:

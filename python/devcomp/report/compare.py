@@ -91,7 +91,7 @@ def _write_comparison(studies: Sequence[Results], task, out: Path, resamples: in
             "",
             tests_text(Table(combined["tests"].columns[2:], tests), labels, task.published),
             "",
-            f"Specialists (worst environment below standing still, {r.stand_still:.4f}) among "
+            f"Specialists (worst environment below standing still, {r.specialist_line:.4f}) among "
             "the generational champions:",
             "",
             Table(combined["specialisation"].columns[2:], forgetting).markdown(),

@@ -73,7 +73,7 @@ ${tests}
 ## When champions forget
 
 A generational champion is a *specialist* when its worst-environment static fitness is below \
-standing still (${stand_still}): it does worse in some world than not moving at all. Per \
+standing still (${specialist_line}): it does worse in some world than not moving at all. Per \
 treatment: ${specialisation_words}. See the `specialisation` figure for every run, and \
 [runs.md](runs.md) ([CSV](runs.csv)) for its numbers: per run, ${runs_words}.
 
@@ -193,6 +193,7 @@ def report_markdown(
         resamples=resamples,
         seed=seed,
         stand_still=f"{results.stand_still:.4f}",
+        specialist_line=_specialist_line(results.specialist_line, results.stand_still),
         paper_table=paper_table(tables["table"], labels, task.published),
         tests=tests_text(tables["tests"], labels, task.published),
         specialisation_words=listed(SPECIALISATION.phrases()),
@@ -283,6 +284,14 @@ def _left_out_text(left_out: Sequence[int]) -> str:
     seeds = ", ".join(map(str, left_out))
     # --seeds at the lowest seed left out selects the same seeds, contiguous or not
     return f" The study's seeds {seeds} are left out of this report (`analyze --seeds {min(left_out)}`)."
+
+
+def _specialist_line(line: float, stand_still: float) -> str:
+    """The specialists' line as the report shows it: where it is not the standing still the report
+    names (a task whose zero controller scores differently across worlds), it says what it is."""
+    if f"{line:.4f}" == f"{stand_still:.4f}":
+        return f"{line:.4f}"
+    return f"{line:.4f}, the zero controller's score in its worst environment"
 
 
 def _problems_text(problems: Sequence[str]) -> str:
