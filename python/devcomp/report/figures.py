@@ -55,6 +55,32 @@ def evaluations_axis(ax) -> None:
     ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v / 1000:g}k" if abs(v) >= 1000 else f"{v:g}"))
 
 
+#: inches: champions.png at most this wide, so that its text reads at a page's width
+CHAMPIONS_WIDTH = 13.0
+
+
+def legend_below(fig, *axes) -> None:
+    """One legend for the figure, below its panels, where it covers no data: the entries of `axes`
+    (each label once), and the panels laid out above it."""
+    handles, labels = [], []
+    for ax in axes:
+        for handle, label in zip(*ax.get_legend_handles_labels()):
+            if label not in labels:
+                handles.append(handle)
+                labels.append(label)
+    if not labels:
+        fig.tight_layout()
+        return
+    # as many columns (at most 3) as the figure's width holds at about 0.075 inch a character
+    fits = int(fig.get_figwidth() // (0.075 * max(map(len, labels)) + 0.6))
+    columns = max(1, min(len(labels), 3, fits))
+    rows = -(-len(labels) // columns)
+    height = fig.get_figheight()
+    bottom = (0.15 + 0.2 * rows) / height  # inches: the legend's rows and a margin, as a fraction
+    fig.legend(handles, labels, loc="lower center", ncol=columns, fontsize=8, frameon=False)
+    fig.tight_layout(rect=(0, bottom, 1, 1))
+
+
 class Figures:
     """Draws into `out`; every clipped axis is recorded in `notes` (and written on the panel)."""
 
@@ -129,9 +155,8 @@ class Figures:
                 ax.grid(alpha=0.3, which="both")
                 if i == 1:
                     ax.set_xlabel("evaluations (nominal simulations)")
-                ax.legend(fontsize=8, loc="upper left")
         fig.suptitle(f"Generational champions' static fitness (median over runs, 95% CI){self.task_line}")
-        fig.tight_layout()
+        legend_below(fig, axes[0, 0])
         self.save(fig, "fitness")
         return "fitness"
 
@@ -167,10 +192,8 @@ class Figures:
             ax.set_xlabel("evaluations (nominal simulations)")
             ax.set_ylabel("distance base to targets, mean, 95% CI")
             ax.grid(alpha=0.3)
-            if drawn:
-                ax.legend(fontsize=8, loc="upper right")
         fig.suptitle(f"Compression of the generational champion (mean over runs, 95% CI){self.task_line}")
-        fig.tight_layout()
+        legend_below(fig, *axes[0])
         self.save(fig, "compression")
         return "compression"
 
@@ -226,7 +249,8 @@ class Figures:
     def champions(self) -> str:
         r = self.results
         envs = r.study.envs
-        width = 1.0 + sum(1.2 + 0.45 * len(r.variants) * (e + 1) for e in envs)
+        width = min(CHAMPIONS_WIDTH, 1.0 + sum(1.0 + 0.3 * len(r.variants) * (e + 1) for e in envs))
+        boxes = sum(len(r.variants) * e for e in envs)  # tick labels turn upright below half an inch a box
         fig, axes = self.plt.subplots(
             1, len(envs), figsize=(width, 4.4), squeeze=False, gridspec_kw={"width_ratios": [e + 1 for e in envs]}
         )
@@ -266,7 +290,7 @@ class Figures:
                 ax.set_yscale("log")
             ax.axhline(self.stand_still, color="0.4", ls=":", lw=1)
             self._limits(ax, data, f"champion boxplots, E={e}", log)
-            ax.set_xticks(ticks, labels, fontsize=7)
+            ax.set_xticks(ticks, labels, fontsize=7, rotation=90 if width < 0.5 * boxes else 0)
             ax.set_title(f"E = {e}: run champions per environment" + (f"\ntask {r.task.name}" if self.on_task else ""))
             ax.set_ylabel("static fitness (log)" if log else "static fitness")
             ax.grid(alpha=0.3, axis="y", which="both")

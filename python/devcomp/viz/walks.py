@@ -29,7 +29,7 @@ def trajectory_plot(
 
     Left: the arena with the lights, at true scale. Right: the same paths
     zoomed, since a robot moves centimetres to metres while the lights are
-    3 m away; a dotted arrow from the start points at each light. Colour is the
+    3 m away; a dotted arrow from the start points at each light (named in the legend). Colour is the
     environment; within one environment the first evaluation is drawn solid and
     the next dashed (replay passes static, then developing).
     """
@@ -77,7 +77,8 @@ def trajectory_plot(
         towards = np.array([x, y]) - start
         tip = start + towards / max(np.linalg.norm(towards), 1e-12) * 0.5 * half
         zoom.annotate("", tip, start, arrowprops=dict(arrowstyle="->", color=colour, linestyle=":"))
-        zoom.annotate(f"to light ({environment.name})", tip, fontsize=8, color=colour)
+        # the arrow is named in the legend: a label on the panel could sit on a path
+        arena.plot([], [], ":", color=colour, label=f"dotted arrow (zoomed): toward light ({environment.name})")
 
     # marker legend entries: shapes only, in grey
     arena.plot([], [], "o", color="grey", markerfacecolor="white", label="start")
