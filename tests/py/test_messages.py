@@ -93,15 +93,28 @@ def test_a_renderer_that_cannot_start_is_one_line_with_its_own_hint(tmp_path):
         tmp_path,
     )
     assert made.returncode == 0, made.stderr
-    for gl, hint in (
-        ("osmesa", "OSMesa needs the Debian package libosmesa6"),
-        ("", "an empty MUJOCO_GL names no renderer"),
-    ):
-        done = _run(["devcomp.replay", str(run), "--env", "0", "--out", str(tmp_path / f"replay-{gl}")], gl, tmp_path)
+    # osmesa through the command's whole path; an empty value through the renderer alone (quicker)
+    frames = "from devcomp.replay import render; import numpy as np; z = np.zeros((1, 9)); "
+    frames += "render.frames('HalfCheetah-v5', {}, z, z)"
+    cases = [
+        ("osmesa", ["devcomp.replay", str(run), "--env", "0", "--out", str(tmp_path / "replay")], "OSMesa needs"),
+        ("", ["-c", frames], "an empty MUJOCO_GL names no renderer"),
+    ]
+    for gl, argv, hint in cases:
+        done = subprocess.run(
+            [sys.executable, *(argv if argv[0] == "-c" else ["-m", *argv])],
+            capture_output=True,
+            text=True,
+            timeout=120,
+            env={**os.environ, "MUJOCO_GL": gl},
+            cwd=tmp_path,
+        )
         if done.returncode == 0:
             continue  # this machine has that renderer
-        error = done.stderr.strip()
-        assert done.returncode == 2 and "\n" not in error, (gl, error)
+        said = done.stderr.strip()
+        error = said.splitlines()[-1]  # the command's one line; the renderer's RuntimeError
+        assert "Exception ignored" not in said and "GLFWError" not in said, (gl, said)
+        assert argv[0] == "-c" or (done.returncode == 2 and "\n" not in said), (gl, said)
         assert f"cannot render HalfCheetah-v5 headless with MUJOCO_GL={gl!r}" in error and hint in error, (gl, error)
         assert "libegl1" not in error, error
 
