@@ -320,7 +320,7 @@ class Figures:
                 for tab in g.tables:
                     x = tab["evaluations"].astype(float)
                     ax.plot(x, tab["fitness_max"], color=colour, lw=0.7, alpha=0.35, ls="--")
-                    specialist = tab["fitness_min"][-1] < self.stand_still
+                    specialist = tab["fitness_min"][-1] < self.results.specialist_line
                     ax.plot(x, tab["fitness_min"], color=colour, lw=1.4 if specialist else 0.8, alpha=0.9)
                 if not g.runs:
                     ax.text(0.5, 0.62, "no finished runs yet", transform=ax.transAxes, ha="center", color="0.4")
