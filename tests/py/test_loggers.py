@@ -268,3 +268,9 @@ def test_the_logger_registry_holds_mlflow_and_the_default_store_is_a_directory(t
     assert loggers.get("mlflow").resolve("http://127.0.0.1:5000") == "http://127.0.0.1:5000"
     with pytest.raises(ValueError, match="logger must be one of"):
         loggers.get("wandb")
+
+
+def test_a_study_refuses_a_logger_that_is_not_registered_before_anything(tmp_path):
+    with pytest.raises(ValueError, match="logger must be one of"):
+        run_study(STUDY, tmp_path / "refused", workers=1, log=("nope", None))
+    assert not (tmp_path / "refused").exists()

@@ -14,7 +14,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import NamedTuple
 
-from .. import cluster, evolution, runio, tasks
+from .. import cluster, evolution, loggers, runio, tasks
 from ..evolution.contract import checked_available, checked_shape
 from ..runio import RunDirError
 from ..sim import default_threads
@@ -151,6 +151,10 @@ def run_study(
     """
     study_dir = Path(study_dir)
     checked_available(tasks.get(study.task))  # a MuJoCo task without Gymnasium: the install, before anything
+    if log is not None:  # the logger checked, and its uri the same in every worker's directory
+        logger = loggers.get(log[0])
+        logger.check()
+        log = (log[0], logger.resolve(log[1]))
     if checkpoint_every is not None:
         if study.checkpoint_every not in (None, checkpoint_every):
             raise ValueError(f"checkpoint_every {checkpoint_every} contradicts the study's {study.checkpoint_every}")
