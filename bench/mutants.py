@@ -17,8 +17,9 @@ Printed: each mutant's fate, the survivors with their change, and the score kill
 `--tests-from REF` runs the tests of another commit against the same mutants (the score of an
 older suite); test files missing there are left out. `--python` skips the C++ mutants (no build:
 the copy uses the installed extension). It is not part of the test suite or CI: a developer runs
-it when changing these modules, and records what survives in docs/testing.md. On 2 cores it
-takes about 20 minutes for everything, 5 for `--python`.
+it when changing these modules, and records what survives in docs/testing.md. On 2 cores
+shared with a study (load average about 10) everything took 43 minutes, the Python mutants 14 of
+them (docs/testing.md).
 """
 
 from __future__ import annotations
