@@ -1,5 +1,5 @@
 """The observation scaling of the MuJoCo tasks: each element's mean and standard deviation over a
-fixed calibration, which the tasks store in their definitions (devcomp/tasks/mujoco.py, Body's
+fixed calibration, which the tasks store in their definitions (devcomp/tasks/mujoco/bodies.py, Body's
 observation_mean and observation_sd; docs/tasks.md, "Observations").
 
     python scripts/calibrate_tasks.py            # print each task's constants
