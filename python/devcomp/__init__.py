@@ -24,7 +24,7 @@ tests/py/test_layers.py, which holds this list as its table):
 2. the run files: `runio` (every file of a run directory, its names, the writer's lock), and
    `loggers` (the experiment trackers a run is sent to, `mlflow`; their file beside the run's).
 3. the evolution engine: `evolution` (one run: evolve, checkpoint, resume).
-4. studies and analysis: `study.model`, `study.status`, `study.run`, `study.worker`,
+4. studies and analysis: `study.model`, `study.presets`, `study.status`, `study.run`, `study.worker`,
    `study.runners`, `study.lock`, `study.monitor` (many runs, on a pool or Dask), `cluster`
    (where Dask puts them), `analysis` (a study's runs read into tables and tests),
    `study.plan` (a whole-budget study's sequential plan), `study.simcache` (simulations a study's

@@ -69,6 +69,7 @@ LAYERS = {
     # 4: studies and analysis
     "devcomp.study": 4,
     "devcomp.study.model": 4,
+    "devcomp.study.presets": 4,
     "devcomp.study.status": 4,
     "devcomp.study.run": 4,
     "devcomp.study.worker": 4,

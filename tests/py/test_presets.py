@@ -12,7 +12,7 @@ import pytest
 import devcomp
 from devcomp import selection, tasks, treatments
 from devcomp.study import PRESETS, Study
-from devcomp.study.model import PROSE_SIM
+from devcomp.study.presets import PROSE_SIM
 
 PAPER_POPULATION, PAPER_GENERATIONS = 200, 1500  # the published P and G (shared/spec/evolution.md)
 

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..sim import SimConfig
-from ..study import model, simcache
+from ..study import model, presets, simcache
 from ..study.model import Cell, Variant
 from .columns import Column, Columns
 from .format import Table
@@ -85,7 +85,7 @@ def cost_table(results: Results) -> tuple[Table, dict]:
     overall_ms = model.ms_per_simulation(total_seconds, total_sims)
     # simulation time scales with its steps; the paper preset runs the published 1000
     steps_ratio = SimConfig().steps / results.study.sim.steps
-    paper, paper_total, covered = model.PRESETS["paper"], 0.0, False
+    paper, paper_total, covered = presets.PRESETS["paper"], 0.0, False
     envs = paper_envs(results)
     grid = model.Study(paper.treatments, envs, (0,), paper.population, paper.generations, task=results.study.task)
     for e in envs:
@@ -110,7 +110,7 @@ def cost_table(results: Results) -> tuple[Table, dict]:
 
 def paper_envs(results: Results) -> tuple[int, ...]:
     """The paper preset's E that the study's task has (all three for the quadruped; 2 for cheetah-dir)."""
-    return tuple(e for e in model.PRESETS["paper"].envs if e <= results.task.max_envs)
+    return tuple(e for e in presets.PRESETS["paper"].envs if e <= results.task.max_envs)
 
 
 def _share_and_ms(measured, t, e, overall_ms, task):

@@ -18,7 +18,7 @@ import numpy as np
 
 from .. import drift, evolution, runio, tasks
 from ..runio import RunDirError
-from ..study import model
+from ..study import model, presets
 from ..study.model import Study, Variant
 from ..treatments import make_treatment
 from .baselines import stand_still_fitness, zero_controller_fitness
@@ -124,7 +124,7 @@ class Results:
     @property
     def budget_share(self) -> float:
         """The study's budget per run (P x G) as a share of the paper preset's."""
-        s, paper = self.study, model.PRESETS["paper"]
+        s, paper = self.study, presets.PRESETS["paper"]
         return s.population * s.generations / (paper.population * paper.generations)
 
     @property

@@ -19,7 +19,8 @@ from .. import cluster, runio, tasks, treatments
 from ..interrupt import interrupt_on_signals
 from ..runio import RunDirError
 from ..sim import SimConfig
-from ..study.model import PRESETS, STUDY_FILE, Study, StudyPreset, check_cells, load_study
+from ..study.model import STUDY_FILE, Study, check_cells, load_study
+from ..study.presets import PRESETS, StudyPreset
 from ..study.run import run_study
 from .arguments import (
     add_checkpoint_every,

@@ -26,7 +26,7 @@ from ..analysis.cost import paper_envs
 from ..analysis.format import missing, number, p_value
 from ..analysis.results import OTHER_TASK as RUN_OF_OTHER_TASK
 from ..sim import SimConfig
-from ..study import model
+from ..study import presets
 from ..study.model import Variant
 from ..tasks.mujoco import MujocoTask, settings as mujoco_settings
 
@@ -151,7 +151,7 @@ def report_markdown(
     s = results.study
     task = results.task
     quadruped = task.name == tasks.DEFAULT
-    paper = model.PRESETS["paper"]
+    paper = presets.PRESETS["paper"]
     labels = {v.name: v.label for v in results.variants}
     if quadruped:
         simulator = " (the published robot)." if s.sim == SimConfig() else f"; simulator settings {s.sim.to_dict()}."

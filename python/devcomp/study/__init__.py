@@ -22,7 +22,6 @@ from .lock import is_running
 from .model import (
     LOCK,
     LOG,
-    PRESETS,
     REPORT,
     RUNS,
     STUDY_FILE,
@@ -30,7 +29,6 @@ from .model import (
     Cell,
     RunStatus,
     Study,
-    StudyPreset,
     Variant,
     append_log,
     cell_cost,
@@ -43,6 +41,7 @@ from .model import (
     run_order,
     run_status,
 )
+from .presets import PRESETS, StudyPreset
 from .run import Summary, adopt, prepare, run_study
 from .status import RECENT_SIMULATIONS, Progress, read_progress
 from .worker import run_one
