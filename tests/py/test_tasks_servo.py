@@ -188,8 +188,10 @@ def test_a_new_mujoco_run_records_its_settings_and_only_the_fields_it_uses(tmp_p
     new = CHEETAH_DIR.new_run_config(SimConfig(steps=30))
     result = evolution.run("dc", 2, 0, 4, 2, task="cheetah-dir", config=new, out=tmp_path / "run")
     sim = json.loads((tmp_path / "run" / "config.json").read_text())["sim"]
-    assert sim == {"steps": 30, "tau": 0.3, "motor": "servo", "observations": "scaled"}
-    assert runio.read_config(tmp_path / "run").sim == SimConfig(steps=30, motor="servo", observations="scaled")
+    assert sim == {"steps": 30, "tau": 0.3, "motor": "servo", "observations": "scaled", "faults": "rank-last"}
+    assert runio.read_config(tmp_path / "run").sim == SimConfig(
+        steps=30, motor="servo", observations="scaled", faults="rank-last"
+    )
     assert SimConfig(**sim).to_dict() == sim
     # no config is the task's settings for a new run; a config that states none is torque, raw
     assert evolution.run("control", 2, 0, 4, 1, task="cheetah-dir").config["sim"]["motor"] == "servo"
@@ -266,7 +268,7 @@ def test_a_third_body_runs_through_experiment_study_and_replay(tmp_path):
             *small, "--out", "runs/hopper")  # fmt: skip
     config = json.loads((tmp_path / "runs" / "hopper" / "config.json").read_text())
     assert config["task"] == "hopper-dir" and config["plugins"] == ["my_bodies"]
-    assert config["sim"] == {"steps": 60, "tau": 0.3, "motor": "servo", "observations": "raw"}
+    assert config["sim"] == {"steps": 60, "tau": 0.3, "motor": "servo", "observations": "raw", "faults": "rank-last"}
     command("devcomp.replay", "runs/hopper", "--no-animation")  # exits 1 unless it reproduces the record
     assert sorted(p.name for p in (tmp_path / "runs" / "hopper" / "replay").glob("*.png"))
     command("devcomp.study", "run", "--plugin", "my_bodies", "--task", "hopper-dir", "--preset", "tiny",
