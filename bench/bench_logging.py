@@ -5,7 +5,8 @@
 
 Runs the same run three times: unlogged, logged to a local file store, and logged to an
 `mlflow server` this script starts on 127.0.0.1 (SQLite store). Reports each run's wall time and
-its ratio to the unlogged one, and the seconds the engine's thread spent in the tracker's calls
+its ratio to the unlogged one, the process's CPU seconds (every thread) and their ratio, and the
+seconds the engine's thread spent in the tracker's calls
 (`Tracking.generation` and `close`: a row queued, the end waited for); the sending itself is on
 another thread. Goal: at most 2% over the unlogged run. Needs pip install 'devcomp[track]'.
 """
@@ -13,6 +14,7 @@ another thread. Goal: at most 2% over the unlogged run. Needs pip install 'devco
 from __future__ import annotations
 
 import argparse
+import resource
 import socket
 import subprocess
 import sys
@@ -65,6 +67,13 @@ class EngineSide:
         loggers.Tracking.generation, loggers.Tracking.close = generation, close
 
 
+def _cpu() -> float:
+    """CPU seconds of this process so far, every thread (the simulator's and the sender's): less
+    swayed than wall time by other work on the machine."""
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    return usage.ru_utime + usage.ru_stime
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--treatment", default="dc")
@@ -81,6 +90,7 @@ def main() -> None:
         try:
             cases = [("unlogged", None), ("local store", ("mlflow", str(root / "mlruns"))), ("server", ("mlflow", url))]
             times: dict[str, list[float]] = {name: [] for name, _ in cases}
+            cpus: dict[str, list[float]] = {name: [] for name, _ in cases}  # this process's, every thread
             print(
                 f"{args.treatment} E={args.envs} P={args.population} G={args.generations}, "
                 f"{args.threads} simulator threads"
@@ -89,7 +99,7 @@ def main() -> None:
                 for name, log in cases:
                     side.seconds = 0.0
                     out = root / f"{name.replace(' ', '-')}-{round_}"
-                    started = time.perf_counter()
+                    started, cpu = time.perf_counter(), _cpu()
                     result = evolution.run(
                         args.treatment,
                         args.envs,
@@ -101,9 +111,11 @@ def main() -> None:
                         log=log,
                     )
                     times[name].append(time.perf_counter() - started)
+                    cpus[name].append(_cpu() - cpu)
                     base = times["unlogged"][-1]
                     print(
                         f"{name:12s} {times[name][-1]:8.2f} s  ratio {times[name][-1] / base:.4f}  "
+                        f"CPU {cpus[name][-1]:8.2f} s  ratio {cpus[name][-1] / cpus['unlogged'][-1]:.4f}  "
                         f"engine thread in tracker calls {side.seconds:.3f} s ({side.seconds / base:.2%})  "
                         f"{len(result.table)} generations",
                         flush=True,
@@ -114,6 +126,8 @@ def main() -> None:
             for name in ("local store", "server"):
                 ratios = sorted(t / u for t, u in zip(times[name], times["unlogged"]))
                 print(f"{name}: median ratio to unlogged {ratios[len(ratios) // 2]:.4f} over {len(ratios)} round(s)")
+                ratios = sorted(t / u for t, u in zip(cpus[name], cpus["unlogged"]))
+                print(f"{name}: median CPU ratio to unlogged {ratios[len(ratios) // 2]:.4f}")
         finally:
             server.terminate()
             server.wait(30)
