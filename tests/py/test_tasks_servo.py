@@ -291,3 +291,24 @@ def test_a_study_made_before_the_servo_reads_as_it_was_written(study):
     envs = max(loaded.envs)
     zero = ", ".join(f"{e} {x:.4f}" for e, x in zip(task.env_names, task.baseline(envs, loaded.sim)))
     assert zero in (STUDIES / study / "report" / "report.md").read_text()  # its standing-still line
+
+
+def test_motor_and_observations_are_flags_of_the_command_lines(tmp_path):
+    def command(*argv):
+        return subprocess.run([sys.executable, "-m", *argv], cwd=tmp_path, capture_output=True, text=True)
+
+    small = ["--envs", "2", "--population", "2", "--generations", "1", "--steps", "20", "--quiet"]
+    done = command("devcomp.experiment", "--task", "cheetah-dir", "--treatment", "control", *small,
+                   "--motor", "torque", "--observations", "raw", "--out", "run")  # fmt: skip
+    assert done.returncode == 0, done.stderr[-2000:]
+    sim = json.loads((tmp_path / "run" / "config.json").read_text())["sim"]
+    assert (sim["motor"], sim["observations"]) == ("torque", "raw")
+    done = command("devcomp.study", "run", "--out", "study", "--task", "cheetah-dir", "--treatments", "control",
+                   "--seeds", "1", *small, "--motor", "torque")  # fmt: skip
+    assert done.returncode == 0, done.stderr[-2000:]
+    sim = json.loads((tmp_path / "study" / "study.json").read_text())["sim"]
+    assert (sim["motor"], sim["observations"]) == ("torque", "scaled")
+    # the quadruped's motor is the published servo: the flag is refused in one line, naming the field
+    done = command("devcomp.experiment", "--treatment", "control", *small, "--motor", "servo", "--out", "q")
+    assert done.returncode == 2 and "does not take SimConfig.motor" in done.stderr.splitlines()[-1]
+    assert not (tmp_path / "q").exists()

@@ -109,6 +109,10 @@ HELP = {
     "--log": "send the run to an experiment tracker as it goes (a study: its runs grouped); the run's files "
     "are the same with and without it, and a tracker that fails is one warning",
     "--log-uri": "where the tracker is",
+    "--motor": "a MuJoCo task's motor model: servo, the paper's joint-angle target and servo (a new run's "
+    "default), or torque, the motor value as the actuator's control (docs/tasks.md)",
+    "--observations": "a MuJoCo task's sensors: scaled into [-1, 1] by the task's calibration (a new run's "
+    "default), or raw",
 }
 
 
@@ -181,6 +185,19 @@ def add_steps(p: argparse.ArgumentParser, default: str) -> None:
     p.add_argument(
         "--steps", type=integer_argument(2, INT_MAX), metavar="T", help=f"{HELP['--steps']} (default: {default})"
     )
+
+
+def add_body_settings(p: argparse.ArgumentParser) -> None:
+    """--motor and --observations: a MuJoCo task's settings, stated by every new run (the quadruped
+    refuses them, naming the field)."""
+    p.add_argument("--motor", choices=("servo", "torque"), help=HELP["--motor"])
+    p.add_argument("--observations", choices=("scaled", "raw"), help=HELP["--observations"])
+
+
+def body_settings(config: SimConfig, args: argparse.Namespace) -> SimConfig:
+    """`config` with the --motor and --observations given on the command line."""
+    given = {name: getattr(args, name) for name in ("motor", "observations") if getattr(args, name) is not None}
+    return SimConfig(**{**config.to_dict(), **given}) if given else config
 
 
 def add_threads(p: argparse.ArgumentParser, default: str) -> None:

@@ -22,6 +22,7 @@ from ..interrupt import interrupt_on_signals
 from ..sim import SimConfig, default_threads
 from ..treatments import make_treatment
 from .arguments import (
+    add_body_settings,
     add_checkpoint_every,
     add_envs,
     add_generations,
@@ -35,6 +36,7 @@ from .arguments import (
     add_steps,
     add_task,
     add_threads,
+    body_settings,
     directory,
     doc,
     given_task,
@@ -89,6 +91,7 @@ def build_parser(task: str = tasks.DEFAULT) -> argparse.ArgumentParser:
         help="continue the run in DIR from its checkpoint; --generations may extend it",
     )
     add_steps(p, default=str(SimConfig().steps))
+    add_body_settings(p)
     add_schedule_arguments(p)
     p.add_argument(
         "--no-reuse",
@@ -201,7 +204,8 @@ def main(argv=None) -> int:
             name = runio.run_name(args.treatment, envs, seed, *methods)
             out = args.out or (Path("runs") / name if task == tasks.DEFAULT else Path("runs") / task / name)
             # a new run states its task's settings (a MuJoCo task's motor and observations)
-            config = treatment.task.new_run_config(SimConfig() if args.steps is None else SimConfig(steps=args.steps))
+            config = SimConfig() if args.steps is None else SimConfig(steps=args.steps)
+            config = treatment.task.new_run_config(body_settings(config, args))
             config = schedule_config(config, args, (args.treatment,))
             treatment.check_config(config, schedule_flags(args))
             _describe(treatment, population, budget, generations, seed, threads, out, preset_name, args.steps)

@@ -23,6 +23,7 @@ from ..study.model import STUDY_FILE, Study, check_cells, load_study
 from ..study.presets import PRESETS, StudyPreset
 from ..study.run import run_study
 from .arguments import (
+    add_body_settings,
     add_checkpoint_every,
     add_envs,
     add_generations,
@@ -36,6 +37,7 @@ from .arguments import (
     add_steps,
     add_task,
     add_threads,
+    body_settings,
     directory,
     doc,
     import_plugins,
@@ -96,6 +98,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_population(r, default="the preset's")
     add_generations(r, default="the preset's")
     add_steps(r, default="the preset's, 1000 for the paper's presets")
+    add_body_settings(r)
     add_schedule_arguments(r)
     r.add_argument("--out", type=directory, required=True, metavar="STUDY_DIR")
     r.add_argument(
@@ -209,6 +212,7 @@ def _study_from_args(parser: argparse.ArgumentParser, args: argparse.Namespace) 
         sim, mutations = SimConfig(**preset.sim), (None,)
     if args.steps is not None:
         sim = SimConfig(**{**sim.to_dict(), "steps": args.steps})
+    sim = body_settings(sim, args)
     sim = schedule_config(sim, args, tuple(args.treatments or preset.treatments))
     try:
         if given_preset or not existing:  # a new study states its task's settings (motor, observations)
