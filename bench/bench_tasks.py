@@ -13,7 +13,7 @@ devcomp episode recorded, set before every mj_step), on the task's own model, in
 four calls alternate round after round (the order reversed every other round); each round gives
 paired ratios: episode / its mj_step loop for each motor model (goal <= 1.3), and the servo's
 ratio over the torque model's (the servo's and the scaling's own cost, goal <= 1.05), wall and
-thread CPU time. The loops' states are checked to be the episodes', bit for bit. Then simulations
+process CPU time. The loops' states are checked to be the episodes', bit for bit. Then simulations
 per second of a batch of the servo on 1 and 2 threads.
 
 Random genomes (--genomes N). N genomes drawn as generation 0 is (each weight clip(N(0, 1), -1, 1),
@@ -59,9 +59,11 @@ def mj_step_loop(mujoco, model, data, init_qpos, init_qvel, controls, states=Non
 
 
 def timed(call):
-    wall, cpu = time.perf_counter(), time.thread_time()
+    # the process's CPU time, not the calling thread's: the core runs a batch on its own threads
+    # while the calling thread waits for them (and for a stop between simulations)
+    wall, cpu = time.perf_counter(), time.process_time()
     call()
-    return time.perf_counter() - wall, time.thread_time() - cpu
+    return time.perf_counter() - wall, time.process_time() - cpu
 
 
 def spread(ratios):
@@ -101,8 +103,8 @@ def bench_task(name, envs, scale, args):
     print(f"  the mj_step loops' trajectories are the episodes': {'yes' if same else 'NO'}")
     for motor in MODELS:
         wall, cpu = 1e3 * np.median(t[motor], axis=0)
-        print(f"  {motor}: {steps[motor]} steps, {wall:.1f} ms a simulation wall, {cpu:.1f} ms thread CPU (medians)")
-    for column, what in ((0, "wall"), (1, "thread CPU")):
+        print(f"  {motor}: {steps[motor]} steps, {wall:.1f} ms a simulation wall, {cpu:.1f} ms process CPU (medians)")
+    for column, what in ((0, "wall"), (1, "process CPU")):
         for motor in MODELS:
             print(
                 f"  {motor} / its mj_step loop, {what}: {spread(t[motor][:, column] / t[f'{motor} loop'][:, column])}"
