@@ -66,10 +66,14 @@ def test_ci_runs_exactly_the_readme_test_command():
     first_block = re.search(r"^```bash\n(.*?)^```", readme, flags=re.M | re.S)
     assert first_block, "README.md has no bash block"
     (command,) = [c.split("#")[0].strip() for c in first_block.group(1).splitlines() if "test" in c.split("#")[0]]
-    # .ci/run's commands, past its shell options and the cd to the checkout
+    # .ci/run's commands, past its shell options and the cd to the checkout: the Debian packages
+    # of both lists installed, then the README's test command and nothing else
     ci = [line.strip() for line in (REPO / ".ci" / "run").read_text().splitlines()]
     ci = [line for line in ci if line and not line.startswith(("#", "set ", "cd "))]
-    assert ci == [command], (ci, command)
+    assert ci[-1] == command, (ci, command)
+    assert all(line.startswith(("export DEBIAN_FRONTEND=", "apt-get ")) for line in ci[:-1]), ci
+    installs = " ".join(ci[:-1])
+    assert "scripts/debian-packages.txt" in installs and "scripts/debian-packages-test.txt" in installs, ci
 
 
 @pytest.fixture(scope="module")
