@@ -1,6 +1,6 @@
 """What the test files share: a short simulator, the matrix of registered built-ins (treatments x E,
 selection methods, mutation operators), tiny runs and studies made once per session, and helpers that
-compare directories byte for byte.
+compare directories byte for byte, and a tmpfs of a given size (the full-disk tests).
 
 A test that asks for `treatment` runs over every built-in treatment the registry holds, one that asks
 for both `treatment` and `envs` over treatments x E; `selection_method` and `mutation_operator` run over
@@ -8,6 +8,7 @@ the built-in selection methods and mutation operators. A test that parametrizes 
 itself overrides the fixture with its own values (the paper's four: `devcomp.TREATMENTS`).
 """
 
+import subprocess
 from pathlib import Path
 
 import pytest
@@ -152,3 +153,24 @@ def tiny_study_every_treatment(tmp_path_factory) -> tuple[Study, Path]:
     Shared by the session: copy the directory to change it (only `study analyze`'s default report/
     is written inside, by the test of that default)."""
     return _run(_tiny(("dc", "control", "random", "reverse-dc")), tmp_path_factory.mktemp("tiny-study-4"))
+
+
+@pytest.fixture
+def tmpfs(tmp_path):
+    """mount(size) -> a fresh tmpfs of that size under tmp_path; skipped where mounting is not permitted."""
+    mounted = []
+
+    def mount(size):
+        where = tmp_path / f"tmpfs-{len(mounted)}"
+        where.mkdir()
+        done = subprocess.run(
+            ["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(where)], capture_output=True, text=True
+        )
+        if done.returncode != 0:
+            pytest.skip(f"mounting a tmpfs is not permitted here ({done.stderr.strip() or done.returncode})")
+        mounted.append(where)
+        return where
+
+    yield mount
+    for where in mounted:
+        subprocess.run(["umount", "-l", str(where)], capture_output=True)

@@ -164,27 +164,6 @@ def test_the_lock_is_released_when_its_holder_is_killed(tmp_path, tree):
 # ---------------------------------------------------------------- full and read-only disks
 
 
-@pytest.fixture
-def tmpfs(tmp_path):
-    """mount(size) -> a fresh tmpfs of that size under tmp_path; skipped where mounting is not permitted."""
-    mounted = []
-
-    def mount(size):
-        where = tmp_path / f"tmpfs-{len(mounted)}"
-        where.mkdir()
-        done = subprocess.run(
-            ["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(where)], capture_output=True, text=True
-        )
-        if done.returncode != 0:
-            pytest.skip(f"mounting a tmpfs is not permitted here ({done.stderr.strip() or done.returncode})")
-        mounted.append(where)
-        return where
-
-    yield mount
-    for where in mounted:
-        subprocess.run(["umount", "-l", str(where)], capture_output=True)
-
-
 def test_a_full_disk_is_one_line_and_the_resumed_run_is_byte_identical(tmpfs, tmp_path, capsys, tree):
     disk = tmpfs("300k")
     out = disk / "run"

@@ -6,7 +6,6 @@ that fails half-way, and the jobs' log directory of a --slurm study that Slurm r
 """
 
 import os
-import subprocess
 import time
 
 import pytest
@@ -15,27 +14,6 @@ import devcomp
 from devcomp import evolution
 from devcomp.cli import replay as replay_cli, study as study_cli
 from devcomp.report import write as report_write
-
-
-@pytest.fixture
-def tmpfs(tmp_path):
-    """mount(size) -> a fresh tmpfs of that size under tmp_path; skipped where mounting is not permitted."""
-    mounted = []
-
-    def mount(size):
-        where = tmp_path / f"tmpfs-{len(mounted)}"
-        where.mkdir()
-        done = subprocess.run(
-            ["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(where)], capture_output=True, text=True
-        )
-        if done.returncode != 0:
-            pytest.skip(f"mounting a tmpfs is not permitted here ({done.stderr.strip() or done.returncode})")
-        mounted.append(where)
-        return where
-
-    yield mount
-    for where in mounted:
-        subprocess.run(["umount", "-l", str(where)], capture_output=True)
 
 
 def files_below(root):
