@@ -90,22 +90,26 @@ zipfile._ZipWriteFile.__init__ = opened
 sys.exit(experiment.entry(sys.argv[2:]))
 """
 
-# the command, SIGTERM sent 0.05 s into its Nth native batch (which takes several times that)
+# the command, SIGTERM sent 0.05 s into its Nth native batch. That batch is the real one repeated
+# 50 times (its first copy returned), so it lasts long past 0.05 s however fast the machine is
 SIGNAL_IN_BATCH = """
 import os, signal, sys, threading, time
+import numpy as np
 from devcomp import _core, sim
 from devcomp.cli import experiment
 real, calls = _core.evaluate_batch, [0]
-def evaluate_batch(*args, **kwargs):
+def evaluate_batch(bases, targets, envs, config, threads, timings):
     calls[0] += 1
     if calls[0] != int(sys.argv[1]):
-        return real(*args, **kwargs)
+        return real(bases, targets, envs, config, threads, timings)
+    longer = lambda a: None if a is None else np.concatenate([a] * 50)
     threading.Thread(target=lambda: (time.sleep(0.05), os.kill(os.getpid(), signal.SIGTERM))).start()
     try:
-        return real(*args, **kwargs)
+        fitness, faults = real(longer(bases), longer(targets), longer(envs), config, threads, longer(timings))
     except KeyboardInterrupt:
         print("stopped inside the native batch", file=sys.stderr)
         raise
+    return fitness[: len(bases)], faults[: len(bases)]
 sim._core.evaluate_batch = evaluate_batch
 sys.exit(experiment.entry(sys.argv[2:]))
 """
