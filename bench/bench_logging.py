@@ -5,10 +5,11 @@
 
 Runs the same run three times: unlogged, logged to a local file store, and logged to an
 `mlflow server` this script starts on 127.0.0.1 (SQLite store). Reports each run's wall time and
-its ratio to the unlogged one, the process's CPU seconds (every thread) and their ratio, and the
+its ratio to the unlogged one, the process's CPU seconds (every thread) and their ratio, the
 seconds the engine's thread spent in the tracker's calls
-(`Tracking.generation` and `close`: a row queued, the end waited for); the sending itself is on
-another thread. Goal: at most 2% over the unlogged run. Needs pip install 'devcomp[track]'.
+(`Tracking.generation` and `close`: a row queued, the end waited for), and the CPU seconds of the
+thread that sends (MLflow's import, client and requests), by that thread's own clock. The last two
+are what logging adds; unlike the whole runs' ratios they hold on a machine busy with other work. Goal: at most 2% over the unlogged run. Needs pip install 'devcomp[track]'.
 """
 
 from __future__ import annotations
@@ -47,12 +48,20 @@ def start_server(root: Path) -> tuple[subprocess.Popen, str]:
 
 
 class EngineSide:
-    """Seconds the engine's thread spends in the tracker's calls."""
+    """Seconds the engine's thread spends in the tracker's calls, and the CPU seconds of the
+    sending thread (its own clock: what logging adds, whatever else the machine runs)."""
 
     def __init__(self):
-        self.seconds = 0.0
+        self.seconds = self.sender_cpu = 0.0
         self.generation, self.close = loggers.Tracking.generation, loggers.Tracking.close
+        self.send = loggers.Tracking._send
         bench = self
+
+        def send(self, *args):
+            try:
+                bench.send(self, *args)
+            finally:
+                bench.sender_cpu += time.thread_time()
 
         def generation(self, row):
             started = time.perf_counter()
@@ -65,6 +74,7 @@ class EngineSide:
             bench.seconds += time.perf_counter() - started
 
         loggers.Tracking.generation, loggers.Tracking.close = generation, close
+        loggers.Tracking._send = send
 
 
 def _cpu() -> float:
@@ -97,7 +107,7 @@ def main() -> None:
             )
             for round_ in range(args.repeats):
                 for name, log in cases:
-                    side.seconds = 0.0
+                    side.seconds = side.sender_cpu = 0.0
                     out = root / f"{name.replace(' ', '-')}-{round_}"
                     started, cpu = time.perf_counter(), _cpu()
                     result = evolution.run(
@@ -117,6 +127,8 @@ def main() -> None:
                         f"{name:12s} {times[name][-1]:8.2f} s  ratio {times[name][-1] / base:.4f}  "
                         f"CPU {cpus[name][-1]:8.2f} s  ratio {cpus[name][-1] / cpus['unlogged'][-1]:.4f}  "
                         f"engine thread in tracker calls {side.seconds:.3f} s ({side.seconds / base:.2%})  "
+                        f"sender thread CPU {side.sender_cpu:.3f} s ({side.sender_cpu / cpus['unlogged'][-1]:.2%} "
+                        f"of the unlogged run's CPU)  "
                         f"{len(result.table)} generations",
                         flush=True,
                     )
