@@ -6,10 +6,11 @@
 Runs the same run three times: unlogged, logged to a local file store, and logged to an
 `mlflow server` this script starts on 127.0.0.1 (SQLite store). Reports each run's wall time and
 its ratio to the unlogged one, the process's CPU seconds (every thread) and their ratio, the
-seconds the engine's thread spent in the tracker's calls
-(`Tracking.generation` and `close`: a row queued, the end waited for), and the CPU seconds of the
-thread that sends (MLflow's import, client and requests), by that thread's own clock. The last two
-are what logging adds; unlike the whole runs' ratios they hold on a machine busy with other work. Goal: at most 2% over the unlogged run. Needs pip install 'devcomp[track]'.
+seconds the engine's thread spent in the tracker's calls (`Tracking.generation` and `close`: a
+row queued, the end waited for), and the CPU seconds of the thread that sends (MLflow's client and
+its requests), by that thread's own clock. The last two are what logging adds; unlike the whole
+runs' ratios they hold on a machine busy with other work. Goal: at most 2% over the unlogged run.
+Needs pip install 'devcomp[track]'.
 """
 
 from __future__ import annotations

@@ -236,6 +236,7 @@ MujocoOutcome run(const MujocoBody& body, const MujocoData& d, const double* w0,
       }
     }
     if (contact) body.mujoco.rne_post_constraint(body.model, d.data);  // fills cfrc_ext
+    stop_if_batch_stopped(t);
 
     // MuJoCo resets the data itself when it finds a bad state, and then the step's
     // reward is a spurious number from the jump back to the start: not scored.

@@ -24,6 +24,21 @@ struct BatchStopped : std::exception {
   const char* what() const noexcept override { return "the batch was stopped"; }
 };
 
+// On a stoppable batch's worker threads, the batch's stop flag; elsewhere null.
+inline thread_local const std::atomic<bool>* batch_stopping = nullptr;
+
+// Every this many steps an episode asks whether its batch was stopped, so that a stop need not
+// wait for a long episode to end (a relaxed load: free beside a physics step).
+constexpr int kStopEverySteps = 64;
+
+// Throws BatchStopped, inside a job of a stopped batch, at step t of an episode: its result would
+// be dropped anyway. Outside a stoppable batch (a single evaluation, C++ callers) it never throws.
+inline void stop_if_batch_stopped(int t) {
+  if (t % kStopEverySteps == kStopEverySteps - 1 && batch_stopping != nullptr &&
+      batch_stopping->load(std::memory_order_relaxed))
+    throw BatchStopped();
+}
+
 // Installs `check` as this thread's stop check for the scope's lifetime.
 class StopCheckScope {
  public:
@@ -43,8 +58,8 @@ constexpr std::chrono::milliseconds kStopPoll{20};
 // index, and each job writes only its own result slot, so which worker ran a job cannot change any
 // result. The first exception stops the pulling and is rethrown here once every worker has
 // finished. With no stop check the calling thread is worker 0; with one, it asks the check every
-// kStopPoll while the workers run, and a true lets every worker finish only its current job, then
-// throws BatchStopped. workers >= 1.
+// kStopPoll while the workers run, and a true ends every worker's current job at its next stop point
+// (stop_if_batch_stopped), then throws BatchStopped. workers >= 1.
 template <typename Job>
 void parallel_for(std::size_t n, std::size_t workers, Job&& job) {
   std::atomic<std::size_t> next{0};
@@ -54,6 +69,8 @@ void parallel_for(std::size_t n, std::size_t workers, Job&& job) {
   auto work = [&](std::size_t worker) {
     try {
       for (std::size_t k = next++; k < n && !stopped; k = next++) job(k, worker);
+    } catch (const BatchStopped&) {
+      // the batch was stopped mid-job: nothing to report, parallel_for throws BatchStopped itself
     } catch (...) {
       std::lock_guard<std::mutex> hold(failure_lock);
       if (!failure) failure = std::current_exception();
@@ -74,6 +91,7 @@ void parallel_for(std::size_t n, std::size_t workers, Job&& job) {
     std::size_t running = workers;
     for (std::size_t w = 0; w < workers; ++w)
       pool.emplace_back([&, w] {
+        batch_stopping = &stopped;
         work(w);
         std::lock_guard<std::mutex> hold(running_lock);
         if (--running == 0) finished.notify_one();

@@ -127,6 +127,7 @@ Outcome run(const double* w0, const double* we, const double* timing, int enviro
     robot.actuate(network.motors().data());
     if (recording) record_step(*recording, t, robot, sensors, light, network.motors());
     robot.step();
+    stop_if_batch_stopped(t);
     if (!robot.state_is_sound()) {
       if (recording) finish_recording(*recording, t + 1);
       std::ostringstream fault;

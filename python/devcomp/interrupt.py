@@ -4,8 +4,8 @@ The evolution engine answers KeyboardInterrupt by saving its last completed gene
 command that calls `interrupt_on_signals` (experiment, replay, `study run` and its pool workers)
 is stopped by a batch scheduler's SIGTERM, or by a `kill -INT`, as by Ctrl-C in a terminal.
 A signal lands only where it is safe: never inside a file being written (`writing`, which every
-writer of runio holds), and in a native batch between simulations (the core asks Python's
-signal handlers while it runs, and drops the unfinished batch).
+writer of runio holds), and in a native batch within 64 steps of each running simulation (the
+core asks Python's signal handlers while it runs, and drops the unfinished batch).
 """
 
 from __future__ import annotations

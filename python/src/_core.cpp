@@ -69,14 +69,14 @@ py::dict recording_to_dict(Recording&& r) {
 
 // A native batch's stop check: runs Python's signal handlers (the main thread's; elsewhere none
 // run). A handler that raised (KeyboardInterrupt, or devcomp.interrupt's SIGTERM) stops the batch
-// between simulations, its exception left set for the caller to raise.
+// within 64 steps of each running simulation, its exception left set for the caller to raise.
 bool python_signal_arrived() {
   py::gil_scoped_acquire hold;
   return PyErr_CheckSignals() != 0;
 }
 
-// Runs a native batch (with the GIL released) so that a signal stops it between simulations:
-// its results are then dropped and the signal handler's exception is raised here.
+// Runs a native batch (with the GIL released) so that a signal stops it within 64 steps of each
+// running simulation: its results are then dropped and the signal handler's exception is raised here.
 template <typename Batch>
 void run_stoppable(Batch&& batch) {
   bool stopped = false;

@@ -211,6 +211,34 @@ TEST(Batch, AStopCheckThatSaysStopEndsTheBatchBetweenJobs) {
   EXPECT_GE(stop_asked.load(), 2);
 }
 
+TEST(Batch, AStopEndsALongJobAtItsNextStopPoint) {
+  // two jobs of 2000 x 64 steps at 1 ms a 64 (2 s each); the stop comes at 20-40 ms
+  stop_asked = 0;
+  std::atomic<int> finished{0};
+  const StopCheckScope scope(&stop_on_second_ask);
+  EXPECT_THROW(parallel_for(2, 2,
+                            [&](std::size_t, std::size_t) {
+                              for (int t = 0; t < 2000 * kStopEverySteps; ++t) {
+                                if (t % kStopEverySteps == 0)
+                                  std::this_thread::sleep_for(std::chrono::milliseconds(1));
+                                stop_if_batch_stopped(t);
+                              }
+                              ++finished;
+                            }),
+               BatchStopped);
+  EXPECT_EQ(finished.load(), 0) << "a job ran to its end after the stop";
+}
+
+TEST(Batch, OutsideAStoppableBatchAStopPointNeverThrows) {
+  for (int t = 0; t < 4 * kStopEverySteps; ++t) EXPECT_NO_THROW(stop_if_batch_stopped(t));
+  std::atomic<int> ran{0};
+  parallel_for(4, 2, [&](std::size_t, std::size_t) {
+    for (int t = 0; t < 4 * kStopEverySteps; ++t) stop_if_batch_stopped(t);
+    ++ran;
+  });
+  EXPECT_EQ(ran.load(), 4);
+}
+
 TEST(Batch, WithoutAStopCheckEveryJobRuns) {
   std::atomic<int> ran{0};
   parallel_for(50, 3, [&](std::size_t, std::size_t) { ++ran; });

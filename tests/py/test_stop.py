@@ -2,7 +2,7 @@
 
 SIGINT and SIGTERM (devcomp.interrupt) never interrupt a file half-way: one that arrives while a
 file or an archive is written is raised once the write is whole. A native batch asks Python's
-signal handlers between simulations, so a stop ends it within one simulation; the unfinished
+signal handlers while it runs, and a stop ends each running episode within 64 steps; the unfinished
 generation is dropped and a resume continues from the last saved one, to the same files as a run
 never stopped. The signals here are sent by the process itself from inside the writer or the
 batch, so where they land does not depend on timing.
@@ -157,3 +157,34 @@ def test_sigterm_stops_a_long_native_batch_within_a_simulation(handlers):
     stopped = time.monotonic() - start
     # the whole batch would take about n / 2 * pair (24 pairs); a stop waits at most one
     assert stopped < 0.3 + 2 * pair + 0.5, (stopped, pair)
+
+
+def _quadruped_batch(n, steps):
+    bases = np.random.default_rng(1).uniform(-1, 1, (n, 5, 8))
+    config = devcomp.SimConfig(steps=steps)
+    return lambda: sim.evaluate_batch(bases, bases, np.zeros(n, dtype=np.int32), config, threads=2)
+
+
+def _cheetah_batch(n, steps):
+    pytest.importorskip("mujoco", reason="the MuJoCo tasks need the tasks extra: pip install 'devcomp[tasks]'")
+    from devcomp import tasks
+
+    task = tasks.get("cheetah-dir")
+    bases = np.random.default_rng(1).uniform(-0.1, 0.1, (n, *task.shape(2)))
+    config = devcomp.SimConfig(steps=steps, motor="servo", observations="scaled")
+    return lambda: task.evaluate_batch(2, bases, bases, np.zeros(n, dtype=np.int32), config, threads=2)
+
+
+@pytest.mark.parametrize("batch", [_quadruped_batch, _cheetah_batch], ids=["quadruped", "cheetah"])
+def test_sigterm_ends_even_the_episode_each_thread_is_in(handlers, batch):
+    """A stop does not wait for the current episodes: each asks every 64 steps (docs/failures.md)."""
+    short, long = batch(2, 2000), batch(2, 40000)
+    start = time.monotonic()
+    short()
+    pair = time.monotonic() - start  # a pair of 2000-step episodes; the long pair is 20 of these
+    threading.Timer(0.3, os.kill, (os.getpid(), signal.SIGTERM)).start()
+    start = time.monotonic()
+    with pytest.raises(KeyboardInterrupt, match="SIGTERM"):
+        long()
+    stopped = time.monotonic() - start
+    assert stopped < 0.3 + 4 * pair + 0.3, (stopped, pair)
