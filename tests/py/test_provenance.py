@@ -128,6 +128,7 @@ def test_study_status_warns_when_the_runs_simulation_code_differs(tiny_study, tm
     assert "2 versions of the simulation code" in warning and "ffffffffffff" in warning
     assert "in 1 run: dc-E2-seed1" in warning and "in 4 runs:" in warning
     assert "1 more runs have no provenance.json" in warning
+    assert "devcomp.replay RUN_DIR" in warning  # how to check whether they simulate alike
     # another commit with the same simulation code is no warning
     record["attempts"][0]["simulation_sources"] = json.loads(
         (work / "runs" / "dc-E2-seed0" / runio.PROVENANCE).read_text()

@@ -136,5 +136,6 @@ def code_warnings(study_dir, study: Study) -> list[str]:
     more = f"; {unknown} more runs have no provenance.json" if unknown else ""
     return [
         f"the runs were made by {len(by_code)} versions of the simulation code, so they may not be "
-        f"comparable: {versions}{more} (provenance.json in each run)"
+        f"comparable: {versions}{more} (provenance.json in each run); `python -m devcomp.replay RUN_DIR` "
+        "checks to the bit whether the code installed now simulates a run's champion as recorded"
     ]
