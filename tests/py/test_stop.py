@@ -178,10 +178,10 @@ def _cheetah_batch(n, steps):
 @pytest.mark.parametrize("batch", [_quadruped_batch, _cheetah_batch], ids=["quadruped", "cheetah"])
 def test_sigterm_ends_even_the_episode_each_thread_is_in(handlers, batch):
     """A stop does not wait for the current episodes: each asks every 64 steps (docs/failures.md)."""
-    short, long = batch(2, 2000), batch(2, 40000)
+    short, long = batch(2, 2000), batch(2, 100000)
     start = time.monotonic()
     short()
-    pair = time.monotonic() - start  # a pair of 2000-step episodes; the long pair is 20 of these
+    pair = time.monotonic() - start  # a pair of 2000-step episodes; the long pair is 50 of these
     threading.Timer(0.3, os.kill, (os.getpid(), signal.SIGTERM)).start()
     start = time.monotonic()
     with pytest.raises(KeyboardInterrupt, match="SIGTERM"):
