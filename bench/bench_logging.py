@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import resource
 import socket
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -137,10 +138,10 @@ def main() -> None:
                     plain = root / f"unlogged-{round_}" / "generations.csv"
                     assert (out / "generations.csv").read_bytes() == plain.read_bytes()
             for name in ("local store", "server"):
-                ratios = sorted(t / u for t, u in zip(times[name], times["unlogged"]))
-                print(f"{name}: median ratio to unlogged {ratios[len(ratios) // 2]:.4f} over {len(ratios)} round(s)")
-                ratios = sorted(t / u for t, u in zip(cpus[name], cpus["unlogged"]))
-                print(f"{name}: median CPU ratio to unlogged {ratios[len(ratios) // 2]:.4f}")
+                wall = statistics.median(t / u for t, u in zip(times[name], times["unlogged"]))
+                print(f"{name}: median ratio to unlogged {wall:.4f} over {len(times[name])} round(s)")
+                cpu = statistics.median(t / u for t, u in zip(cpus[name], cpus["unlogged"]))
+                print(f"{name}: median CPU ratio to unlogged {cpu:.4f}")
         finally:
             server.terminate()
             server.wait(30)
