@@ -1,8 +1,8 @@
 """devcomp: developmental compression against catastrophic forgetting (Beaulieu, Kriegman, Bongard, GECCO 2018).
 
 `devcomp.sim` simulates (the native core), `devcomp.tasks`, `devcomp.treatments`,
-`devcomp.selection` and `devcomp.mutation` are the registries a researcher extends
-(docs/extending.md),
+`devcomp.selection`, `devcomp.mutation` and `devcomp.loggers` are the registries a researcher
+extends (docs/extending.md; a logger: docs/study.md),
 `devcomp.evolution` evolves, `devcomp.study` runs many runs and `devcomp.analysis` /
 `devcomp.report` analyse them, `devcomp.viz` draws (imported on its own, so that
 `import devcomp` needs no matplotlib). This face holds what a notebook starts with: the

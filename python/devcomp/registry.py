@@ -1,5 +1,5 @@
-"""Registries of named plug-ins (tasks, treatments, selection methods, mutation operators), and the
-loading of the modules outside devcomp that define them.
+"""Registries of named plug-ins (tasks, treatments, selection methods, mutation operators, loggers),
+and the loading of the modules outside devcomp that define them.
 
 A run or study records the modules that define its plug-ins (`plugin_modules`); whoever reads it later
 (a study worker, replay, resume, analyze) imports them first (`import_modules`).
@@ -20,7 +20,7 @@ class _Named(Protocol):
 
 T = TypeVar("T", bound=_Named)
 
-#: every registry made, by the kind it holds ("task", "treatment", "selection", "mutation")
+#: every registry made, by the kind it holds ("task", "treatment", "selection", "mutation", "logger")
 _REGISTRIES: dict[str, Registry[Any]] = {}
 
 
