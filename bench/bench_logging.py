@@ -59,7 +59,7 @@ class EngineSide:
         self.send = loggers.Tracking._send
         bench = self
 
-        def send(self, *args):
+        def send(self, *args):  # the sending thread's whole body, so its clock at the end is its CPU
             try:
                 bench.send(self, *args)
             finally:

@@ -4,8 +4,9 @@ SIGINT and SIGTERM (devcomp.interrupt) never interrupt a file half-way: one that
 file or an archive is written is raised once the write is whole. A native batch asks Python's
 signal handlers while it runs, and a stop ends each running episode within 64 steps; the unfinished
 generation is dropped and a resume continues from the last saved one, to the same files as a run
-never stopped. The signals here are sent by the process itself from inside the writer or the
-batch, so where they land does not depend on timing.
+never stopped. A signal into a writer is sent by the process itself from inside it, so where it
+lands does not depend on timing; one into a batch is sent a fixed delay after a batch starts that
+lasts many times that delay on any machine.
 """
 
 import os
